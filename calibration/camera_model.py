@@ -1,0 +1,144 @@
+"""Pinhole camera with OpenCV's lens distortion, and its ROS camera_info representation.
+
+Not for fitting (see ``calibration.intrinsics``). Pixel convention: see ``vision.types``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from calibration.validate import RigFileError, require_matrix, require_number
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """Lens intrinsics of one camera.
+
+    Attributes
+    ----------
+    width_px, height_px : int
+        Image size.
+    fx_px, fy_px, cx_px, cy_px : float
+        Focal lengths and principal point, pixels (origin at the centre of pixel (0, 0)).
+    distortion : tuple of float
+        OpenCV coefficients (k1, k2, p1, p2[, k3[, k4, k5, k6]]) ("plumb_bob" for 5).
+    name : str
+        Camera name (ROS ``camera_name``).
+    """
+
+    width_px: int
+    height_px: int
+    fx_px: float
+    fy_px: float
+    cx_px: float
+    cy_px: float
+    distortion: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)
+    name: str = "camera"
+
+    @property
+    def matrix(self) -> np.ndarray:
+        """(3, 3) float64 camera matrix K."""
+        return np.array(
+            [[self.fx_px, 0.0, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]]
+        )
+
+    @property
+    def dist_coeffs(self) -> np.ndarray:
+        """(N,) float64 distortion coefficients in OpenCV order."""
+        return np.asarray(self.distortion, dtype=np.float64)
+
+    def project(self, points_cam_m: np.ndarray) -> np.ndarray:
+        """Project points given in the camera frame (x right, y down, z forward).
+
+        Parameters
+        ----------
+        points_cam_m : (N, 3) float array, metres
+
+        Returns
+        -------
+        (N, 2) float64 array, pixels
+        """
+        pts = np.asarray(points_cam_m, dtype=np.float64).reshape(-1, 1, 3)
+        img, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), self.matrix, self.dist_coeffs)
+        return img.reshape(-1, 2)
+
+    def undistort_px(self, xy_px: np.ndarray) -> np.ndarray:
+        """Remove lens distortion from pixel coordinates.
+
+        Parameters
+        ----------
+        xy_px : (N, 2) float array, distorted pixels
+
+        Returns
+        -------
+        (N, 2) float64 array
+            Ideal (pinhole) pixel coordinates under the same camera matrix K.
+        """
+        pts = np.asarray(xy_px, dtype=np.float64).reshape(-1, 1, 2)
+        if not np.any(self.dist_coeffs):
+            return pts.reshape(-1, 2).copy()
+        out = cv2.undistortPointsIter(
+            pts, self.matrix, self.dist_coeffs, None, self.matrix,
+            (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-10),
+        ) if hasattr(cv2, "undistortPointsIter") else cv2.undistortPoints(
+            pts, self.matrix, self.dist_coeffs, None, self.matrix
+        )
+        return out.reshape(-1, 2)
+
+    def distort_px(self, xy_ideal_px: np.ndarray) -> np.ndarray:
+        """Apply lens distortion to ideal (pinhole) pixel coordinates.
+
+        Parameters
+        ----------
+        xy_ideal_px : (N, 2) float array
+
+        Returns
+        -------
+        (N, 2) float64 array, distorted pixels
+        """
+        xy = np.asarray(xy_ideal_px, dtype=np.float64).reshape(-1, 2)
+        norm = np.column_stack(
+            [(xy[:, 0] - self.cx_px) / self.fx_px, (xy[:, 1] - self.cy_px) / self.fy_px, np.ones(len(xy))]
+        )
+        return self.project(norm)
+
+    # --- ROS camera_info layout -------------------------------------------------------------
+    def to_ros_dict(self) -> dict:
+        """The camera as a ROS camera_info style mapping (for YAML)."""
+        k = self.matrix
+        n = len(self.distortion)
+        return {
+            "image_width": int(self.width_px),
+            "image_height": int(self.height_px),
+            "camera_name": self.name,
+            "camera_matrix": {"rows": 3, "cols": 3, "data": [float(v) for v in k.ravel()]},
+            "distortion_model": "plumb_bob" if n <= 5 else "rational_polynomial",
+            "distortion_coefficients": {"rows": 1, "cols": n, "data": [float(v) for v in self.distortion]},
+            "rectification_matrix": {"rows": 3, "cols": 3, "data": [float(v) for v in np.eye(3).ravel()]},
+            "projection_matrix": {
+                "rows": 3, "cols": 4,
+                "data": [float(v) for v in np.hstack([k, np.zeros((3, 1))]).ravel()],
+            },
+        }
+
+    @staticmethod
+    def from_ros_dict(d: dict, where: str = "camera") -> "CameraModel":
+        """Build from a ROS camera_info style mapping; raises ``RigFileError`` naming the key."""
+        w = int(require_number(d, "image_width", where, positive=True, integer=True))
+        h = int(require_number(d, "image_height", where, positive=True, integer=True))
+        k = require_matrix(d, "camera_matrix", where, rows=3, cols=3)
+        dist = require_matrix(d, "distortion_coefficients", where, rows=1, cols=None)
+        name = d.get("camera_name", "camera")
+        if not isinstance(name, str):
+            raise RigFileError(f"{where}.camera_name: expected a string, got {type(name).__name__}")
+        if k[0, 0] <= 0 or k[1, 1] <= 0:
+            raise RigFileError(f"{where}.camera_matrix: focal lengths must be positive, got {k[0,0]}, {k[1,1]}")
+        if dist.size not in (4, 5, 8, 12, 14):
+            raise RigFileError(f"{where}.distortion_coefficients: expected 4, 5, 8, 12 or 14 values, got {dist.size}")
+        return CameraModel(
+            width_px=w, height_px=h, fx_px=float(k[0, 0]), fy_px=float(k[1, 1]),
+            cx_px=float(k[0, 2]), cy_px=float(k[1, 2]),
+            distortion=tuple(float(v) for v in dist.ravel()), name=name,
+        )

@@ -1,0 +1,340 @@
+"""The rig file: where the beam is in the image and how pixels become metres and volts.
+
+Format ``ballbeam-rig`` version 1, YAML, units in the keys. Frames and conventions:
+
+* **rig frame** (metres): origin on the beam's pivot axis, in the plane of the ball's centre;
+  X along the *level* beam to the right (as the camera sees it), Y up, Z towards the camera.
+* **beam angle** ``alpha`` (radians), the paper's convention: positive when the right end is
+  down. The beam axis direction in the rig frame is ``(cos alpha, -sin alpha)``; the ball centre
+  sits ``ball_centre_height_m`` above the axis along the normal ``(sin alpha, cos alpha)``.
+* **position** (metres): ball centre's distance from the left end of the beam, measured along
+  the axis; ``pivot_from_left_m`` is where the pivot is (half the length on the BW500).
+* ``plane.plane_from_image``: 3x3 homography from *undistorted* pixels (same K) to rig-frame
+  (X, Y) in the plane of the ball's centre.
+* optional ``plane.rvec_cam_rig`` / ``plane.t_cam_rig_m``: the full pose (OpenCV rvec/tvec,
+  p_cam = R p_rig + t), when known (synthetic rigs, pattern-pose calibration).
+
+Loading validates everything and names the key that is wrong. Nothing is guessed.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import sys
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import yaml
+
+from calibration.camera_model import CameraModel
+from calibration.validate import (
+    RigFileError,
+    require,
+    require_choice,
+    require_list,
+    require_matrix,
+    require_number,
+)
+
+FORMAT = "ballbeam-rig"
+VERSION = 1
+
+
+@dataclass(frozen=True)
+class BeamGeometry:
+    """The beam and ball, metres."""
+
+    length_m: float = 0.98
+    pivot_from_left_m: float = 0.49
+    ball_centre_height_m: float = 0.018
+    ball_radius_m: float = 0.02
+
+
+@dataclass(frozen=True)
+class PlaneMap:
+    """Image (undistorted pixels) to the plane of the ball's centre (rig frame, metres)."""
+
+    plane_from_image: tuple[tuple[float, ...], ...]
+    source: str = "synthetic"
+    rvec_cam_rig: tuple[float, float, float] | None = None
+    t_cam_rig_m: tuple[float, float, float] | None = None
+
+    @property
+    def H(self) -> np.ndarray:
+        """(3, 3) float64 homography, undistorted pixels -> rig (X, Y) metres."""
+        return np.asarray(self.plane_from_image, dtype=np.float64)
+
+    @staticmethod
+    def from_pose(camera: CameraModel, rvec_cam_rig: np.ndarray, t_cam_rig_m: np.ndarray,
+                  source: str = "pose") -> "PlaneMap":
+        """The plane map implied by a pose of the rig frame in the camera (plane Z = 0)."""
+        R, _ = cv2.Rodrigues(np.asarray(rvec_cam_rig, dtype=np.float64).reshape(3, 1))
+        t = np.asarray(t_cam_rig_m, dtype=np.float64).reshape(3)
+        image_from_plane = camera.matrix @ np.column_stack([R[:, 0], R[:, 1], t])
+        H = np.linalg.inv(image_from_plane)
+        H = H / H[2, 2]
+        return PlaneMap(
+            plane_from_image=tuple(tuple(float(v) for v in row) for row in H),
+            source=source,
+            rvec_cam_rig=tuple(float(v) for v in np.ravel(rvec_cam_rig)),
+            t_cam_rig_m=tuple(float(v) for v in t),
+        )
+
+
+@dataclass(frozen=True)
+class VoltageMap:
+    """Position to sensor voltage: linear, clamped to the range between the two ends."""
+
+    volts_at_left_V: float = 0.0
+    volts_at_right_V: float = 10.0
+
+
+@dataclass(frozen=True)
+class DetectionSettings:
+    """How the vision finds the ball in this rig's images."""
+
+    polarity: str = "bright"          # "bright": ball brighter than beam/background; "dark": darker
+    ball_radius_px: float = 0.0       # expected apparent radius; 0 = derive from the geometry
+    min_circularity: float = 0.6
+    search_margin_px: float = 40.0    # how far from the beam's image the ball may be
+    beam_angle_source: str = "image"  # "image": measure each frame; "encoder"; "level": assume 0
+
+
+@dataclass(frozen=True)
+class Rig:
+    """Everything needed to turn a frame of this rig into a position and a voltage."""
+
+    camera: CameraModel
+    plane: PlaneMap
+    beam: BeamGeometry = BeamGeometry()
+    voltage: VoltageMap = VoltageMap()
+    detection: DetectionSettings = DetectionSettings()
+    provenance: dict = field(default_factory=dict, compare=False)
+    camera_file: str = ""             # when the camera was referenced by file, its path
+
+    def with_provenance(self, command: str | None = None) -> "Rig":
+        """A copy whose provenance records this tool, now, and the command line."""
+        return replace(self, provenance=make_provenance(command))
+
+
+def make_provenance(command: str | None = None) -> dict:
+    """A provenance block: tool, version, UTC date, command line."""
+    try:
+        from importlib.metadata import version
+
+        ver = version("ballbeam-sensor")
+    except Exception:  # not installed (running from a checkout)
+        ver = "unknown"
+    return {
+        "tool": "ballbeam",
+        "version": ver,
+        "date_utc": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
+        "command": command if command is not None else " ".join(sys.argv),
+    }
+
+
+# --- to and from plain mappings ---------------------------------------------------------------
+def rig_to_dict(rig: Rig) -> dict:
+    """The rig as a mapping in the file layout (version 1)."""
+    plane: dict[str, Any] = {
+        "source": rig.plane.source,
+        "plane_from_image": [list(map(float, row)) for row in rig.plane.plane_from_image],
+    }
+    if rig.plane.rvec_cam_rig is not None:
+        plane["rvec_cam_rig"] = list(map(float, rig.plane.rvec_cam_rig))
+        plane["t_cam_rig_m"] = list(map(float, rig.plane.t_cam_rig_m))
+    cam: Any = {"file": rig.camera_file} if rig.camera_file else rig.camera.to_ros_dict()
+    d = rig.detection
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "camera": cam,
+        "beam": {
+            "length_m": rig.beam.length_m,
+            "pivot_from_left_m": rig.beam.pivot_from_left_m,
+            "ball_centre_height_m": rig.beam.ball_centre_height_m,
+            "ball_radius_m": rig.beam.ball_radius_m,
+        },
+        "plane": plane,
+        "voltage": {
+            "volts_at_left_V": rig.voltage.volts_at_left_V,
+            "volts_at_right_V": rig.voltage.volts_at_right_V,
+        },
+        "detection": {
+            "polarity": d.polarity,
+            "ball_radius_px": d.ball_radius_px,
+            "min_circularity": d.min_circularity,
+            "search_margin_px": d.search_margin_px,
+            "beam_angle_source": d.beam_angle_source,
+        },
+        "provenance": dict(rig.provenance),
+    }
+
+
+_TOP_KEYS = {"format", "version", "camera", "beam", "plane", "voltage", "detection", "provenance"}
+
+
+def rig_from_dict(d: Any, base_dir: Path | None = None) -> Rig:
+    """Validate a mapping in the file layout and build a :class:`Rig`.
+
+    Raises
+    ------
+    RigFileError
+        Naming the key that is missing, of the wrong type, unknown, or non-physical.
+    """
+    if not isinstance(d, dict):
+        raise RigFileError(f"rig file: expected a mapping at the top level, got {type(d).__name__}")
+    unknown = set(d) - _TOP_KEYS
+    if unknown:
+        raise RigFileError(f"{sorted(unknown)[0]}: unknown key (known: {', '.join(sorted(_TOP_KEYS))})")
+    fmt = require(d, "format", "rig")
+    if fmt != FORMAT:
+        raise RigFileError(f"format: expected {FORMAT!r}, got {fmt!r}")
+    ver = require(d, "version", "rig")
+    if ver != VERSION:
+        raise RigFileError(f"version: unknown rig file version {ver!r} (this ballbeam reads {VERSION})")
+
+    cam_d = require(d, "camera", "rig")
+    camera_file = ""
+    if isinstance(cam_d, dict) and "file" in cam_d:
+        camera_file = str(cam_d["file"])
+        p = Path(camera_file)
+        if not p.is_absolute() and base_dir is not None:
+            p = base_dir / p
+        if not p.exists():
+            raise RigFileError(f"camera.file: {p} does not exist")
+        camera = load_camera(p)
+    else:
+        camera = CameraModel.from_ros_dict(cam_d, "camera")
+
+    b = require(d, "beam", "rig")
+    beam = BeamGeometry(
+        length_m=require_number(b, "length_m", "beam", positive=True),
+        pivot_from_left_m=require_number(b, "pivot_from_left_m", "beam", nonnegative=True),
+        ball_centre_height_m=require_number(b, "ball_centre_height_m", "beam", nonnegative=True),
+        ball_radius_m=require_number(b, "ball_radius_m", "beam", positive=True),
+    )
+    if beam.pivot_from_left_m > beam.length_m:
+        raise RigFileError(
+            f"beam.pivot_from_left_m: {beam.pivot_from_left_m} is beyond the beam length {beam.length_m}"
+        )
+    if beam.length_m > 20:
+        raise RigFileError(f"beam.length_m: {beam.length_m} m is not a laboratory beam (metres expected)")
+
+    p = require(d, "plane", "rig")
+    H = require_matrix(p, "plane_from_image", "plane", rows=3, cols=3)
+    if abs(np.linalg.det(H)) < 1e-18:
+        raise RigFileError("plane.plane_from_image: singular homography")
+    rvec = tvec = None
+    if "rvec_cam_rig" in p or "t_cam_rig_m" in p:
+        rvec = tuple(require_list(p, "rvec_cam_rig", "plane", length=3))
+        tvec = tuple(require_list(p, "t_cam_rig_m", "plane", length=3))
+    plane = PlaneMap(
+        plane_from_image=tuple(tuple(float(v) for v in row) for row in H),
+        source=str(p.get("source", "unknown")),
+        rvec_cam_rig=rvec,
+        t_cam_rig_m=tvec,
+    )
+
+    v = require(d, "voltage", "rig")
+    voltage = VoltageMap(
+        volts_at_left_V=require_number(v, "volts_at_left_V", "voltage"),
+        volts_at_right_V=require_number(v, "volts_at_right_V", "voltage"),
+    )
+    if voltage.volts_at_left_V == voltage.volts_at_right_V:
+        raise RigFileError("voltage.volts_at_right_V: must differ from volts_at_left_V")
+
+    det = d.get("detection", {})
+    if not isinstance(det, dict):
+        raise RigFileError(f"detection: expected a mapping, got {type(det).__name__}")
+    known_det = {"polarity", "ball_radius_px", "min_circularity", "search_margin_px", "beam_angle_source"}
+    extra = set(det) - known_det
+    if extra:
+        raise RigFileError(f"detection.{sorted(extra)[0]}: unknown key")
+    dflt = DetectionSettings()
+    detection = DetectionSettings(
+        polarity=require_choice(det, "polarity", "detection", ("bright", "dark"), dflt.polarity),
+        ball_radius_px=require_number(det, "ball_radius_px", "detection", nonnegative=True,
+                                      default=dflt.ball_radius_px),
+        min_circularity=require_number(det, "min_circularity", "detection", nonnegative=True,
+                                       default=dflt.min_circularity),
+        search_margin_px=require_number(det, "search_margin_px", "detection", positive=True,
+                                        default=dflt.search_margin_px),
+        beam_angle_source=require_choice(det, "beam_angle_source", "detection",
+                                         ("image", "encoder", "level"), dflt.beam_angle_source),
+    )
+    if detection.min_circularity > 1:
+        raise RigFileError(f"detection.min_circularity: must be in [0, 1], got {detection.min_circularity}")
+    prov = d.get("provenance", {})
+    if not isinstance(prov, dict):
+        raise RigFileError("provenance: expected a mapping")
+    return Rig(camera=camera, plane=plane, beam=beam, voltage=voltage, detection=detection,
+               provenance=prov, camera_file=camera_file)
+
+
+_HEADER = """\
+# ballbeam rig file (format ballbeam-rig, version 1). Edit with care; ballbeam validates it.
+# Rig frame: origin on the pivot axis in the plane of the ball's centre, X along the level beam
+# to the right, Y up, Z towards the camera. Beam angle: positive when the right end is down.
+# position = ball centre's distance from the beam's left end, metres.
+# plane.plane_from_image: homography from undistorted pixels to rig (X, Y) in metres.
+"""
+
+
+def save_rig(rig: Rig, path: str | Path) -> Path:
+    """Write a rig file (YAML with a commented header). Returns the path."""
+    path = Path(path)
+    text = _HEADER + yaml.safe_dump(rig_to_dict(rig), sort_keys=False, default_flow_style=None, width=100)
+    path.write_text(text)
+    return path
+
+
+def load_rig(path: str | Path) -> Rig:
+    """Read and validate a rig file.
+
+    Raises
+    ------
+    FileNotFoundError
+        When the file does not exist.
+    RigFileError
+        When it is not valid; the message names the key.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"rig file {path} does not exist")
+    try:
+        d = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise RigFileError(f"{path}: not valid YAML: {exc}") from None
+    try:
+        return rig_from_dict(d, base_dir=path.parent)
+    except RigFileError as exc:
+        raise RigFileError(f"{path}: {exc}") from None
+
+
+def save_camera(camera: CameraModel, path: str | Path, extra: dict | None = None) -> Path:
+    """Write a ROS camera_info style YAML file, plus ``extra`` blocks (provenance, report)."""
+    path = Path(path)
+    d = camera.to_ros_dict()
+    if extra:
+        d.update(extra)
+    path.write_text("# camera intrinsics (ROS camera_info layout) written by ballbeam\n"
+                    + yaml.safe_dump(d, sort_keys=False, default_flow_style=None, width=100))
+    return path
+
+
+def load_camera(path: str | Path) -> CameraModel:
+    """Read a ROS camera_info style YAML file; raises ``RigFileError`` naming the key."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"camera file {path} does not exist")
+    try:
+        d = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise RigFileError(f"{path}: not valid YAML: {exc}") from None
+    try:
+        return CameraModel.from_ros_dict(d, "camera")
+    except RigFileError as exc:
+        raise RigFileError(f"{path}: {exc}") from None

@@ -1,0 +1,89 @@
+"""Checks for values read from YAML files: every error names the key that is wrong."""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+
+class RigFileError(ValueError):
+    """A rig or camera file that cannot be used; the message names the key."""
+
+
+def require(d: Any, key: str, where: str) -> Any:
+    """Return ``d[key]``, or raise naming ``where.key`` when ``d`` is not a mapping or lacks it."""
+    if not isinstance(d, dict):
+        raise RigFileError(f"{where}: expected a mapping, got {type(d).__name__}")
+    if key not in d:
+        raise RigFileError(f"{where}.{key}: missing")
+    return d[key]
+
+
+def require_number(d: dict, key: str, where: str, *, positive: bool = False,
+                   nonnegative: bool = False, integer: bool = False, default: Any = None) -> float:
+    """A finite number at ``d[key]`` (``default`` when absent and given)."""
+    if default is not None and isinstance(d, dict) and key not in d:
+        return default
+    v = require(d, key, where)
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise RigFileError(f"{where}.{key}: expected a number, got {type(v).__name__} {v!r}")
+    if not math.isfinite(v):
+        raise RigFileError(f"{where}.{key}: must be finite, got {v!r}")
+    if integer and float(v) != int(v):
+        raise RigFileError(f"{where}.{key}: expected an integer, got {v!r}")
+    if positive and v <= 0:
+        raise RigFileError(f"{where}.{key}: must be positive, got {v!r}")
+    if nonnegative and v < 0:
+        raise RigFileError(f"{where}.{key}: must not be negative, got {v!r}")
+    return float(v)
+
+
+def require_choice(d: dict, key: str, where: str, choices: tuple[str, ...], default: str | None = None) -> str:
+    """A string at ``d[key]`` that is one of ``choices``."""
+    if default is not None and isinstance(d, dict) and key not in d:
+        return default
+    v = require(d, key, where)
+    if v not in choices:
+        raise RigFileError(f"{where}.{key}: expected one of {', '.join(choices)}, got {v!r}")
+    return str(v)
+
+
+def require_list(d: dict, key: str, where: str, length: int | None = None) -> np.ndarray:
+    """A flat list of numbers at ``d[key]`` as a float64 array."""
+    v = require(d, key, where)
+    if not isinstance(v, (list, tuple)) or not all(
+        isinstance(e, (int, float)) and not isinstance(e, bool) for e in v
+    ):
+        raise RigFileError(f"{where}.{key}: expected a list of numbers, got {v!r}")
+    if length is not None and len(v) != length:
+        raise RigFileError(f"{where}.{key}: expected {length} numbers, got {len(v)}")
+    arr = np.asarray(v, dtype=np.float64)
+    if not np.all(np.isfinite(arr)):
+        raise RigFileError(f"{where}.{key}: values must be finite")
+    return arr
+
+
+def require_matrix(d: dict, key: str, where: str, rows: int, cols: int | None) -> np.ndarray:
+    """A ROS-style ``{rows, cols, data}`` matrix, or a nested list, at ``d[key]``."""
+    v = require(d, key, where)
+    here = f"{where}.{key}"
+    if isinstance(v, dict):
+        r = int(require_number(v, "rows", here, positive=True, integer=True))
+        c = int(require_number(v, "cols", here, positive=True, integer=True))
+        data = require_list(v, "data", here, length=r * c)
+        m = data.reshape(r, c)
+    elif isinstance(v, (list, tuple)) and v and all(isinstance(row, (list, tuple)) for row in v):
+        try:
+            m = np.asarray(v, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise RigFileError(f"{here}: expected a matrix of numbers") from None
+        if m.ndim != 2:
+            raise RigFileError(f"{here}: rows of unequal length")
+    else:
+        raise RigFileError(f"{here}: expected a matrix ({{rows, cols, data}} or nested list), got {v!r}")
+    if m.shape[0] != rows or (cols is not None and m.shape[1] != cols):
+        raise RigFileError(f"{here}: expected shape {rows}x{cols or 'N'}, got {m.shape[0]}x{m.shape[1]}")
+    if not np.all(np.isfinite(m)):
+        raise RigFileError(f"{here}: values must be finite")
+    return m

@@ -1,0 +1,113 @@
+"""Plain data types that cross package borders: a frame, a detection, a measurement.
+
+Pixel convention (used everywhere in ballbeam): coordinates are ``(x, y)`` with x to the right
+and y down, and the origin at the *centre* of pixel (0, 0); pixel (i, j) covers
+``[i - 0.5, i + 0.5] x [j - 0.5, j + 0.5]``. This is OpenCV's convention for
+``cv2.projectPoints`` and ``cv2.undistortPoints``.
+
+Angles are in radians, positions in metres, time in seconds, signals in volts.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+
+class Status(str, Enum):
+    """Outcome of measuring one frame. The string values appear in CSV files."""
+
+    OK = "ok"
+    NO_BALL = "no_ball"
+    AMBIGUOUS = "ambiguous"
+    OUT_OF_RANGE = "out_of_range"
+    BAD_FRAME = "bad_frame"
+    WRONG_SIZE = "wrong_size"
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One camera image with its time stamp.
+
+    Attributes
+    ----------
+    image : (H, W) uint8 array, or None
+        Grey-level image. None when the frame could not be read (see ``error``).
+    t_s : float
+        Time stamp in seconds (mid-exposure where the source knows it).
+    index : int
+        Position of the frame in its source, from 0.
+    source : str
+        File name for image folders, empty for video files and cameras.
+    error : str
+        Why the frame is unusable; empty when ``image`` is valid.
+    """
+
+    image: np.ndarray | None
+    t_s: float
+    index: int
+    source: str = ""
+    error: str = ""
+
+
+@dataclass(frozen=True)
+class Detection:
+    """The ball found in one image, in pixels.
+
+    Attributes
+    ----------
+    status : Status
+    x_px, y_px : float
+        Sub-pixel ball centre (NaN when not found).
+    radius_px : float
+        Apparent radius (NaN when not found).
+    sigma_px : float
+        One-sigma uncertainty of the centre along the beam, in pixels.
+    beam_angle_rad : float
+        Beam angle measured in this image (NaN when not measured); paper convention:
+        positive when the right end is down.
+    score : float
+        Detector-specific quality in [0, 1].
+    """
+
+    status: Status
+    x_px: float = float("nan")
+    y_px: float = float("nan")
+    radius_px: float = float("nan")
+    sigma_px: float = float("nan")
+    beam_angle_rad: float = float("nan")
+    score: float = 0.0
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the BW500 control module outputs, plus what a filter needs.
+
+    Attributes
+    ----------
+    t_s : float
+        Time stamp, seconds.
+    position_m : float
+        Ball distance from the left end of the beam, metres (NaN when invalid).
+    voltage_V : float
+        Sensor voltage by the rig's mapping, clamped to its range (NaN when invalid).
+    sigma_m : float
+        One-sigma uncertainty of ``position_m``; a Kalman filter uses ``sigma_m**2``.
+    status : Status
+    beam_angle_rad : float
+        Beam angle used for the mapping (NaN when unknown).
+    """
+
+    t_s: float
+    position_m: float
+    voltage_V: float
+    sigma_m: float
+    status: Status
+    beam_angle_rad: float = float("nan")
+
+    @property
+    def valid(self) -> bool:
+        """True when the position can be used by a controller."""
+        return self.status is Status.OK
