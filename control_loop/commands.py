@@ -5,4 +5,8 @@ import argparse
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add this package's subcommands to the ``ballbeam`` parser."""
+    """Add ``demo`` and ``design`` to the ``ballbeam`` parser."""
+    from control_loop import cli_demo, cli_design
+
+    cli_demo.register(sub)
+    cli_design.register(sub)

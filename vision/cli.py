@@ -5,4 +5,7 @@ import argparse
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add this package's subcommands to the ``ballbeam`` parser."""
+    """Add this package's subcommands (``track``; ``render`` from vision.synthetic)."""
+    from vision.synthetic import cli as synthetic_cli
+
+    synthetic_cli.register(sub)
