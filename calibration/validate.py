@@ -11,6 +11,10 @@ class RigFileError(ValueError):
     """A rig or camera file that cannot be used; the message names the key."""
 
 
+class CalibrationError(ValueError):
+    """Inputs that cannot be calibrated (too few views, collinear teach-in points, ...)."""
+
+
 def require(d: Any, key: str, where: str) -> Any:
     """Return ``d[key]``, or raise naming ``where.key`` when ``d`` is not a mapping or lacks it."""
     if not isinstance(d, dict):
