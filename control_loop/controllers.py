@@ -1,0 +1,200 @@
+"""State-feedback gains and the observer-based controllers that run in the loop.
+
+What this module is for: the paper's two controllers as objects that take one measurement per
+sample and return the motor force - pole placement with an observer (section 5.1) and LQR
+with a Kalman filter (the LQG/LTR of section 5.3; its filter design is in ``control_loop.ltr``)
+- plus reference tracking and actuator saturation with anti-windup.
+What it is not for: the plant, the simulation or the LTR sweep.
+
+Reference tracking, two ways:
+
+* ``tracking="prefilter"`` (default): ``u = Nu r - K (x_hat - Nx r)`` with ``[Nx; Nu]`` solving
+  ``(A - I) Nx + B Nu = 0, C Nx = 1`` - zero steady-state error on the design model, and the
+  reference does not excite the estimation error. Offsets from unmodelled friction remain.
+* ``tracking="integral"``: an extra state ``xi(k+1) = xi(k) + Ts (y_hat - r)`` with gain ``Ki``
+  (LQR on the augmented model or pole placement with one extra pole). Removes constant offsets;
+  with dry friction it tends to hunt.
+
+Anti-windup: the estimator is always fed the *saturated* force (so the observer never winds
+up), and the integrator is frozen while the actuator is saturated in the direction that would
+grow it (conditional integration).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from control_loop.kalman import BallKalman, CorrectionResult
+
+__all__ = [
+    "pole_placement_gain",
+    "lqr_gain",
+    "observer_gain_placement",
+    "tracking_gains",
+    "integral_augment",
+    "saturate",
+    "ControllerOutput",
+    "ObserverController",
+]
+
+
+def pole_placement_gain(A: np.ndarray, B: np.ndarray, poles) -> np.ndarray:
+    """State-feedback gain K (1, n) with eig(A - B K) = poles, by Ackermann's formula.
+
+    ``control.acker`` rather than ``place``: scipy's and python-control's ``place`` refuse the
+    paper's repeated pole 0.4724 (multiplicity above the input count).
+    """
+    import control
+
+    return np.atleast_2d(np.asarray(control.acker(A, B, poles), dtype=float))
+
+
+def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R) -> np.ndarray:
+    """Discrete LQR gain ``K = (R + B^T P B)^-1 B^T P A`` from scipy's DARE; shape (1, n)."""
+    A = np.asarray(A, float)
+    B = np.asarray(B, float).reshape(A.shape[0], -1)
+    Q = np.asarray(Q, float)
+    R = np.atleast_2d(np.asarray(R, float))
+    P = scipy.linalg.solve_discrete_are(A, B, 0.5 * (Q + Q.T), R)
+    return np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+
+
+def observer_gain_placement(A: np.ndarray, C: np.ndarray, poles) -> np.ndarray:
+    """Current-form observer gain M (n, 1): eig(A - A M C) = poles (error dynamics of x(k|k-1)).
+
+    The predictor gain is ``L = A M`` (placed on the dual ``(A^T, C^T)``); A is invertible here.
+    """
+    L = pole_placement_gain(np.asarray(A, float).T, np.atleast_2d(C).T, poles).T
+    return np.linalg.solve(np.asarray(A, float), L)
+
+
+def tracking_gains(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, float]:
+    """``(Nx (n,), Nu)``: the equilibrium state and input for unit output, ``y = C x = 1``."""
+    A = np.asarray(A, float)
+    n = A.shape[0]
+    B = np.asarray(B, float).reshape(n, 1)
+    C = np.atleast_2d(np.asarray(C, float))
+    M = np.block([[A - np.eye(n), B], [C, np.zeros((1, 1))]])
+    rhs = np.zeros(n + 1)
+    rhs[-1] = 1.0
+    sol = np.linalg.solve(M, rhs)
+    return sol[:n], float(sol[n])
+
+
+def integral_augment(A: np.ndarray, B: np.ndarray, C: np.ndarray, Ts: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Model with the integrator ``xi(k+1) = xi(k) + Ts C x(k)`` (- Ts r) appended: (n+1).
+
+    A gain ``[K, Ki]`` designed on it gives ``u = -K x - Ki xi``.
+    """
+    A = np.asarray(A, float)
+    n = A.shape[0]
+    B = np.asarray(B, float).reshape(n, 1)
+    C = np.atleast_2d(np.asarray(C, float))
+    Aa = np.block([[A, np.zeros((n, 1))], [Ts * C, np.ones((1, 1))]])
+    Ba = np.vstack([B, np.zeros((1, 1))])
+    return Aa, Ba
+
+
+def saturate(u: float, limit: float | None) -> float:
+    """Clip the force to ``[-limit, limit]`` newtons (no limit when None)."""
+    if limit is None:
+        return float(u)
+    return float(min(max(u, -limit), limit))
+
+
+@dataclass(frozen=True)
+class ControllerOutput:
+    """One sample of the controller.
+
+    Attributes
+    ----------
+    u_N : float
+        Saturated motor force, newtons (what is applied and what the estimator is told).
+    u_unsat_N : float
+        Force before saturation.
+    x_hat : (n,) array
+        State estimate used for the control (x(k|k) or x(k|k-1), by ``form``).
+    correction : CorrectionResult
+    """
+
+    u_N: float
+    u_unsat_N: float
+    x_hat: np.ndarray
+    correction: CorrectionResult
+
+
+class ObserverController:
+    """State feedback on an estimate, with tracking, saturation and anti-windup.
+
+    Parameters
+    ----------
+    name : str
+    K : (1, n) array
+        State-feedback gain on the plant state.
+    estimator : BallKalman
+    A, B, C : arrays
+        Design model (for the tracking gains).
+    u_limit_N : float or None
+        Actuator limit (newtons).
+    form : "current" or "predictor"
+        Which estimate the control uses (see ``control_loop.kalman``).
+    tracking : "prefilter" or "integral"
+    Ki : float
+        Integral gain (``tracking="integral"``), force per (metre second); the control is
+        ``u = -K x_hat - Ki xi``.
+    Ts : float
+        Sample time, seconds.
+    """
+
+    def __init__(self, name: str, K: np.ndarray, estimator: BallKalman, A: np.ndarray,
+                 B: np.ndarray, C: np.ndarray, u_limit_N: float | None = None,
+                 form: str = "current", tracking: str = "prefilter", Ki: float = 0.0,
+                 Ts: float = 0.05) -> None:
+        if form not in ("current", "predictor"):
+            raise ValueError(f"form must be 'current' or 'predictor', got {form!r}")
+        if tracking not in ("prefilter", "integral"):
+            raise ValueError(f"tracking must be 'prefilter' or 'integral', got {tracking!r}")
+        self.name = name
+        self.K = np.atleast_2d(np.asarray(K, float))
+        self.estimator = estimator
+        self.C = np.atleast_2d(np.asarray(C, float))
+        self.u_limit_N = u_limit_N
+        self.form = form
+        self.tracking = tracking
+        self.Ki = float(Ki)
+        self.Ts = float(Ts)
+        self.Nx, self.Nu = tracking_gains(A, B, C)
+        self.xi = 0.0
+
+    def reset_integrator(self) -> None:
+        self.xi = 0.0
+
+    def step(self, z: float | None, sigma_m: float | None, r_m: float) -> ControllerOutput:
+        """One sample: measurement in (position from beam centre, m; None = missed), force out.
+
+        The estimator is predicted with the saturated force before returning, so the next call
+        starts from x(k+1|k).
+        """
+        est = self.estimator
+        if self.form == "predictor":
+            x_used = est.x_plant                 # x(k|k-1): y(k) not used for u(k)
+            corr = est.correct(z, sigma_m)
+        else:
+            corr = est.correct(z, sigma_m)
+            x_used = est.x_plant                 # x(k|k)
+        if self.tracking == "prefilter":
+            u = self.Nu * r_m - float(self.K @ (x_used - self.Nx * r_m))
+        else:
+            u = -float(self.K @ x_used) - self.Ki * self.xi
+        u_sat = saturate(u, self.u_limit_N)
+        if self.tracking == "integral":
+            e = float(self.C @ x_used) - r_m
+            # Conditional integration: freeze while saturated if integrating would push further.
+            pushing = (u != u_sat) and np.sign(-self.Ki * e) == np.sign(u - u_sat)
+            if not pushing:
+                self.xi += self.Ts * e
+        est.predict(u_sat)
+        return ControllerOutput(u_N=u_sat, u_unsat_N=u, x_hat=x_used, correction=corr)

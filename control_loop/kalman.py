@@ -1,0 +1,373 @@
+"""Discrete Kalman filter for the ball-and-beam: procedural core plus a thin runtime class.
+
+What this module is for: estimating the paper's state ``[x', x'dot, alpha, alphadot]`` from the
+camera's ball position, one sample at a time, with the faults a camera brings: a missed frame
+(predict only), an outlier (chi-square gate on the innovation), a per-frame variance (the
+vision's ``sigma_m``), and latency (the measurement describes the state ``d`` samples ago).
+What it is not for: choosing the controller (``control_loop.controllers``) or the LTR design
+(``control_loop.ltr``).
+
+Two estimator forms (Franklin, Powell & Workman, *Digital Control*, ch. 8):
+
+* **current** ``x(k|k)``: at sample k the measurement y(k) corrects the prediction before the
+  control is computed, ``x(k|k) = x(k|k-1) + M (y(k) - C x(k|k-1))`` and ``u(k) = -K x(k|k)``.
+  ``M`` is the *current* (filtered) gain, what filterpy calls ``K``. The control uses the newest
+  frame, at the price of computing u(k) inside the sample (vision + filter + control < Ts).
+* **predictor** ``x(k|k-1)``: ``u(k) = -K x(k|k-1)`` uses only y(k-1) and older, so a whole
+  sample is available for the computation; ``x(k+1|k) = A x(k|k-1) + B u(k) + L (y(k) - C
+  x(k|k-1))`` with the *predictor* gain ``L = A M`` - what ``control.dlqe`` returns. Costs one
+  sample of phase lag; it is also the form in which loop-transfer recovery is never exact.
+
+Latency is handled by state augmentation: the state is extended with the last ``d`` outputs
+``[x(k), y(k-1), ..., y(k-d)]`` and the camera measures the last of them. The augmented filter
+is exact for a known, constant latency; with d = 0 it is the plain 4-state filter.
+
+Shapes: ``x`` is always an ``(n, 1)`` column (filterpy's convention; a 1-D ``x`` with an
+``(n, 1)`` ``B`` would silently broadcast into an ``n x n`` matrix), ``P`` and ``Q`` are
+``(n, n)``, ``H`` is ``(1, n)``, ``R`` is ``(1, 1)``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.stats
+
+__all__ = [
+    "predict",
+    "update",
+    "innovation",
+    "chi2_gate_threshold",
+    "SteadyStateGain",
+    "steady_state_gain",
+    "AugmentedModel",
+    "augment_latency",
+    "CorrectionResult",
+    "BallKalman",
+]
+
+
+# --------------------------------------------------------------------------- procedural core
+def predict(x: np.ndarray, P: np.ndarray, F: np.ndarray, Q: np.ndarray,
+            B: np.ndarray | None = None, u: float | np.ndarray | None = None
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """Time update ``x(k+1|k) = F x + B u``, ``P(k+1|k) = F P F^T + Q``.
+
+    Parameters
+    ----------
+    x : (n, 1) array
+    P, F, Q : (n, n) arrays
+    B : (n, m) array, optional
+    u : float or (m, 1) array, optional
+        Input applied over the coming sample (the *saturated* force, newtons).
+
+    Returns
+    -------
+    x, P : (n, 1) and (n, n) arrays
+    """
+    x = F @ x
+    if B is not None and u is not None:
+        x = x + B @ np.atleast_2d(np.asarray(u, dtype=float)).reshape(B.shape[1], 1)
+    P = F @ P @ F.T + Q
+    return x, P
+
+
+def innovation(x: np.ndarray, P: np.ndarray, z: float, H: np.ndarray, R: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Innovation ``y = z - H x`` and its covariance ``S = H P H^T + R`` for the *current* prior.
+
+    Computed here, not read from filterpy: after ``update(None)`` filterpy leaves ``S`` from the
+    last real update, so a gate built on it would test against a stale covariance.
+
+    Returns
+    -------
+    y : (1, 1) array, metres
+    S : (1, 1) array, metres squared
+    """
+    y = np.atleast_2d(z) - H @ x
+    S = H @ P @ H.T + R
+    return y, S
+
+
+def update(x: np.ndarray, P: np.ndarray, z: float, H: np.ndarray, R: np.ndarray
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Measurement update (Joseph form, which keeps P symmetric positive semi-definite).
+
+    Returns
+    -------
+    x, P : (n, 1), (n, n) arrays
+        Posterior ``x(k|k)``, ``P(k|k)``.
+    y, S, M : (1, 1), (1, 1), (n, 1) arrays
+        Innovation, its covariance, and the current gain used.
+    """
+    y, S = innovation(x, P, z, H, R)
+    M = P @ H.T @ np.linalg.inv(S)
+    x = x + M @ y
+    I_MH = np.eye(P.shape[0]) - M @ H
+    P = I_MH @ P @ I_MH.T + M @ R @ M.T
+    return x, P, y, S, M
+
+
+def chi2_gate_threshold(probability: float = 0.999, dof: int = 1) -> float:
+    """Normalised-innovation-squared threshold: accept when ``y^T S^-1 y <= threshold``.
+
+    ``probability`` is the fraction of good measurements that pass (0.999 -> 10.83 for one
+    degree of freedom, i.e. a 3.29-sigma gate).
+    """
+    if not 0.0 < probability < 1.0:
+        raise ValueError(f"probability must be in (0, 1), got {probability}")
+    return float(scipy.stats.chi2.ppf(probability, dof))
+
+
+@dataclass(frozen=True)
+class SteadyStateGain:
+    """Steady-state Kalman filter of ``x(k+1) = A x + w, y = C x + v`` (cov Q, R).
+
+    Attributes
+    ----------
+    P_pred : (n, n) array
+        Prior covariance ``P(k|k-1)``, the solution of the filter DARE.
+    P_filt : (n, n) array
+        Posterior covariance ``P(k|k)``.
+    M : (n, p) array
+        Current (filtered) gain ``P_pred C^T (C P_pred C^T + R)^-1`` - filterpy's ``K``.
+    L : (n, p) array
+        Predictor gain ``A M`` - what ``control.dlqe`` returns.
+    """
+
+    P_pred: np.ndarray
+    P_filt: np.ndarray
+    M: np.ndarray
+    L: np.ndarray
+
+
+def steady_state_gain(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray
+                      ) -> SteadyStateGain:
+    """Steady-state gains from ``scipy.linalg.solve_discrete_are`` (the filter's Riccati).
+
+    scipy rather than ``control.dlqe``: python-control's symmetry check has an absolute
+    tolerance and rejects a large ``q^2 B B^T`` (the LTR sweep) as "not symmetric".
+    """
+    A = np.asarray(A, float)
+    C = np.atleast_2d(np.asarray(C, float))
+    Q = np.asarray(Q, float)
+    Q = 0.5 * (Q + Q.T)
+    R = np.atleast_2d(np.asarray(R, float))
+    P = scipy.linalg.solve_discrete_are(A.T, C.T, Q, R)
+    P = 0.5 * (P + P.T)
+    S = C @ P @ C.T + R
+    M = P @ C.T @ np.linalg.inv(S)
+    P_filt = (np.eye(A.shape[0]) - M @ C) @ P
+    return SteadyStateGain(P_pred=P, P_filt=0.5 * (P_filt + P_filt.T), M=M, L=A @ M)
+
+
+# --------------------------------------------------------------------------- latency
+@dataclass(frozen=True)
+class AugmentedModel:
+    """The plant with ``d`` samples of measurement latency, as an ``n + d`` state model.
+
+    State ``[x(k) (n), y(k-1), ..., y(k-d)]``; the camera measures ``y(k-d) = C x(k-d)``.
+
+    Attributes
+    ----------
+    F : (n+d, n+d) array
+    B : (n+d, 1) array
+    H : (1, n+d) array
+    Q : (n+d, n+d) array
+        Process noise only on the plant block (the delayed outputs are exact copies).
+    n_plant : int
+    latency_samples : int
+    """
+
+    F: np.ndarray
+    B: np.ndarray
+    H: np.ndarray
+    Q: np.ndarray
+    n_plant: int
+    latency_samples: int
+
+
+def augment_latency(A: np.ndarray, B: np.ndarray, C: np.ndarray, Q: np.ndarray,
+                    latency_samples: int) -> AugmentedModel:
+    """Augment ``(A, B, C, Q)`` with a chain of ``latency_samples`` delayed outputs."""
+    d = int(latency_samples)
+    if d < 0:
+        raise ValueError(f"latency_samples must be >= 0, got {latency_samples}")
+    A = np.asarray(A, float)
+    B = np.asarray(B, float).reshape(A.shape[0], -1)
+    C = np.atleast_2d(np.asarray(C, float))
+    n = A.shape[0]
+    N = n + d
+    F = np.zeros((N, N))
+    F[:n, :n] = A
+    Ba = np.zeros((N, B.shape[1]))
+    Ba[:n] = B
+    H = np.zeros((1, N))
+    if d == 0:
+        H[:, :n] = C
+    else:
+        F[n, :n] = C                      # y(k) becomes the newest delayed output
+        for j in range(1, d):
+            F[n + j, n + j - 1] = 1.0     # shift the chain
+        H[0, N - 1] = 1.0
+    Qa = np.zeros((N, N))
+    Qa[:n, :n] = Q
+    return AugmentedModel(F=F, B=Ba, H=H, Q=Qa, n_plant=n, latency_samples=d)
+
+
+# --------------------------------------------------------------------------- runtime class
+@dataclass(frozen=True)
+class CorrectionResult:
+    """What happened to one measurement.
+
+    Attributes
+    ----------
+    used : bool
+        True when the measurement corrected the state.
+    reason : str
+        "ok", "missing" (no valid frame: predict only), "gated" (innovation beyond the chi-square
+        gate), or "reacquired" (accepted after ``max_rejections`` consecutive gated frames).
+    nis : float
+        Normalised innovation squared ``y^2 / S`` (NaN when missing).
+    innovation_m : float
+    """
+
+    used: bool
+    reason: str
+    nis: float = float("nan")
+    innovation_m: float = float("nan")
+
+
+class BallKalman:
+    """Runtime Kalman filter around ``filterpy.kalman.KalmanFilter``.
+
+    One sample of the loop, current form::
+
+        res = kf.correct(z, sigma_m)   # x(k|k); z None or NaN = missed frame
+        u = controller(kf.x_plant)     # the plant block of x(k|k)
+        kf.predict(u_saturated)        # x(k+1|k)
+
+    Parameters
+    ----------
+    A, B, C : arrays (n, n), (n, 1), (1, n)
+        Discrete design model (Ts already applied).
+    Q : (n, n) array
+        Process noise covariance of the plant block (for LTR: ``Q0 + q^2 B B^T``).
+    sigma_m : float
+        Nominal one-sigma sensor noise, metres (used when ``correct`` gets no sigma).
+    latency_samples : int
+        Known latency of the measurement, in samples (state augmentation).
+    gate_probability : float or None
+        Chi-square gate acceptance probability; None disables gating.
+    max_rejections : int
+        After this many consecutive gated frames the next one is accepted ("reacquired"): a real
+        push on the ball must not lock the filter out for good.
+    fixed_gain : (n+d, 1) array, optional
+        Use this constant current gain M instead of the Kalman gain (a Luenberger observer in
+        current form, e.g. from pole placement). The gate then uses the steady-state S of
+        the given Q and sigma_m.
+    x0 : (n,) array, optional
+    P0 : (n+d, n+d) array, optional
+        Initial covariance (default: the steady-state prior, so the filter starts in steady state).
+    """
+
+    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, Q: np.ndarray,
+                 sigma_m: float, latency_samples: int = 0,
+                 gate_probability: float | None = 0.999, max_rejections: int = 3,
+                 fixed_gain: np.ndarray | None = None, x0: np.ndarray | None = None,
+                 P0: np.ndarray | None = None) -> None:
+        from filterpy.kalman import KalmanFilter
+
+        if sigma_m <= 0:
+            raise ValueError(f"sigma_m must be > 0, got {sigma_m}")
+        self.model = augment_latency(A, B, C, Q, latency_samples)
+        m = self.model
+        N = m.F.shape[0]
+        self.sigma_m = float(sigma_m)
+        self.gate = None if gate_probability is None else chi2_gate_threshold(gate_probability)
+        self.max_rejections = int(max_rejections)
+        self._rejections = 0
+        R = np.array([[self.sigma_m ** 2]])
+        # A tiny regulariser keeps the DARE solvable on the exact (noise-free) delay states.
+        Qreg = m.Q + 1e-12 * np.eye(N)
+        self.steady = steady_state_gain(m.F, m.H, Qreg, R)
+        self.fixed_gain = None if fixed_gain is None else np.asarray(fixed_gain, float).reshape(N, 1)
+        if self.fixed_gain is not None:
+            # Error covariance of the fixed-gain current observer: P = Acl P Acl^T + Q + ...
+            I_MH = np.eye(N) - self.fixed_gain @ m.H
+            Acl = m.F @ I_MH
+            Qcl = m.F @ self.fixed_gain @ R @ self.fixed_gain.T @ m.F.T + Qreg
+            self._P_fixed = scipy.linalg.solve_discrete_lyapunov(Acl, Qcl)
+        kf = KalmanFilter(dim_x=N, dim_z=1, dim_u=1)
+        kf.F = m.F.copy()
+        kf.B = m.B.copy()
+        kf.H = m.H.copy()
+        kf.Q = m.Q.copy()
+        kf.R = R
+        kf.x = np.zeros((N, 1))
+        if x0 is not None:
+            x0 = np.asarray(x0, float).reshape(-1)
+            kf.x[: m.n_plant, 0] = x0
+            Cp = np.atleast_2d(np.asarray(C, float))
+            kf.x[m.n_plant:, 0] = float(Cp @ x0)   # at rest before t = 0
+        kf.P = self.steady.P_pred.copy() if P0 is None else np.asarray(P0, float).copy()
+        if self.fixed_gain is not None:
+            kf.P = self._P_fixed.copy()
+        self.kf = kf
+
+    # ------------------------------------------------------------------ state access
+    @property
+    def x(self) -> np.ndarray:
+        """Full (augmented) state estimate, (n+d, 1)."""
+        return self.kf.x
+
+    @property
+    def x_plant(self) -> np.ndarray:
+        """Plant block of the estimate, (n,) - ``x(k|k)`` after ``correct``, ``x(k|k-1)`` before."""
+        return self.kf.x[: self.model.n_plant, 0].copy()
+
+    @property
+    def P(self) -> np.ndarray:
+        return self.kf.P
+
+    # ------------------------------------------------------------------ one sample
+    def correct(self, z: float | None, sigma_m: float | None = None) -> CorrectionResult:
+        """Measurement update with gating; ``z`` None/NaN = missed frame (state untouched).
+
+        Parameters
+        ----------
+        z : float or None
+            Ball position from the beam centre, metres (the sensor's ``position_m`` minus
+            ``pivot_from_left_m``).
+        sigma_m : float, optional
+            This frame's one-sigma uncertainty, metres; R = sigma_m^2 for this update only.
+        """
+        if z is None or not np.isfinite(z):
+            return CorrectionResult(used=False, reason="missing")
+        sig = self.sigma_m if sigma_m is None or not np.isfinite(sigma_m) or sigma_m <= 0 \
+            else float(sigma_m)
+        R = np.array([[sig * sig]])
+        P_for_gate = self._P_fixed if self.fixed_gain is not None else self.kf.P
+        y, S = innovation(self.kf.x, P_for_gate, z, self.kf.H, R)
+        nis = float(y[0, 0] ** 2 / S[0, 0])
+        reason = "ok"
+        if self.gate is not None and nis > self.gate:
+            self._rejections += 1
+            if self._rejections <= self.max_rejections:
+                return CorrectionResult(used=False, reason="gated", nis=nis,
+                                        innovation_m=float(y[0, 0]))
+            reason = "reacquired"
+        self._rejections = 0
+        if self.fixed_gain is not None:
+            self.kf.x = self.kf.x + self.fixed_gain @ y
+        else:
+            self.kf.update(np.array([[z]]), R=R)
+        return CorrectionResult(used=True, reason=reason, nis=nis, innovation_m=float(y[0, 0]))
+
+    def predict(self, u: float) -> None:
+        """Time update with the force actually applied over the coming sample (newtons)."""
+        if self.fixed_gain is not None:
+            self.kf.x = self.kf.F @ self.kf.x + self.kf.B * float(u)
+        else:
+            self.kf.predict(u=np.array([[float(u)]]))
