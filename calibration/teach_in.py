@@ -1,0 +1,438 @@
+"""Rig teach-in: where the beam is in the image, from points at known positions along it.
+
+Inputs are pixel points with known positions from the beam's left end, the beam level:
+
+* ``on="ball"``: the ball's centre (resting on the beam, ``ball_centre_height_m`` above the axis);
+* ``on="axis"``: a point of the beam at the height of the pivot axis (e.g. its end points).
+
+Two models, depending on what is known:
+
+* **plane pose known** (pattern held on the beam's front face, ``plane_pose``): points are
+  intersected with the ball-centre plane and a rigid beam line (direction, pivot) is fitted in
+  metres; the result is the exact rig pose and its :class:`PlaneMap`. Two points suffice; their
+  residuals then check the plane's scale.
+* **no pose**: a map along the image line of the ball. Two points give a similarity
+  (isotropic scale assumed: a metre across the beam is as many pixels as a metre along it);
+  three or more give a 1-D projective map along the beam (perspective of a camera yawed
+  relative to the beam), extended across it with the local scale at the pivot. Camera pitch
+  about the beam's axis cannot be seen from points on one line and is assumed zero.
+
+The fitting functions take pixel centres (pure, testable); :func:`teach_in_from_images` is the
+wrapper that finds the ball in image files.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Sequence
+
+import cv2
+import numpy as np
+
+from calibration.camera_model import CameraModel
+from calibration.plane_pose import ScenePlane, intersect
+from calibration.rig import BeamGeometry, DetectionSettings, PlaneMap, Rig, VoltageMap
+from calibration.validate import CalibrationError
+
+
+@dataclass(frozen=True)
+class TeachPoint:
+    """A pixel whose position along the beam is known (beam level).
+
+    Attributes
+    ----------
+    position_m : float
+        Distance from the beam's left end, metres.
+    x_px, y_px : float
+        Distorted pixel coordinates.
+    on : str
+        ``"ball"`` (ball centre) or ``"axis"`` (a beam point at the pivot axis' height).
+    label : str
+        Where it came from (image file, ``--left``), for the report.
+    """
+
+    position_m: float
+    x_px: float
+    y_px: float
+    on: str = "ball"
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class TeachInResult:
+    """The fitted plane map and the evidence for it.
+
+    ``residual_m``: mapped position minus known position, along the beam (metres);
+    ``off_line_m``: mapped height minus expected height (ball: ball_centre_height_m, axis: 0);
+    ``leave_one_out_m``: along-beam error of each point predicted by a fit without it (NaN when
+    the others do not determine the model).
+    """
+
+    plane: PlaneMap
+    model: str
+    points: tuple[TeachPoint, ...]
+    residual_m: tuple[float, ...]
+    off_line_m: tuple[float, ...]
+    leave_one_out_m: tuple[float, ...]
+    pivot_px: tuple[float, float]
+    left_end_px: tuple[float, float]
+    right_end_px: tuple[float, float]
+    assumptions: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+    plane_rms_px: float = float("nan")
+    scale_error: float = float("nan")
+
+    @property
+    def rms_residual_m(self) -> float:
+        return float(np.sqrt(np.mean(np.square(self.residual_m))))
+
+
+def _heights(points: Sequence[TeachPoint], beam: BeamGeometry) -> np.ndarray:
+    for p in points:
+        if p.on not in ("ball", "axis"):
+            raise CalibrationError(f"teach-in point {p.label!r}: on={p.on!r}, expected 'ball' or 'axis'")
+    return np.array([beam.ball_centre_height_m if p.on == "ball" else 0.0 for p in points])
+
+
+def _check_positions(points: Sequence[TeachPoint], beam: BeamGeometry) -> np.ndarray:
+    pos = np.array([p.position_m for p in points], np.float64)
+    if len(points) < 2 or np.ptp(pos) < 0.05 * beam.length_m:
+        raise CalibrationError(
+            f"teach-in needs at least 2 points at positions at least {0.05 * beam.length_m:.3f} m apart; "
+            f"got positions {pos.tolist()}")
+    for p in points:
+        if not -0.1 * beam.length_m <= p.position_m <= 1.1 * beam.length_m:
+            raise CalibrationError(f"teach-in point {p.label!r}: position {p.position_m} m is off the "
+                                   f"{beam.length_m} m beam")
+    return pos
+
+
+# --- plane pose known ------------------------------------------------------------------------
+def _fit_in_plane(q: np.ndarray, pos: np.ndarray, hgt: np.ndarray, pivot: float):
+    """Least squares q_i = O + (p_i - pivot) w + h_i J w; returns O, unit u, |w|."""
+    n = len(q)
+    A = np.zeros((2 * n, 4))
+    b = q.reshape(-1)
+    s = pos - pivot
+    A[0::2, 0] = 1
+    A[1::2, 1] = 1
+    A[0::2, 2], A[0::2, 3] = s, -hgt      # x: O_x + s w_x - h w_y
+    A[1::2, 2], A[1::2, 3] = hgt, s       # y: O_y + h w_x + s w_y
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    w = sol[2:]
+    scale = float(np.hypot(*w))
+    u = w / scale
+    J_u = np.array([-u[1], u[0]])
+    O = np.mean(q - s[:, None] * u - hgt[:, None] * J_u, axis=0)
+    return O, u, scale
+
+
+def _plane_map_from_line(camera: CameraModel, plane: ScenePlane, O: np.ndarray, u: np.ndarray
+                         ) -> PlaneMap:
+    X = u[0] * np.asarray(plane.e1_cam) + u[1] * np.asarray(plane.e2_cam)
+    Z = np.asarray(plane.normal_cam)
+    Y = np.cross(Z, X)
+    R = np.column_stack([X, Y, Z])
+    t = plane.from_plane_coords(O[None, :])[0]
+    rvec, _ = cv2.Rodrigues(R)
+    return PlaneMap.from_pose(camera, rvec.ravel(), t, source="plane-pose+teach-in")
+
+
+def _points_in_plane(camera: CameraModel, ball_plane: ScenePlane, face_plane: ScenePlane | None,
+                     points: Sequence[TeachPoint]) -> np.ndarray:
+    xy = np.array([[p.x_px, p.y_px] for p in points], np.float64)
+    q = np.zeros((len(points), 2))
+    for k, p in enumerate(points):
+        # beam points are seen on its front face; the ball's centre lies in the ball plane
+        pl = face_plane if (p.on == "axis" and face_plane is not None) else ball_plane
+        P = intersect(camera, pl, xy[k:k + 1])
+        q[k] = ball_plane.to_plane_coords(P)[0]   # orthogonal projection onto the ball plane
+    return q
+
+
+def fit_with_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGeometry,
+                   ball_plane: ScenePlane, face_plane: ScenePlane | None = None,
+                   plane_rms_px: float = float("nan")) -> TeachInResult:
+    """Teach-in within a known ball-centre plane: rigid beam line, exact plane map.
+
+    Parameters
+    ----------
+    points : TeachPoint sequence (>= 2 distinct positions)
+    camera : CameraModel (calibrated)
+    beam : BeamGeometry (pivot, ball-centre height)
+    ball_plane : ScenePlane
+        The plane of the ball's centre (``plane_pose.ball_plane_from_pattern``).
+    face_plane : ScenePlane, optional
+        The beam's front face (the pattern plane); ``"axis"`` points are intersected with it,
+        then projected onto the ball plane.
+    """
+    pos = _check_positions(points, beam)
+    hgt = _heights(points, beam)
+
+    def fit(idx):
+        q = _points_in_plane(camera, ball_plane, face_plane, [points[i] for i in idx])
+        return _fit_in_plane(q, pos[idx], hgt[idx], beam.pivot_from_left_m)
+
+    O, u, scale = fit(list(range(len(points))))
+    pm = _plane_map_from_line(camera, ball_plane, O, u)
+    loo = []
+    for i in range(len(points)):
+        rest = [k for k in range(len(points)) if k != i]
+        if len(points) < 3 or np.ptp(pos[rest]) < 0.05 * beam.length_m:
+            loo.append(float("nan"))
+            continue
+        Oi, ui, _ = fit(rest)
+        r, _ = _residuals(camera, _plane_map_from_line(camera, ball_plane, Oi, ui), beam, [points[i]], hgt[[i]])
+        loo.append(float(r[0]))
+    warnings = []
+    if abs(scale - 1) > 0.005:
+        warnings.append(f"the teach-in points are {scale:.4f} times as far apart in the plane as their "
+                        "positions say: check --plane-offset, the pattern --spacing and the camera file")
+    assumptions = ("beam level in the teach-in images",
+                   "pattern flat on the beam's front face, the ball-centre plane parallel to it at --plane-offset")
+    return _result(camera, pm, beam, points, hgt, "plane pose + rigid beam line", assumptions,
+                   warnings, loo, plane_rms_px, scale)
+
+
+# --- no pose: a map along the image line -----------------------------------------------------
+def _tls_line(xy: np.ndarray, pos: np.ndarray):
+    c0 = xy.mean(axis=0)
+    _, _, vt = np.linalg.svd(xy - c0)
+    e = vt[0]
+    d = (xy - c0) @ e
+    if np.dot(d - d.mean(), pos - pos.mean()) < 0:   # e points towards increasing position
+        e = -e
+    return c0, e
+
+
+def _fit_1d(u: np.ndarray, pos: np.ndarray, projective: bool):
+    """pos = (a u + b) / (c u + 1); c = 0 when not projective."""
+    if projective:
+        A = np.column_stack([u, np.ones_like(u), -u * pos])
+        a, b, c = np.linalg.lstsq(A, pos, rcond=None)[0]
+    else:
+        a, b = np.linalg.lstsq(np.column_stack([u, np.ones_like(u)]), pos, rcond=None)[0]
+        c = 0.0
+    return float(a), float(b), float(c)
+
+
+def _line_map(und: np.ndarray, pos: np.ndarray, hgt: np.ndarray, beam: BeamGeometry, projective: bool):
+    """Fit the image line and the 1-D map; returns the homography (undistorted px -> rig XY)."""
+    shifted = und.copy()
+    H = None
+    for _ in range(4):    # axis points are moved up onto the ball's line with the current scale
+        c0, e = _tls_line(shifted, pos)
+        n_up = np.array([e[1], -e[0]])   # 'up' in the image for a beam running left to right
+        u = (shifted - c0) @ e
+        a, b, c = _fit_1d(u, pos, projective)
+        px_per_m = (c * u + 1) ** 2 / (a - b * c)
+        new = und + ((beam.ball_centre_height_m - hgt) * px_per_m)[:, None] * n_up[None, :]
+        converged = np.allclose(new, shifted, atol=1e-6)
+        shifted = new
+        if converged or np.all(hgt == beam.ball_centre_height_m):
+            break
+    pv, h = beam.pivot_from_left_m, beam.ball_centre_height_m
+    if a - pv * c == 0 or a - b * c <= 0:
+        raise CalibrationError("teach-in: the positions do not increase along the beam's image")
+    u_p = (pv - b) / (a - pv * c)
+    k = (a - b * c) / (c * u_p + 1)
+    H_uv = np.array([[a - pv * c, 0.0, b - pv], [h * c, k, h], [c, 0.0, 1.0]])
+    T = np.array([[e[0], e[1], -c0 @ e], [n_up[0], n_up[1], -c0 @ n_up], [0.0, 0.0, 1.0]])
+    H = H_uv @ T
+    return H / H[2, 2], e
+
+
+def fit_without_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGeometry,
+                      projective: bool | None = None) -> TeachInResult:
+    """Teach-in without a plane pose: similarity (2 points) or 1-D projective map (>= 3).
+
+    Parameters
+    ----------
+    points : TeachPoint sequence
+    camera : CameraModel
+        Used to undistort; a nominal camera without distortion when the lens is not calibrated.
+    projective : bool, optional
+        Default: True with 3 or more distinct positions.
+    """
+    pos = _check_positions(points, beam)
+    hgt = _heights(points, beam)
+    n_distinct = len(np.unique(np.round(pos, 6)))
+    if projective is None:
+        projective = n_distinct >= 3
+    if projective and n_distinct < 3:
+        raise CalibrationError("a projective map along the beam needs 3 distinct positions")
+    und = camera.undistort_px(np.array([[p.x_px, p.y_px] for p in points], np.float64))
+
+    H, e = _line_map(und, pos, hgt, beam, projective)
+    pm = PlaneMap(tuple(tuple(float(v) for v in row) for row in H),
+                  source="teach-in projective" if projective else "teach-in similarity")
+    need = 4 if projective else 3
+    loo = []
+    for i in range(len(points)):
+        rest = [k for k in range(len(points)) if k != i]
+        if len(points) < need or len(np.unique(np.round(pos[rest], 6))) < need - 1:
+            loo.append(float("nan"))
+            continue
+        Hi, _ = _line_map(und[rest], pos[rest], hgt[rest], beam, projective)
+        pmi = PlaneMap(tuple(tuple(float(v) for v in row) for row in Hi))
+        r, _ = _residuals(camera, pmi, beam, [points[i]], hgt[[i]])
+        loo.append(float(r[0]))
+    if projective:
+        model = f"1-D projective map along the beam ({len(points)} points)"
+        assumptions = ("beam level in the teach-in images",
+                       "no camera pitch about the beam's axis (not observable from one line)",
+                       "scale across the beam equals the scale along it at the pivot")
+    else:
+        model = f"similarity along the beam ({len(points)} points)"
+        assumptions = ("beam level in the teach-in images",
+                       "isotropic scale: a metre across the beam is as many pixels as along it",
+                       "camera square to the beam (no perspective along it)")
+    warnings = []
+    if len(points) == (3 if projective else 2):
+        warnings.append("no redundant teach-in points: the residuals are zero by construction; "
+                        "add a point to check the fit")
+    if e[0] < 0:
+        warnings.append("positions increase towards the left of the image: is the camera upside down, "
+                        "or are --left and --right swapped?")
+    return _result(camera, pm, beam, points, hgt, model, assumptions, warnings, loo)
+
+
+# --- common ----------------------------------------------------------------------------------
+def _residuals(camera: CameraModel, pm: PlaneMap, beam: BeamGeometry, points, hgt):
+    from calibration.beam_map import image_to_plane
+
+    rig = Rig(camera=camera, plane=pm, beam=beam)
+    XY = image_to_plane(rig, np.array([[p.x_px, p.y_px] for p in points], np.float64))
+    pos = np.array([p.position_m for p in points])
+    return XY[:, 0] + beam.pivot_from_left_m - pos, XY[:, 1] - np.asarray(hgt)
+
+
+def _result(camera, pm, beam, points, hgt, model, assumptions, warnings, loo,
+            plane_rms_px=float("nan"), scale=float("nan")) -> TeachInResult:
+    from calibration.beam_map import plane_to_image
+
+    rig = Rig(camera=camera, plane=pm, beam=beam)
+    along, off = _residuals(camera, pm, beam, points, hgt)
+    ends = plane_to_image(rig, np.array([[-beam.pivot_from_left_m, 0.0], [0.0, 0.0],
+                                         [beam.length_m - beam.pivot_from_left_m, 0.0]]))
+    warnings = list(warnings)
+    for p, r in zip(points, along):
+        if abs(r) > 0.002:
+            warnings.append(f"teach-in point {p.label or p.position_m}: residual {r * 1e3:+.1f} mm "
+                            "(misplaced ball, wrong position, or a tilted beam?)")
+    return TeachInResult(
+        plane=pm, model=model, points=tuple(points),
+        residual_m=tuple(map(float, along)), off_line_m=tuple(map(float, off)),
+        leave_one_out_m=tuple(map(float, loo)),
+        left_end_px=tuple(map(float, ends[0])), pivot_px=tuple(map(float, ends[1])),
+        right_end_px=tuple(map(float, ends[2])), assumptions=tuple(assumptions),
+        warnings=tuple(warnings), plane_rms_px=plane_rms_px, scale_error=scale - 1,
+    )
+
+
+def fit_teach_in(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGeometry,
+                 ball_plane: ScenePlane | None = None, face_plane: ScenePlane | None = None,
+                 plane_rms_px: float = float("nan"), projective: bool | None = None) -> TeachInResult:
+    """Teach-in with whichever model the inputs support (see the module docstring)."""
+    if ball_plane is not None:
+        return fit_with_plane(points, camera, beam, ball_plane, face_plane, plane_rms_px)
+    return fit_without_plane(points, camera, beam, projective)
+
+
+# --- polarity and the image wrapper -----------------------------------------------------------
+def ball_contrast(image: np.ndarray, x_px: float, y_px: float, radius_px: float) -> float:
+    """Mean grey inside 0.7 r minus the mean in the ring 1.3 r .. 1.8 r (positive: bright ball)."""
+    h, w = image.shape[:2]
+    yy, xx = np.mgrid[0:h, 0:w]
+    d = np.hypot(xx - x_px, yy - y_px)
+    inside = image[d <= 0.7 * radius_px]
+    ring = image[(d >= 1.3 * radius_px) & (d <= 1.8 * radius_px)]
+    if inside.size == 0 or ring.size == 0:
+        return 0.0
+    return float(inside.mean()) - float(ring.mean())
+
+
+def nominal_camera(width_px: int, height_px: int) -> CameraModel:
+    """A camera without distortion for an uncalibrated lens (K only fixes the undistortion's frame)."""
+    f = float(max(width_px, height_px))
+    return CameraModel(width_px, height_px, f, f, (width_px - 1) / 2, (height_px - 1) / 2,
+                       (0.0, 0.0, 0.0, 0.0, 0.0), "uncalibrated")
+
+
+def find_ball_centres(images: Sequence[tuple[str, np.ndarray]], settings: DetectionSettings
+                      ) -> tuple[list, DetectionSettings, list[str]]:
+    """Find the ball in each teach-in image, trying both polarities; propose the polarity.
+
+    Returns
+    -------
+    detections : list of vision.types.Detection, one per image
+    settings : DetectionSettings with the proposed polarity
+    notes : list of str, how the polarity was chosen
+    """
+    from vision.detector import find_ball
+    from vision.types import Status
+
+    tried = {}
+    for pol in ("bright", "dark"):
+        s = replace(settings, polarity=pol)
+        dets = [find_ball(im, s) for _, im in images]
+        ok = [d.status == Status.OK for d in dets]
+        contrast = [ball_contrast(im, d.x_px, d.y_px, d.radius_px) if d.status == Status.OK else 0.0
+                    for (_, im), d in zip(images, dets)]
+        # the polarity is right when the ball is found and its contrast has the polarity's sign
+        agree = [o and ((c > 0) == (pol == "bright")) for o, c in zip(ok, contrast)]
+        tried[pol] = (sum(agree), float(np.median(np.abs(contrast))), dets, contrast)
+    best = max(tried, key=lambda p: (tried[p][0], tried[p][1]))
+    n_ok, med, dets, contrast = tried[best]
+    notes = [f"proposed ball polarity {best!r}: found with the matching contrast in {n_ok} of {len(images)} "
+             f"teach-in images (median |contrast| {med:.0f} grey levels)"]
+    for (name, _), d in zip(images, dets):
+        if d.status != Status.OK:
+            raise CalibrationError(f"teach-in image {name}: ball not found ({d.status.value}: {d.note})")
+    return dets, replace(settings, polarity=best), notes
+
+
+def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: CameraModel,
+                         beam: BeamGeometry, *, ends_px: tuple | None = None,
+                         ball_plane: ScenePlane | None = None, face_plane: ScenePlane | None = None,
+                         plane_rms_px: float = float("nan"), settings: DetectionSettings = DetectionSettings(),
+                         projective: bool | None = None) -> tuple[TeachInResult, DetectionSettings, list[str]]:
+    """Read teach-in images, find the ball in each, and fit (see :func:`fit_teach_in`).
+
+    Parameters
+    ----------
+    ball_at : sequence of (position_m, image path)
+    ends_px : ((x, y), (x, y)), optional
+        The beam's left and right end at the axis' height, pixels, on a reference image.
+
+    Returns
+    -------
+    result : TeachInResult
+    settings : DetectionSettings with the proposed polarity
+    notes : list of str
+    """
+    from calibration.intrinsics import read_grey
+
+    images = [(str(p), read_grey(p)) for _, p in ball_at]
+    points: list[TeachPoint] = []
+    notes: list[str] = []
+    if images:
+        dets, settings, notes = find_ball_centres(images, settings)
+        radii = [d.radius_px for d in dets]
+        notes.append(f"ball radius in the teach-in images: {min(radii):.1f}-{max(radii):.1f} px")
+        points += [TeachPoint(float(pos), d.x_px, d.y_px, "ball", name)
+                   for (pos, _), (name, _), d in zip(ball_at, images, dets)]
+    if ends_px is not None:
+        (lx, ly), (rx, ry) = ends_px
+        points += [TeachPoint(0.0, float(lx), float(ly), "axis", "--left"),
+                   TeachPoint(beam.length_m, float(rx), float(ry), "axis", "--right")]
+    res = fit_teach_in(points, camera, beam, ball_plane, face_plane, plane_rms_px, projective)
+    return res, settings, notes
+
+
+def build_rig(result: TeachInResult, camera: CameraModel, beam: BeamGeometry,
+              voltage: VoltageMap = VoltageMap(), detection: DetectionSettings = DetectionSettings(),
+              camera_file: str = "", provenance: dict | None = None) -> Rig:
+    """The rig from a teach-in result."""
+    return Rig(camera=camera, plane=result.plane, beam=beam, voltage=voltage, detection=detection,
+               provenance=dict(provenance or {}), camera_file=camera_file)
