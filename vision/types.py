@@ -69,6 +69,10 @@ class Detection:
         positive when the right end is down.
     score : float
         Detector-specific quality in [0, 1].
+    note : str
+        Why the status is what it is, for people (empty when ok).
+    cov_px2 : tuple of 3 float
+        Covariance of the centre (xx, xy, yy), pixels^2 (NaN when not found).
     """
 
     status: Status
@@ -79,6 +83,7 @@ class Detection:
     beam_angle_rad: float = float("nan")
     score: float = 0.0
     note: str = ""
+    cov_px2: tuple[float, float, float] = (float("nan"), float("nan"), float("nan"))
 
 
 @dataclass(frozen=True)
@@ -90,9 +95,11 @@ class Measurement:
     t_s : float
         Time stamp, seconds.
     position_m : float
-        Ball distance from the left end of the beam, metres (NaN when invalid).
+        Ball distance from the left end of the beam, metres (NaN when no ball was measured;
+        given, but outside [0, length], when the status is ``out_of_range``).
     voltage_V : float
-        Sensor voltage by the rig's mapping, clamped to its range (NaN when invalid).
+        Sensor voltage by the rig's mapping, clamped to its range (NaN when no ball was
+        measured).
     sigma_m : float
         One-sigma uncertainty of ``position_m``; a Kalman filter uses ``sigma_m**2``.
     status : Status

@@ -1,0 +1,206 @@
+"""Find the ball in one image: adaptive threshold, gated blobs, sub-pixel refinement.
+
+Pure functions; the stateful tracker that calls them frame after frame is
+``vision.sensor.BallSensor``. Stages (each its own module):
+
+1. ``vision.threshold``: ball-up image (polarity), levels of the search region, threshold.
+2. ``vision.blobs``: connected components of a coarse (area-averaged) copy of the region, so
+   that the ball is a few pixels across there whatever the lens; area and circularity gates.
+3. Candidates are scored by circularity, agreement with the expected radius, closeness to the
+   beam's image (when a beam segment is given) and to the predicted position (when tracking);
+   a candidate outside the beam band or outside the gate is not the ball, whatever it looks like.
+4. ``vision.subpixel``: the best few candidates are refined on the full-resolution image; a
+   candidate whose edge is not a circle (reflection, square, merged blob) fails and is dropped.
+5. Two good candidates far apart and no prediction to choose between them: ``ambiguous``.
+
+Not for: the beam angle (``vision.beam_angle``) or metres (``vision.sensor``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from calibration.rig import DetectionSettings
+from vision.blobs import Blob, find_blobs
+from vision.subpixel import DiscFit, refine_disc
+from vision.threshold import ball_up, binarize, region_levels
+from vision.types import Detection, Status
+
+
+@dataclass(frozen=True)
+class DetectorParams:
+    """Tuning of the detector that is not a property of the rig (defaults live here).
+
+    Attributes
+    ----------
+    coarse_radius_px : float
+        The search image is area-averaged so that the ball's radius is about this (>= 1x).
+    min_contrast : float
+        Grey levels between background and ball below which there is no ball.
+    radius_tolerance : float
+        A candidate's radius must be within ``(1 +/- radius_tolerance) * expected``.
+    ambiguity_ratio : float
+        A second candidate scoring at least this fraction of the best one -> ambiguous.
+    refine_half_width_px : float
+        Half-width of the edge window of the sub-pixel fit (about 2 blur sigmas + 1).
+    max_candidates : int
+        How many of the best-scoring blobs are refined.
+    """
+
+    coarse_radius_px: float = 4.0
+    min_contrast: float = 12.0
+    radius_tolerance: float = 0.45
+    ambiguity_ratio: float = 0.8
+    refine_half_width_px: float = 2.5
+    max_candidates: int = 3
+
+
+def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: float | None = None,
+              region: tuple[int, int, int, int] | None = None,
+              predicted_xy: tuple[float, float] | None = None, gate_px: float | None = None,
+              beam_segment: np.ndarray | None = None, beam_margin_px: float | None = None,
+              params: DetectorParams = DetectorParams()) -> Detection:
+    """Find the ball in an image (full-frame or in a region) with a sub-pixel centre.
+
+    Parameters
+    ----------
+    image : (H, W) uint8 array
+        Grey image (a (H, W, 3) BGR image is converted with ``cv2.COLOR_BGR2GRAY``).
+    settings : DetectionSettings
+        Polarity, expected radius (0: unknown, any radius from 2 px to a quarter of the image),
+        minimum circularity.
+    radius_px : float, optional
+        Expected radius, overriding ``settings.ball_radius_px`` (the sensor derives it from the
+        rig's geometry).
+    region : (x0, y0, x1, y1), optional
+        Search only there (half-open pixel bounds); default the whole image.
+    predicted_xy : (x, y), optional
+        Predicted centre when tracking; candidates farther than ``gate_px`` are rejected and
+        nearer ones preferred. The search region is the gate's bounding box unless ``region``.
+    gate_px : float, optional
+        Gate radius (default ``2 * radius + 10``).
+    beam_segment : (2, 2) array, optional
+        Image of the ball-centre line (left end, right end), pixels. Candidates farther than
+        ``beam_margin_px`` (default ``settings.search_margin_px``) from it are rejected.
+    params : DetectorParams
+
+    Returns
+    -------
+    Detection
+        ``ok`` with the refined centre, ``no_ball``, or ``ambiguous`` (centre of the best).
+    """
+    if image.ndim == 3:
+        image = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+    if image.dtype != np.uint8 or image.ndim != 2:
+        raise ValueError(f"image: expected (H, W) uint8, got {image.shape} {image.dtype}")
+    H, W = image.shape
+    r_exp = float(radius_px if radius_px else settings.ball_radius_px)
+    up = ball_up(image, settings.polarity)
+    gate = gate_px if gate_px else (2.0 * r_exp + 10.0 if r_exp > 0 else 0.25 * min(H, W))
+    if region is None:
+        if predicted_xy is not None:
+            m = gate + 1.5 * max(r_exp, 3.0) + 2
+            region = (int(predicted_xy[0] - m), int(predicted_xy[1] - m),
+                      int(predicted_xy[0] + m) + 1, int(predicted_xy[1] + m) + 1)
+        else:
+            region = (0, 0, W, H)
+    x0, y0 = max(0, int(region[0])), max(0, int(region[1]))
+    x1, y1 = min(W, int(region[2])), min(H, int(region[3]))
+    if x1 - x0 < 4 or y1 - y0 < 4:
+        return Detection(Status.NO_BALL, note="search region outside the image")
+
+    cands = _candidates(up, (x0, y0, x1, y1), r_exp, settings, params)
+    margin = beam_margin_px if beam_margin_px else settings.search_margin_px
+    scored = []
+    for b, x, y, r in cands:
+        score = b.circularity
+        if r_exp > 0:
+            score *= math.exp(-0.5 * ((r / r_exp - 1.0) / 0.25) ** 2)
+        if beam_segment is not None:
+            dist = _distance_to_segment(x, y, np.asarray(beam_segment, dtype=np.float64))
+            if dist > margin:
+                continue
+            score *= math.exp(-0.5 * (dist / margin) ** 2)
+        if predicted_xy is not None:
+            dp = math.hypot(x - predicted_xy[0], y - predicted_xy[1])
+            if dp > gate:
+                continue
+            score *= math.exp(-0.5 * (dp / (0.5 * gate)) ** 2)
+        scored.append((score, x, y, r))
+    scored.sort(key=lambda t: -t[0])
+
+    refined = []
+    for score, x, y, r in scored[:params.max_candidates]:
+        fit = refine_disc(up, x, y, r, half_width_px=params.refine_half_width_px,
+                          first_extra_px=max(1.5, 0.25 * r))
+        if not fit.ok:
+            continue
+        if r_exp > 0 and abs(fit.radius_px / r_exp - 1.0) > params.radius_tolerance:
+            continue
+        if math.hypot(fit.x_px - x, fit.y_px - y) > max(3.0, 0.5 * r):
+            continue
+        q = score * min(1.0, fit.rays_used / (0.6 * fit.rays_total))
+        refined.append((q, fit))
+    if not refined:
+        why = "no blob passed the gates" if not scored else "no candidate had a circular edge"
+        return Detection(Status.NO_BALL, note=why)
+    refined.sort(key=lambda t: -t[0])
+    q, fit = refined[0]
+    status, note = Status.OK, ""
+    if len(refined) > 1 and predicted_xy is None:
+        q2, fit2 = refined[1]
+        far = math.hypot(fit2.x_px - fit.x_px, fit2.y_px - fit.y_px) > fit.radius_px
+        if far and q2 >= params.ambiguity_ratio * q:
+            status, note = Status.AMBIGUOUS, f"two balls: ({fit.x_px:.1f}, {fit.y_px:.1f}) and ({fit2.x_px:.1f}, {fit2.y_px:.1f})"
+    return detection_from_fit(fit, status, q, note)
+
+
+def detection_from_fit(fit: DiscFit, status: Status, score: float, note: str = "") -> Detection:
+    """A Detection carrying a disc fit (``sigma_px`` is the larger axis; the sensor projects)."""
+    c = fit.cov_px2
+    return Detection(status, fit.x_px, fit.y_px, fit.radius_px,
+                     sigma_px=float(math.sqrt(max(c[0, 0], c[1, 1]))), score=float(min(1.0, score)),
+                     note=note, cov_px2=(float(c[0, 0]), float(c[0, 1]), float(c[1, 1])))
+
+
+def _candidates(up: np.ndarray, region: tuple[int, int, int, int], r_exp: float,
+                settings: DetectionSettings, params: DetectorParams) -> list[tuple[Blob, float, float, float]]:
+    """Blobs of the region's coarse copy passing the area and circularity gates, full-res coords."""
+    x0, y0, x1, y1 = region
+    sub = up[y0:y1, x0:x1]
+    s = max(1, int(r_exp / params.coarse_radius_px)) if r_exp > 0 else 1
+    if s > 1:
+        w, h = (x1 - x0) // s, (y1 - y0) // s
+        sub = cv2.resize(sub[:h * s, :w * s], (w, h), interpolation=cv2.INTER_AREA)
+    rc = r_exp / s
+    area = math.pi * rc * rc if r_exp > 0 else 0.0
+    lev = region_levels(sub, area, min_contrast=params.min_contrast)
+    if lev.threshold >= 256:
+        return []
+    mask = binarize(sub, lev.threshold)
+    if r_exp > 0:
+        lo = 0.4 * math.pi * ((1 - params.radius_tolerance) * rc) ** 2
+        hi = 1.3 * math.pi * ((1 + params.radius_tolerance) * rc + 1) ** 2
+    else:
+        lo, hi = 12.0, math.pi * (0.25 * min(sub.shape)) ** 2
+    out = []
+    for b in find_blobs(mask, lo, hi):
+        if b.circularity < settings.min_circularity:
+            continue
+        x = x0 + (b.x_px + 0.5) * s - 0.5
+        y = y0 + (b.y_px + 0.5) * s - 0.5
+        r = b.radius_px * s
+        if r_exp <= 0 and r < 2.0:
+            continue
+        out.append((b, x, y, r))
+    return out
+
+
+def _distance_to_segment(x: float, y: float, seg: np.ndarray) -> float:
+    p0, p1 = seg[0], seg[1]
+    d = p1 - p0
+    t = float(np.clip(((x - p0[0]) * d[0] + (y - p0[1]) * d[1]) / max(d @ d, 1e-12), 0.0, 1.0))
+    return math.hypot(x - p0[0] - t * d[0], y - p0[1] - t * d[1])
