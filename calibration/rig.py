@@ -136,6 +136,29 @@ def make_provenance(command: str | None = None) -> dict:
 
 
 # --- to and from plain mappings ---------------------------------------------------------------
+_BEAM_PX_KEYS = ("left_end_px", "pivot_px", "right_end_px")
+_BEAM_PX_TOLERANCE = 0.5   # px; the file rounds to 1e-3 px, so only an edit can exceed this
+
+
+def beam_points_px(rig: Rig) -> np.ndarray:
+    """Left end, pivot and right end of the level beam's axis in the image (distorted pixels).
+
+    Returns
+    -------
+    (3, 2) float64 array: rig points (-pivot, 0), (0, 0), (length - pivot, 0) in pixels
+    """
+    b = rig.beam
+    XY = np.array([[-b.pivot_from_left_m, 0.0], [0.0, 0.0], [b.length_m - b.pivot_from_left_m, 0.0]])
+    h = np.column_stack([XY, np.ones(3)]) @ np.linalg.inv(rig.plane.H).T
+    return rig.camera.distort_px(h[:, :2] / h[:, 2:3])
+
+
+def _check_keys(d: dict, where: str, known: set[str]) -> None:
+    extra = set(d) - known
+    if extra:
+        raise RigFileError(f"{where}.{sorted(extra)[0]}: unknown key (known: {', '.join(sorted(known))})")
+
+
 def rig_to_dict(rig: Rig) -> dict:
     """The rig as a mapping in the file layout (version 1)."""
     plane: dict[str, Any] = {
@@ -145,6 +168,8 @@ def rig_to_dict(rig: Rig) -> dict:
     if rig.plane.rvec_cam_rig is not None:
         plane["rvec_cam_rig"] = list(map(float, rig.plane.rvec_cam_rig))
         plane["t_cam_rig_m"] = list(map(float, rig.plane.t_cam_rig_m))
+    for key, px in zip(_BEAM_PX_KEYS, beam_points_px(rig)):
+        plane[key] = [round(float(v), 3) for v in px]
     cam: Any = {"file": rig.camera_file} if rig.camera_file else rig.camera.to_ros_dict()
     d = rig.detection
     return {
@@ -199,6 +224,8 @@ def rig_from_dict(d: Any, base_dir: Path | None = None) -> Rig:
     cam_d = require(d, "camera", "rig")
     camera_file = ""
     if isinstance(cam_d, dict) and "file" in cam_d:
+        if not isinstance(cam_d["file"], str) or not cam_d["file"]:
+            raise RigFileError(f"camera.file: expected a file name, got {cam_d['file']!r}")
         camera_file = str(cam_d["file"])
         p = Path(camera_file)
         if not p.is_absolute() and base_dir is not None:
@@ -210,6 +237,7 @@ def rig_from_dict(d: Any, base_dir: Path | None = None) -> Rig:
         camera = CameraModel.from_ros_dict(cam_d, "camera")
 
     b = require(d, "beam", "rig")
+    _check_keys(b, "beam", {"length_m", "pivot_from_left_m", "ball_centre_height_m", "ball_radius_m"})
     beam = BeamGeometry(
         length_m=require_number(b, "length_m", "beam", positive=True),
         pivot_from_left_m=require_number(b, "pivot_from_left_m", "beam", nonnegative=True),
@@ -224,6 +252,7 @@ def rig_from_dict(d: Any, base_dir: Path | None = None) -> Rig:
         raise RigFileError(f"beam.length_m: {beam.length_m} m is not a laboratory beam (metres expected)")
 
     p = require(d, "plane", "rig")
+    _check_keys(p, "plane", {"source", "plane_from_image", "rvec_cam_rig", "t_cam_rig_m", *_BEAM_PX_KEYS})
     H = require_matrix(p, "plane_from_image", "plane", rows=3, cols=3)
     if abs(np.linalg.det(H)) < 1e-18:
         raise RigFileError("plane.plane_from_image: singular homography")
@@ -238,7 +267,21 @@ def rig_from_dict(d: Any, base_dir: Path | None = None) -> Rig:
         t_cam_rig_m=tvec,
     )
 
+    rig_so_far = Rig(camera=camera, plane=plane, beam=beam)
+    expected = None
+    for key in _BEAM_PX_KEYS:
+        if key in p:
+            got = require_list(p, key, "plane", length=2)
+            if expected is None:
+                expected = beam_points_px(rig_so_far)
+            err = float(np.hypot(*(got - expected[_BEAM_PX_KEYS.index(key)])))
+            if err > _BEAM_PX_TOLERANCE:
+                raise RigFileError(
+                    f"plane.{key}: {got.tolist()} disagrees by {err:.1f} px with plane_from_image and the beam "
+                    "geometry; these pixel points are written for reading only: remove them or recalibrate")
+
     v = require(d, "voltage", "rig")
+    _check_keys(v, "voltage", {"volts_at_left_V", "volts_at_right_V"})
     voltage = VoltageMap(
         volts_at_left_V=require_number(v, "volts_at_left_V", "voltage"),
         volts_at_right_V=require_number(v, "volts_at_right_V", "voltage"),
@@ -280,13 +323,32 @@ _HEADER = """\
 # to the right, Y up, Z towards the camera. Beam angle: positive when the right end is down.
 # position = ball centre's distance from the beam's left end, metres.
 # plane.plane_from_image: homography from undistorted pixels to rig (X, Y) in metres.
+# plane.left_end_px / pivot_px / right_end_px: the level beam's axis in the image, for reading
+#   (derived from plane_from_image; loading checks that they agree with it).
 """
+
+
+class _Dumper(yaml.SafeDumper):
+    """Mappings in block style (one key a line), lists of numbers inline: readable and diffable."""
+
+
+def _represent_list(dumper: yaml.SafeDumper, data: list):
+    flow = all(isinstance(v, (int, float, bool)) or v is None for v in data) or all(
+        isinstance(v, list) and all(isinstance(e, (int, float)) for e in v) for v in data)
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=bool(data) and flow)
+
+
+_Dumper.add_representer(list, _represent_list)
+
+
+def _dump(d: dict) -> str:
+    return yaml.dump(d, Dumper=_Dumper, sort_keys=False, default_flow_style=False, width=100)
 
 
 def save_rig(rig: Rig, path: str | Path) -> Path:
     """Write a rig file (YAML with a commented header). Returns the path."""
     path = Path(path)
-    text = _HEADER + yaml.safe_dump(rig_to_dict(rig), sort_keys=False, default_flow_style=None, width=100)
+    text = _HEADER + _dump(rig_to_dict(rig))
     path.write_text(text)
     return path
 
@@ -321,7 +383,7 @@ def save_camera(camera: CameraModel, path: str | Path, extra: dict | None = None
     if extra:
         d.update(extra)
     path.write_text("# camera intrinsics (ROS camera_info layout) written by ballbeam\n"
-                    + yaml.safe_dump(d, sort_keys=False, default_flow_style=None, width=100))
+                    + _dump(d))
     return path
 
 

@@ -436,3 +436,99 @@ def build_rig(result: TeachInResult, camera: CameraModel, beam: BeamGeometry,
     """The rig from a teach-in result."""
     return Rig(camera=camera, plane=result.plane, beam=beam, voltage=voltage, detection=detection,
                provenance=dict(provenance or {}), camera_file=camera_file)
+
+
+def calibrate_beam(*, beam: BeamGeometry, ball_at: Sequence[tuple[float, str | Path]] = (),
+                   ends_px: tuple | None = None, reference_image: str | Path | None = None,
+                   camera_file: str | Path | None = None, plane_image: str | Path | None = None,
+                   plane_offset_m: float = 0.0, pattern=None, voltage: VoltageMap = VoltageMap(),
+                   settings: DetectionSettings = DetectionSettings(), projective: bool | None = None,
+                   embed_camera: bool = False, rig_dir: str | Path | None = None,
+                   command: str | None = None) -> tuple[Rig, TeachInResult, list[str]]:
+    """The whole rig calibration behind ``ballbeam calibrate beam``.
+
+    Parameters
+    ----------
+    beam : BeamGeometry
+    ball_at : (position_m, image path) pairs, the beam level
+    ends_px : ((x, y), (x, y)), optional, the beam's ends at the axis' height
+    reference_image : path, optional
+        Gives the image size when no teach-in image and no camera file is given.
+    camera_file : path, optional
+        Calibrated lens (``ballbeam calibrate camera``); needed with ``plane_image``.
+    plane_image, plane_offset_m, pattern : the pattern view on the beam's front face
+    embed_camera : bool
+        Copy the camera into the rig file instead of referencing ``camera_file``.
+    rig_dir : path, optional
+        Folder of the rig file to be written (the camera reference is made relative to it).
+
+    Returns
+    -------
+    rig : Rig (with provenance and the report in it)
+    result : TeachInResult
+    notes : list of str
+
+    Raises
+    ------
+    FileNotFoundError
+        A named file does not exist.
+    CalibrationError
+        The inputs do not determine the rig.
+    """
+    from calibration.intrinsics import read_grey
+    from calibration.patterns import detect_pattern
+    from calibration.plane_pose import ball_plane_from_pattern, pattern_plane, pattern_pose
+    from calibration.report import teach_in_report_dict
+    from calibration.rig import load_camera, make_provenance
+
+    if camera_file is not None:
+        camera = load_camera(camera_file)
+    else:
+        first = ball_at[0][1] if ball_at else reference_image
+        if first is None:
+            raise CalibrationError("without --camera, give a teach-in image or --reference to know the image size")
+        h, w = read_grey(first).shape
+        camera = nominal_camera(w, h)
+    ball_plane = face_plane = None
+    plane_rms = float("nan")
+    notes: list[str] = []
+    if plane_image is not None:
+        if camera_file is None:
+            raise CalibrationError("--plane needs --camera (the plane pose needs the lens intrinsics)")
+        if pattern is None:
+            raise CalibrationError("--plane needs the pattern (--pattern, --size, --spacing)")
+        img = read_grey(plane_image)
+        if img.shape != (camera.height_px, camera.width_px):
+            raise CalibrationError(f"plane image {plane_image}: {img.shape[1]}x{img.shape[0]} px, but the camera "
+                                   f"file is for {camera.width_px}x{camera.height_px}")
+        pose = pattern_pose(camera, detect_pattern(img, pattern))
+        ball_plane = ball_plane_from_pattern(pose, plane_offset_m)
+        face_plane = pattern_plane(pose)
+        plane_rms = pose.rms_px
+        dist = float(np.linalg.norm(pose.t_cam_pattern_m))
+        notes.append(f"plane pattern found ({pose.n_points} points, RMS {pose.rms_px:.3f} px), "
+                     f"{dist:.3f} m from the camera")
+    if ball_at:
+        for _, p in ball_at:
+            if not Path(p).is_file():
+                raise FileNotFoundError(f"teach-in image {p} does not exist")
+        shape = read_grey(ball_at[0][1]).shape
+        if shape != (camera.height_px, camera.width_px):
+            raise CalibrationError(f"teach-in image {ball_at[0][1]}: {shape[1]}x{shape[0]} px, but the camera "
+                                   f"is {camera.width_px}x{camera.height_px}")
+    res, settings, more = teach_in_from_images(
+        ball_at, camera, beam, ends_px=ends_px, ball_plane=ball_plane, face_plane=face_plane,
+        plane_rms_px=plane_rms, settings=settings, projective=projective)
+    notes += more
+    cam_ref = ""
+    if camera_file is not None and not embed_camera:
+        cp = Path(camera_file).resolve()
+        try:
+            cam_ref = str(cp.relative_to(Path(rig_dir or ".").resolve()))
+        except ValueError:
+            cam_ref = str(cp)
+    prov = make_provenance(command)
+    prov["report"] = teach_in_report_dict(res)
+    prov["report"]["notes"] = list(notes)
+    rig = build_rig(res, camera, beam, voltage, settings, cam_ref, prov)
+    return rig, res, notes
