@@ -11,6 +11,9 @@ import numpy as np
 
 from calibration.validate import RigFileError, require_matrix, require_number
 
+# EPS is a reprojection error in pixels; COUNT caps the iterations (see cv2.undistortPoints)
+_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-9)
+
 
 @dataclass(frozen=True)
 class CameraModel:
@@ -79,12 +82,11 @@ class CameraModel:
         pts = np.asarray(xy_px, dtype=np.float64).reshape(-1, 1, 2)
         if not np.any(self.dist_coeffs):
             return pts.reshape(-1, 2).copy()
-        out = cv2.undistortPointsIter(
-            pts, self.matrix, self.dist_coeffs, None, self.matrix,
-            (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-10),
-        ) if hasattr(cv2, "undistortPointsIter") else cv2.undistortPoints(
-            pts, self.matrix, self.dist_coeffs, None, self.matrix
-        )
+        # OpenCV's default is a fixed 5 iterations, off by tenths of a pixel in the corners of
+        # a strongly distorted image; iterate to convergence instead (OpenCV 5 has no
+        # undistortPointsIter: undistortPoints takes the criteria).
+        out = cv2.undistortPoints(pts, self.matrix, self.dist_coeffs, R=None, P=self.matrix,
+                                  criteria=_UNDISTORT_CRITERIA)
         return out.reshape(-1, 2)
 
     def distort_px(self, xy_ideal_px: np.ndarray) -> np.ndarray:
