@@ -1,0 +1,243 @@
+"""The beam's angle in one image, from the beam's straight edge near its expected image.
+
+Method. Stations are spread along the image of the ball-centre line for a trial angle
+(``calibration.beam_map.position_to_plane`` then ``plane_to_image``); at each station a profile
+is sampled across the line (along the image of the plane's beam normal), ``+/- band_px``. The
+beam's edge (its top face, or any long edge parallel to the axis: the strongest one) shows as a
+peak of the profile derivative at the same offset in every row when the trial angle is right.
+
+* No prior angle: trial angles over ``+/- max_angle_rad`` are scored by how well the rows'
+  derivatives line up (the peak of their mean); the best one seeds the fit.
+* The fit: in each row the edge is located to sub-pixel (parabola through the derivative peak
+  near the common offset), the edge points are mapped into the plane of the ball's centre
+  (``image_to_plane``), and a straight line is fitted there with outlier rejection (rows crossed
+  by the ball, or by a reflection). A line parallel to the beam at another depth maps onto the
+  plane with the same slope (central projection between parallel planes is a similarity), so the
+  beam's front face works even though it is not in the plane of the ball's centre.
+  ``alpha = -atan(dY/dX)`` (positive when the right end is down). Repeated once around the new
+  angle.
+
+Not for: the ball (``vision.detector``); the beam angle's use in metres (``vision.sensor``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from calibration.beam_map import image_to_plane, plane_to_image, position_to_plane
+from calibration.rig import Rig
+
+
+@dataclass(frozen=True)
+class BeamAngle:
+    """A measured beam angle.
+
+    Attributes
+    ----------
+    angle_rad : float
+        Paper convention (right end down positive); NaN when no edge was found.
+    sigma_rad : float
+        One-sigma uncertainty from the line fit.
+    rows_used : int
+    edge_offset_px : float
+        Offset of the edge used from the ball-centre line (image pixels, along the normal).
+    """
+
+    angle_rad: float
+    sigma_rad: float
+    rows_used: int
+    edge_offset_px: float = math.nan
+
+    @property
+    def ok(self) -> bool:
+        return math.isfinite(self.angle_rad)
+
+
+NO_ANGLE = BeamAngle(math.nan, math.nan, 0)
+
+
+@dataclass(frozen=True)
+class BeamAngleParams:
+    """Tuning of the beam-angle measurement (defaults live here).
+
+    Attributes
+    ----------
+    stations : int
+        Profiles across the beam, spread over ``span`` of its length.
+    span : float
+        Fraction of the beam length covered (centred on the beam's middle).
+    band_px : float
+        Half-length of each profile; 0 = the rig's ``search_margin_px``.
+    max_angle_rad : float
+        Largest beam angle searched when there is no prior.
+    scan_step_rad : float
+        Step of the trial angles when there is no prior.
+    min_rows : int
+        Fewer usable rows: no angle.
+    """
+
+    stations: int = 24
+    span: float = 0.9
+    band_px: float = 0.0
+    max_angle_rad: float = 0.35
+    scan_step_rad: float = 0.025
+    min_rows: int = 6
+
+
+def _geometry(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Image points of the ball-centre line and unit normals there, for each angle.
+
+    Returns
+    -------
+    pts : (A, S, 2) float64, normals : (A, S, 2) float64 (image direction of the plane's up
+    normal, i.e. pointing to the side where Y grows)
+    """
+    A, S = len(angles), len(positions)
+    aa = np.repeat(angles, S)
+    pp = np.tile(positions, A)
+    XY = position_to_plane(rig, pp, aa)
+    up = np.column_stack([np.sin(aa), np.cos(aa)]) * 0.005  # 5 mm along the plane normal
+    img = plane_to_image(rig, np.vstack([XY, XY + up]))
+    p, q = img[:A * S], img[A * S:]
+    n = q - p
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return p.reshape(A, S, 2), n.reshape(A, S, 2)
+
+
+def _profiles(image: np.ndarray, pts: np.ndarray, nrm: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Bilinear samples ``pts + t * nrm``: (..., S, M) float32; NaN rows outside the image."""
+    mx = (pts[..., 0:1] + t * nrm[..., 0:1]).astype(np.float32)
+    my = (pts[..., 1:2] + t * nrm[..., 1:2]).astype(np.float32)
+    shp = mx.shape
+    P = cv2.remap(image, mx.reshape(-1, shp[-1]), my.reshape(-1, shp[-1]), cv2.INTER_LINEAR,
+                  borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(np.float32)
+    H, W = image.shape
+    inside = (mx >= 0) & (mx <= W - 1) & (my >= 0) & (my <= H - 1)
+    P = P.reshape(shp)
+    P[~inside.all(axis=-1)] = np.nan
+    return P
+
+
+def measure_beam_angle(image: np.ndarray, rig: Rig, prior_rad: float | None = None, *,
+                       exclude_xy: tuple[float, float] | None = None, exclude_radius_px: float = 0.0,
+                       edge_offset_px: float | None = None,
+                       params: BeamAngleParams = BeamAngleParams()) -> BeamAngle:
+    """Measure the beam angle in an image.
+
+    Parameters
+    ----------
+    image : (H, W) uint8 array
+    rig : Rig
+    prior_rad : float, optional
+        Expected angle (last frame's); None scans ``+/- params.max_angle_rad``.
+    exclude_xy, exclude_radius_px : optional
+        Rows passing within this distance of this point (the ball) are not used.
+    edge_offset_px : float, optional
+        Offset of the edge found in earlier frames; the search keeps to it (+/- 6 px).
+    params : BeamAngleParams
+
+    Returns
+    -------
+    BeamAngle
+    """
+    L = rig.beam.length_m
+    positions = L * (0.5 + params.span * (np.arange(params.stations) + 0.5) / params.stations - 0.5 * params.span)
+    band = params.band_px or rig.detection.search_margin_px
+    t = np.arange(-band, band + 0.5, 1.0)
+    if prior_rad is None or not math.isfinite(prior_rad):
+        angles = np.arange(-params.max_angle_rad, params.max_angle_rad + 1e-9, params.scan_step_rad)
+        pts, nrm = _geometry(rig, angles, positions)
+        P = _profiles(image, pts, nrm, t)
+        D = np.diff(P, axis=-1)
+        with np.errstate(all="ignore"):
+            coh = np.abs(np.nanmean(D, axis=1))   # (A, M-1)
+        coh = np.where(np.isfinite(coh), coh, 0.0)
+        if edge_offset_px is not None and math.isfinite(edge_offset_px):
+            tm = 0.5 * (t[1:] + t[:-1])
+            coh = coh * (np.abs(tm - edge_offset_px) < 6.0)
+        ia, _ = np.unravel_index(int(np.argmax(coh)), coh.shape)
+        if coh[ia].max() <= 0:
+            return NO_ANGLE
+        prior_rad = float(angles[ia])
+    res = NO_ANGLE
+    for _ in range(2):
+        res = _fit(image, rig, prior_rad, positions, t, exclude_xy, exclude_radius_px,
+                   edge_offset_px if not res.ok else res.edge_offset_px, params)
+        if not res.ok:
+            return res
+        if abs(res.angle_rad - prior_rad) < 2e-3:
+            break
+        prior_rad = res.angle_rad
+    return res
+
+
+def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, params) -> BeamAngle:
+    pts, nrm = _geometry(rig, np.array([angle]), positions)
+    pts, nrm = pts[0], nrm[0]
+    P = _profiles(image, pts, nrm, t)
+    D = np.diff(P, axis=-1)
+    tm = 0.5 * (t[1:] + t[:-1])
+    use = np.isfinite(D).all(axis=1)
+    if exclude_xy is not None and exclude_r > 0:
+        # distance from the ball centre to each row's segment (rows are short: use the centre point
+        # and the along-row distance)
+        rel = np.asarray(exclude_xy)[None, :] - pts
+        along = np.abs(rel[:, 0] * nrm[:, 1] - rel[:, 1] * nrm[:, 0])
+        use &= along > exclude_r
+    if use.sum() < params.min_rows:
+        return NO_ANGLE
+    mean_d = D[use].mean(axis=0)
+    if edge_offset is not None and math.isfinite(edge_offset):
+        mean_d = mean_d * (np.abs(tm - edge_offset) < 6.0)
+    j0 = int(np.argmax(np.abs(mean_d)))
+    sign = 1.0 if mean_d[j0] >= 0 else -1.0
+    lo, hi = max(0, j0 - 6), min(len(tm), j0 + 7)
+    win = sign * D[:, lo:hi]
+    jj = np.argmax(win, axis=1)
+    peak = win[np.arange(len(win)), jj]
+    # parabola through the peak and its neighbours (edges of the window: no shift)
+    jc = np.clip(jj, 1, win.shape[1] - 2)
+    ym, y0, yp = (win[np.arange(len(win)), jc - 1], win[np.arange(len(win)), jc],
+                  win[np.arange(len(win)), jc + 1])
+    den = ym - 2 * y0 + yp
+    with np.errstate(all="ignore"):
+        shift = np.where(den < 0, 0.5 * (ym - yp) / den, 0.0)
+    shift = np.clip(shift, -0.5, 0.5)
+    off = tm[lo + jc] + shift
+    use &= (jj == jc) & np.isfinite(peak)
+    if use.sum() < params.min_rows:
+        return NO_ANGLE
+    use &= peak > 0.3 * np.median(peak[use])
+    if use.sum() < params.min_rows:
+        return NO_ANGLE
+    edge_img = pts + off[:, None] * nrm
+    XY = image_to_plane(rig, edge_img[use])
+    w = peak[use] ** 2
+    X, Y = XY[:, 0], XY[:, 1]
+    keep = np.ones(len(X), bool)
+    for _ in range(2):
+        sol, res = _line(X[keep], Y[keep], w[keep])
+        r_all = Y - (sol[0] + sol[1] * X)
+        mad = 1.4826 * np.median(np.abs(r_all[keep])) + 1e-5
+        new = np.abs(r_all) < max(3 * mad, 2e-4)
+        if new.sum() < params.min_rows or (new == keep).all():
+            break
+        keep = new
+    sol, res = _line(X[keep], Y[keep], w[keep])
+    n = int(keep.sum())
+    s2 = float(res @ res) / max(n - 2, 1)
+    Xc = X[keep] - X[keep].mean()
+    sig_b = math.sqrt(s2 / max(float(Xc @ Xc), 1e-12))
+    ang = -math.atan(sol[1])
+    return BeamAngle(ang, sig_b / (1 + sol[1] ** 2), n, float(np.median(off[use][keep])))
+
+
+def _line(X, Y, w):
+    """Weighted least-squares line Y = a + b X; returns (a, b) and the unweighted residuals."""
+    sw = np.sqrt(w / w.mean())
+    A = np.column_stack([np.ones_like(X), X]) * sw[:, None]
+    sol = np.linalg.lstsq(A, Y * sw, rcond=None)[0]
+    return sol, Y - (sol[0] + sol[1] * X)

@@ -1,0 +1,308 @@
+"""The ball sensor: frames in, positions from the left end (metres) and volts out.
+
+:func:`measurement_from_detection` is the pure core (a pixel centre and a beam angle through a
+:class:`calibration.rig.Rig`); :class:`BallSensor` is the thin stateful tracker around
+:func:`vision.detector.find_ball` and :func:`vision.beam_angle.measure_beam_angle` that the
+closed loop and ``ballbeam track`` call once per frame.
+
+Tracking: after a good frame the next search is gated around the predicted position (constant
+velocity in pixels); the first try is a direct sub-pixel refinement at the prediction (a few
+hundred pixels read), then a gated blob search, then, when the ball is lost, a search of the
+whole band around the beam's image. A reflection or a second round object elsewhere in the
+band cannot capture the track while the ball is where it is predicted.
+
+Position: the sphere's silhouette centre is corrected to the projection of its centre
+(perspective makes them differ by up to a few hundredths of a pixel), undistorted, mapped into
+the plane of the ball's centre by ``plane.plane_from_image``, and projected on the beam axis at
+this frame's angle (``calibration.beam_map.plane_to_position``). ``sigma_m`` propagates the
+centre's covariance through the local Jacobian of that map, plus the angle's share.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import cv2
+import numpy as np
+
+from calibration.beam_map import plane_to_image, plane_to_position, position_to_plane, position_to_voltage
+from calibration.rig import Rig
+from vision.beam_angle import BeamAngle, BeamAngleParams, measure_beam_angle
+from vision.detector import DetectorParams, detection_from_fit, find_ball
+from vision.subpixel import refine_disc
+from vision.threshold import ball_up
+from vision.types import Detection, Frame, Measurement, Status
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """Tuning of the tracker (defaults live here).
+
+    Attributes
+    ----------
+    detector, beam : DetectorParams, BeamAngleParams
+    max_coast_frames : int
+        Frames without a detection after which the track is lost (full search, no prediction).
+    gate_px : float
+        Gate radius around the prediction; 0 = ``1.5 * radius + 6`` (grows while coasting).
+    sigma_inflation : float
+        Factor on the fit's standard deviation (the fit's rays are not independent: measured
+        on rendered frames against the truth, the scatter is about 1.4x the fit's own figure).
+    overshoot_m : float
+        The band searched extends this far beyond the ends (so that ``out_of_range`` is seen).
+    """
+
+    detector: DetectorParams = DetectorParams()
+    beam: BeamAngleParams = BeamAngleParams()
+    max_coast_frames: int = 3
+    gate_px: float = 0.0
+    sigma_inflation: float = 1.4
+    overshoot_m: float = 0.05
+
+
+def expected_radius_px(rig: Rig, position_m: float | None = None, beam_angle_rad: float = 0.0) -> float:
+    """Apparent ball radius: ``detection.ball_radius_px`` or, when 0, from the geometry."""
+    if rig.detection.ball_radius_px > 0:
+        return rig.detection.ball_radius_px
+    p = rig.beam.pivot_from_left_m if position_m is None else position_m
+    XY = position_to_plane(rig, np.array([p]), beam_angle_rad)
+    rho = rig.beam.ball_radius_m
+    pts = plane_to_image(rig, np.vstack([XY - [[rho, 0]], XY + [[rho, 0]], XY - [[0, rho]], XY + [[0, rho]]]))
+    return 0.25 * (np.linalg.norm(pts[1] - pts[0]) + np.linalg.norm(pts[3] - pts[2]))
+
+
+def beam_segment_px(rig: Rig, beam_angle_rad: float, overshoot_m: float = 0.0) -> np.ndarray:
+    """Image of the ball-centre line from the left end to the right end (plus overshoot), (2, 2)."""
+    L = rig.beam.length_m
+    XY = position_to_plane(rig, np.array([-overshoot_m, L + overshoot_m]), beam_angle_rad)
+    return plane_to_image(rig, XY)
+
+
+def _ideal_to_plane(H: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    h = np.column_stack([xy, np.ones(len(xy))]) @ H.T
+    return h[:, :2] / h[:, 2:3]
+
+
+def measurement_from_detection(rig: Rig, det: Detection, beam_angle_rad: float, t_s: float,
+                               sigma_angle_rad: float = 0.0, sigma_inflation: float = 1.0
+                               ) -> tuple[Detection, Measurement]:
+    """Map a detection through the rig: position from the left end, volts, sigma, status.
+
+    Parameters
+    ----------
+    rig : Rig
+    det : Detection
+        With status ok (others give a Measurement with NaN position and the same status).
+    beam_angle_rad : float
+        This frame's beam angle.
+    t_s : float
+    sigma_angle_rad : float
+        Uncertainty of the angle (its share of ``sigma_m``).
+    sigma_inflation : float
+        Factor on the detection's covariance.
+
+    Returns
+    -------
+    (Detection, Measurement)
+        The detection with ``beam_angle_rad`` and ``sigma_px`` (along the beam) filled in.
+    """
+    a = float(beam_angle_rad) if math.isfinite(beam_angle_rad) else 0.0
+    if det.status is not Status.OK:
+        return replace(det, beam_angle_rad=beam_angle_rad), Measurement(
+            t_s, math.nan, math.nan, math.nan, det.status, beam_angle_rad)
+    cam = rig.camera
+    und = cam.undistort_px(np.array([[det.x_px, det.y_px], [det.x_px + 0.5, det.y_px],
+                                     [det.x_px, det.y_px + 0.5]]))
+    # perspective: the silhouette's centre lies (rho/D)^2 (1 + |u|^2) further out than the
+    # projection of the sphere's centre, u the normalised image coordinate
+    u = np.array([(und[0, 0] - cam.cx_px) / cam.fx_px, (und[0, 1] - cam.cy_px) / cam.fy_px])
+    s2 = _angular_radius2(rig, u, det.radius_px)
+    k = 1.0 - s2 * (1.0 + float(u @ u))
+    ideal_c = np.array([cam.cx_px + k * u[0] * cam.fx_px, cam.cy_px + k * u[1] * cam.fy_px])
+    shift = ideal_c - und[0]
+    XY = _ideal_to_plane(rig.plane.H, und + shift)
+    pos = plane_to_position(rig, XY, a)
+    J = np.array([(pos[1] - pos[0]) / 0.5, (pos[2] - pos[0]) / 0.5])
+    cxx, cxy, cyy = det.cov_px2
+    C = np.array([[cxx, cxy], [cxy, cyy]]) * sigma_inflation ** 2
+    var = float(J @ C @ J)
+    # angle's share: d position / d alpha = -(X sin a + Y cos a)
+    dpda = float(XY[0, 0] * math.sin(a) + XY[0, 1] * math.cos(a))
+    var += (dpda * sigma_angle_rad) ** 2 if math.isfinite(sigma_angle_rad) else 0.0
+    sigma_m = math.sqrt(max(var, 0.0)) if math.isfinite(var) else math.nan
+    # along-beam pixel direction: gradient of position in pixels
+    g = J / max(np.linalg.norm(J), 1e-300)
+    sig_px = math.sqrt(max(float(g @ C @ g), 0.0)) if math.isfinite(cxx) else math.nan
+    p = float(pos[0])
+    v, out = position_to_voltage(rig, np.array([p]))
+    status = Status.OUT_OF_RANGE if bool(out[0]) else Status.OK
+    det2 = replace(det, beam_angle_rad=beam_angle_rad, sigma_px=sig_px,
+                   note=det.note if status is Status.OK else "ball centre beyond the beam's ends")
+    return det2, Measurement(t_s, p, float(v[0]), sigma_m, status, beam_angle_rad)
+
+
+def _angular_radius2(rig: Rig, u: np.ndarray, radius_px: float) -> float:
+    """(rho / D)^2 for the ball seen along normalised direction ``u``."""
+    pl = rig.plane
+    if pl.rvec_cam_rig is not None and pl.t_cam_rig_m is not None:
+        R, _ = cv2.Rodrigues(np.asarray(pl.rvec_cam_rig, dtype=np.float64).reshape(3, 1))
+        t = np.asarray(pl.t_cam_rig_m, dtype=np.float64)
+        d = np.array([u[0], u[1], 1.0])
+        d /= np.linalg.norm(d)
+        C = -R.T @ t                 # camera centre, rig frame
+        dr = R.T @ d
+        if abs(dr[2]) > 1e-9:
+            D = -C[2] / dr[2]
+            if D > 0:
+                return (rig.beam.ball_radius_m / D) ** 2
+    if math.isfinite(radius_px):
+        return (radius_px / rig.camera.fx_px) ** 2
+    return 0.0
+
+
+@dataclass
+class _Track:
+    xy: np.ndarray | None = None
+    v: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    radius: float = math.nan
+    coast: int = 0
+    angle: float | None = None
+    angle_sigma: float = math.nan
+    edge_offset: float | None = None
+
+
+class BallSensor:
+    """Stateful ball sensor for one rig: ``measure(frame)`` per frame, in order.
+
+    Parameters
+    ----------
+    rig : Rig
+    params : SensorParams
+
+    Examples
+    --------
+    >>> sensor = BallSensor(rig)                                    # doctest: +SKIP
+    >>> det, meas = sensor.measure(frame)                           # doctest: +SKIP
+    >>> meas.position_m, meas.voltage_V, meas.sigma_m, meas.status  # doctest: +SKIP
+    """
+
+    def __init__(self, rig: Rig, params: SensorParams = SensorParams()):
+        self.rig = rig
+        self.params = params
+        self.radius_px = float(expected_radius_px(rig))
+        self._track = _Track()
+        self._seg_cache: dict[float, np.ndarray] = {}
+
+    def reset(self) -> None:
+        """Forget the track (the next frame is searched in full)."""
+        self._track = _Track()
+
+    @property
+    def tracking(self) -> bool:
+        """True while the ball's position is predicted from earlier frames."""
+        return self._track.xy is not None
+
+    def measure(self, frame: Frame, encoder_angle_rad: float | None = None) -> tuple[Detection, Measurement]:
+        """Measure one frame.
+
+        Parameters
+        ----------
+        frame : Frame
+        encoder_angle_rad : float, optional
+            The beam angle from an encoder; used when the rig's ``beam_angle_source`` is
+            "encoder" (without it, the angle is measured in the image).
+
+        Returns
+        -------
+        (Detection, Measurement)
+        """
+        img = frame.image
+        t_s = frame.t_s
+        if img is None:
+            det = Detection(Status.BAD_FRAME, note=frame.error or "no image")
+            return det, Measurement(t_s, math.nan, math.nan, math.nan, Status.BAD_FRAME)
+        if img.ndim == 3:
+            img = cv2.cvtColor(img, cv2.COLOR_BGRA2GRAY if img.shape[2] == 4 else cv2.COLOR_BGR2GRAY)
+        if img.dtype == np.uint16:
+            img = (img >> 8).astype(np.uint8)
+        cam = self.rig.camera
+        if img.shape != (cam.height_px, cam.width_px):
+            det = Detection(Status.WRONG_SIZE, note=f"frame is {img.shape[1]}x{img.shape[0]}, "
+                            f"the rig's camera {cam.width_px}x{cam.height_px}")
+            return det, Measurement(t_s, math.nan, math.nan, math.nan, Status.WRONG_SIZE)
+        if img.dtype != np.uint8:
+            det = Detection(Status.BAD_FRAME, note=f"unsupported pixel type {img.dtype}")
+            return det, Measurement(t_s, math.nan, math.nan, math.nan, Status.BAD_FRAME)
+
+        tr = self._track
+        pred = None if tr.xy is None else tr.xy + tr.v * (1 + tr.coast)
+        angle, sig_a = self._angle(img, encoder_angle_rad, pred)
+        det = self._find(img, angle, pred)
+        det, meas = measurement_from_detection(self.rig, det, angle, t_s, sig_a, self.params.sigma_inflation)
+        self._update(det)
+        return det, meas
+
+    # --- steps ------------------------------------------------------------------------------
+    def _angle(self, img: np.ndarray, encoder: float | None, pred) -> tuple[float, float]:
+        src = self.rig.detection.beam_angle_source
+        tr = self._track
+        if src == "level":
+            return 0.0, 0.0
+        if src == "encoder" and encoder is not None and math.isfinite(encoder):
+            return float(encoder), 0.0
+        prior = tr.angle if tr.angle is not None else encoder
+        res: BeamAngle = measure_beam_angle(
+            img, self.rig, prior, exclude_xy=None if pred is None else (float(pred[0]), float(pred[1])),
+            exclude_radius_px=2.0 * self.radius_px + 4, edge_offset_px=tr.edge_offset, params=self.params.beam)
+        if not res.ok and prior is not None:
+            res = measure_beam_angle(img, self.rig, None, params=self.params.beam)
+        if res.ok:
+            tr.angle, tr.angle_sigma, tr.edge_offset = res.angle_rad, res.sigma_rad, res.edge_offset_px
+            return res.angle_rad, res.sigma_rad
+        # not measured: keep the last angle (or level) and say so through a large sigma
+        tr.angle = None
+        tr.edge_offset = None
+        return (prior if prior is not None else 0.0), math.nan
+
+    def _find(self, img: np.ndarray, angle: float, pred) -> Detection:
+        rig, P = self.rig, self.params
+        s = rig.detection
+        r = self.radius_px
+        seg = beam_segment_px(rig, angle, P.overshoot_m)
+        margin = s.search_margin_px
+        tr = self._track
+        if pred is not None:
+            # fast path: refine straight at the prediction
+            if tr.coast == 0 and np.hypot(*tr.v) < 2.0:
+                up = ball_up(img, s.polarity)
+                fit = refine_disc(up, float(pred[0]), float(pred[1]), tr.radius if math.isfinite(tr.radius) else r,
+                                  half_width_px=P.detector.refine_half_width_px, first_extra_px=1.5)
+                if (fit.ok and abs(fit.radius_px / r - 1) < P.detector.radius_tolerance
+                        and fit.rays_used >= 0.75 * fit.rays_total
+                        and math.hypot(fit.x_px - pred[0], fit.y_px - pred[1]) < 2.5):
+                    return detection_from_fit(fit, Status.OK, fit.rays_used / fit.rays_total)
+            gate = (P.gate_px or 1.5 * r + 6) * (1 + tr.coast)
+            det = find_ball(img, s, radius_px=r, predicted_xy=(float(pred[0]), float(pred[1])),
+                            gate_px=gate, beam_segment=seg, beam_margin_px=margin, params=P.detector)
+            if det.status is Status.OK:
+                return det
+        m = margin + 2 * r + 2
+        x0, y0 = np.floor(seg.min(axis=0) - m).astype(int)
+        x1, y1 = np.ceil(seg.max(axis=0) + m).astype(int) + 1
+        return find_ball(img, s, radius_px=r, region=(x0, y0, x1, y1), beam_segment=seg,
+                         beam_margin_px=margin, params=P.detector)
+
+    def _update(self, det: Detection) -> None:
+        tr = self._track
+        if det.status in (Status.OK, Status.OUT_OF_RANGE):
+            xy = np.array([det.x_px, det.y_px])
+            if tr.xy is not None:
+                v_new = (xy - tr.xy) / (1 + tr.coast)
+                tr.v = 0.5 * tr.v + 0.5 * v_new if tr.coast == 0 else v_new
+            else:
+                tr.v = np.zeros(2)
+            tr.xy, tr.radius, tr.coast = xy, det.radius_px, 0
+        elif tr.xy is not None:
+            tr.coast += 1
+            if tr.coast > self.params.max_coast_frames or det.status is Status.AMBIGUOUS:
+                self._track = _Track(angle=tr.angle, angle_sigma=tr.angle_sigma, edge_offset=tr.edge_offset)
