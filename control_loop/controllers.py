@@ -62,12 +62,15 @@ def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R) -> np.ndarray:
 
 
 def observer_gain_placement(A: np.ndarray, C: np.ndarray, poles) -> np.ndarray:
-    """Current-form observer gain M (n, 1): eig(A - A M C) = poles (error dynamics of x(k|k-1)).
+    """Current-form observer gain M (n, 1) with eig((I - M C) A) = poles.
 
-    The predictor gain is ``L = A M`` (placed on the dual ``(A^T, C^T)``); A is invertible here.
+    ``(I - M C) A`` propagates the error of x(k|k); it has the eigenvalues of ``A (I - M C)``
+    (the error of x(k|k-1), predictor gain ``L = A M``). Placing ``A - M (C A)`` on the dual
+    ``(A^T, (C A)^T)`` gives M directly, without inverting A (singular with delay states).
     """
-    L = pole_placement_gain(np.asarray(A, float).T, np.atleast_2d(C).T, poles).T
-    return np.linalg.solve(np.asarray(A, float), L)
+    A = np.asarray(A, float)
+    CA = np.atleast_2d(C) @ A
+    return pole_placement_gain(A.T, CA.T, poles).T
 
 
 def tracking_gains(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, float]:
@@ -186,15 +189,130 @@ class ObserverController:
             corr = est.correct(z, sigma_m)
             x_used = est.x_plant                 # x(k|k)
         if self.tracking == "prefilter":
-            u = self.Nu * r_m - float(self.K @ (x_used - self.Nx * r_m))
+            u = self.Nu * r_m - (self.K @ (x_used - self.Nx * r_m)).item()
         else:
-            u = -float(self.K @ x_used) - self.Ki * self.xi
+            u = -(self.K @ x_used).item() - self.Ki * self.xi
         u_sat = saturate(u, self.u_limit_N)
         if self.tracking == "integral":
-            e = float(self.C @ x_used) - r_m
+            e = (self.C @ x_used).item() - r_m
             # Conditional integration: freeze while saturated if integrating would push further.
             pushing = (u != u_sat) and np.sign(-self.Ki * e) == np.sign(u - u_sat)
             if not pushing:
                 self.xi += self.Ts * e
         est.predict(u_sat)
         return ControllerOutput(u_N=u_sat, u_unsat_N=u, x_hat=x_used, correction=corr)
+
+
+# --------------------------------------------------------------------------- the two designs
+@dataclass(frozen=True)
+class DesignModel:
+    """The discrete design model: eq. 35 as printed, zero-order hold at Ts (eq. 37, sign fixed)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    Ts_s: float
+
+
+def design_model(Ts_s: float | None = None) -> DesignModel:
+    """``(Ad, Bd, C)`` from the paper's continuous eq. 35 (``control_loop.paper``)."""
+    from control_loop.linearize import discretize
+    from control_loop.paper import A_PAPER, B_PAPER, C_PAPER, TS_S
+
+    Ts = TS_S if Ts_s is None else float(Ts_s)
+    Ad, Bd = discretize(A_PAPER, B_PAPER, Ts)
+    return DesignModel(A=np.asarray(Ad, float), B=np.asarray(Bd, float).reshape(4, 1),
+                       C=np.asarray(C_PAPER, float).reshape(1, 4), Ts_s=Ts)
+
+
+@dataclass(frozen=True)
+class PolePlacementDesign:
+    """Section 5.1: state feedback by pole placement, with a placed current-form observer.
+
+    Attributes
+    ----------
+    poles_c_radps : tuple
+        Continuous-time closed-loop poles; discrete ``exp(Ts p)`` = the paper's
+        0.9512, 0.7788, 0.4724, 0.4724.
+    observer_poles_c_radps : tuple
+        Observer error poles, rad/s. The paper does not give them. -10/-12 rad/s: faster than
+        the dominant -1 and -5 rad/s poles, slow enough that the observer does not turn 1 mm
+        of sensor noise into more than ~2.5 N RMS of force (see ``ltr``'s noise measure).
+    sigma_m : float
+        Nominal sensor noise used only by the innovation gate, m.
+    """
+
+    poles_c_radps: tuple = (-1.0, -5.0, -15.0, -15.0)
+    observer_poles_c_radps: tuple = (-10.0, -10.0, -12.0, -12.0)
+    sigma_m: float = 0.5e-3
+
+
+@dataclass(frozen=True)
+class LqgLtrDesign:
+    """Section 5.3: LQR state feedback plus a Kalman filter tuned by loop-transfer recovery.
+
+    Attributes
+    ----------
+    Q_diag : tuple
+        LQR state weights on ``[x', x'dot, alpha, alphadot]`` (1/m^2, s^2/m^2, 1/rad^2, ...).
+        Position first; some velocity weight damps the response, and a heavy angle weight
+        stiffens the beam against its bearing's dry friction (a smaller limit cycle in the
+        simulation with friction: 11 mm p-p against 46 mm with angle weight 1).
+    R_lqr : float
+        LQR weight on the force, 1/N^2.
+    q2 : float
+        LTR fictitious process-noise intensity, ``Q = q2 Bd Bd^T`` (N^2). Chosen from the sweep
+        of ``ballbeam design --ltr``: a partial recovery - further up the margins improve
+        little while the control noise per mm of sensor noise keeps growing.
+    sigma_m : float
+        Sensor noise the filter is designed for, m (R = sigma_m^2; the runtime uses each
+        frame's own sigma).
+    """
+
+    Q_diag: tuple = (1.0, 0.3, 10.0, 0.0)
+    R_lqr: float = 0.01
+    q2: float = 3.0
+    sigma_m: float = 0.5e-3
+
+
+def build_controller(kind: str, model: DesignModel | None = None, u_limit_N: float | None = 10.0,
+                     latency_samples: int = 0, form: str = "current",
+                     design: PolePlacementDesign | LqgLtrDesign | None = None,
+                     gate_probability: float | None = 0.999) -> ObserverController:
+    """``"pole-placement"`` or ``"lqg-ltr"``, ready to run (prefilter tracking).
+
+    ``latency_samples`` is the latency the *estimator* is told about (state augmentation).
+    """
+    from control_loop.ltr import ltr_process_noise
+
+    m = design_model() if model is None else model
+    if kind == "pole-placement":
+        d = design if isinstance(design, PolePlacementDesign) else PolePlacementDesign()
+        K = pole_placement_gain(m.A, m.B, np.exp(m.Ts_s * np.asarray(d.poles_c_radps)))
+        Qn = ltr_process_noise(m.B, 1.0)
+        if latency_samples == 0:
+            M = observer_gain_placement(m.A, m.C, np.exp(m.Ts_s * np.asarray(d.observer_poles_c_radps)))
+        else:
+            # With delay states the dual pair is not observable (the oldest output feeds nothing),
+            # so the current gain cannot be placed; use the steady-state Kalman gain of the
+            # augmented model instead (still a constant gain).
+            M = None
+        Qn = ltr_process_noise(m.B, 1.0)
+        est = BallKalman(m.A, m.B, m.C, Qn, d.sigma_m, latency_samples=latency_samples,
+                         gate_probability=gate_probability, fixed_gain=M)
+        if M is None:
+            est = BallKalman(m.A, m.B, m.C, Qn, d.sigma_m, latency_samples=latency_samples,
+                             gate_probability=gate_probability,
+                             fixed_gain=None)
+            est = BallKalman(m.A, m.B, m.C, Qn, d.sigma_m, latency_samples=latency_samples,
+                             gate_probability=gate_probability, fixed_gain=est.steady.M)
+        return ObserverController("pole-placement", K, est, m.A, m.B, m.C, u_limit_N, form,
+                                  Ts=m.Ts_s)
+    if kind == "lqg-ltr":
+        d = design if isinstance(design, LqgLtrDesign) else LqgLtrDesign()
+        K = lqr_gain(m.A, m.B, np.diag(d.Q_diag), d.R_lqr)
+        Q = ltr_process_noise(m.B, d.q2)
+        est = BallKalman(m.A, m.B, m.C, Q, d.sigma_m, latency_samples=latency_samples,
+                         gate_probability=gate_probability)
+        return ObserverController("lqg-ltr", K, est, m.A, m.B, m.C, u_limit_N, form, Ts=m.Ts_s)
+    raise ValueError(f"unknown controller {kind!r}; expected 'pole-placement' or 'lqg-ltr'")

@@ -261,8 +261,10 @@ class BallKalman:
     gate_probability : float or None
         Chi-square gate acceptance probability; None disables gating.
     max_rejections : int
-        After this many consecutive gated frames the next one is accepted ("reacquired"): a real
-        push on the ball must not lock the filter out for good.
+        After this many consecutive gated frames the next one is accepted ("reacquired"). An
+        outlier is a single frame; a real push on the ball (a sudden state change the model
+        does not know) keeps the innovation large on consecutive frames, so 1 gates isolated
+        outliers while delaying a real push by one sample only.
     fixed_gain : (n+d, 1) array, optional
         Use this constant current gain M instead of the Kalman gain (a Luenberger observer in
         current form, e.g. from pole placement). The gate then uses the steady-state S of
@@ -274,7 +276,7 @@ class BallKalman:
 
     def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, Q: np.ndarray,
                  sigma_m: float, latency_samples: int = 0,
-                 gate_probability: float | None = 0.999, max_rejections: int = 3,
+                 gate_probability: float | None = 0.999, max_rejections: int = 1,
                  fixed_gain: np.ndarray | None = None, x0: np.ndarray | None = None,
                  P0: np.ndarray | None = None) -> None:
         from filterpy.kalman import KalmanFilter
@@ -310,7 +312,7 @@ class BallKalman:
             x0 = np.asarray(x0, float).reshape(-1)
             kf.x[: m.n_plant, 0] = x0
             Cp = np.atleast_2d(np.asarray(C, float))
-            kf.x[m.n_plant:, 0] = float(Cp @ x0)   # at rest before t = 0
+            kf.x[m.n_plant:, 0] = (Cp @ x0).item()   # at rest before t = 0
         kf.P = self.steady.P_pred.copy() if P0 is None else np.asarray(P0, float).copy()
         if self.fixed_gain is not None:
             kf.P = self._P_fixed.copy()

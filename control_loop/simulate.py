@@ -1,0 +1,315 @@
+"""The sampled-data closed loop: nonlinear plant between samples, digital controller at Ts.
+
+What this module is for: running one scenario - plant (``control_loop.lagrange.rhs``, integrated
+by fixed-step RK4 under zero-order hold), actuator limit, friction (in the plant parameters), a
+sensor (ideal + noise, or the camera path of ``control_loop.camera_sensor``), faults (dropped
+frames, outliers, extra latency) and a controller from ``control_loop.controllers`` - and
+logging it. What it is not for: metrics (``control_loop.metrics``) or figures
+(``control_loop.plotting``).
+
+Timing inside one sample k (t = k Ts): the sensor sees the plant at t (the frame is exposed at
+the sample instant), the controller turns that measurement into u(k) within the sample (the
+current-estimator form assumes this computation time is negligible against Ts), and u(k) is
+held over [t, t + Ts). ``Faults.extra_latency_samples`` delays the measurement by whole samples
+on top of that.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Protocol
+
+import numpy as np
+
+from control_loop.params import PAPER, RigParams
+
+__all__ = [
+    "SensorReading",
+    "Sensor",
+    "IdealSensor",
+    "Faults",
+    "Scenario",
+    "SimLog",
+    "rk4_zoh",
+    "simulate",
+]
+
+
+@dataclass(frozen=True)
+class SensorReading:
+    """One sensor output in the controller's coordinate: position from the beam centre.
+
+    Attributes
+    ----------
+    z_m : float
+        Measured x' (m), NaN when not valid.
+    sigma_m : float
+        One-sigma uncertainty the sensor claims, m.
+    valid : bool
+    """
+
+    z_m: float
+    sigma_m: float
+    valid: bool
+
+
+class Sensor(Protocol):
+    """Anything that measures the ball: ``measure(t_s, state) -> SensorReading``."""
+
+    def measure(self, t_s: float, state: np.ndarray) -> SensorReading: ...
+
+
+class IdealSensor:
+    """True x' plus white Gaussian noise (``sigma_m``), from the Generator passed in."""
+
+    def __init__(self, sigma_m: float, rng: np.random.Generator) -> None:
+        self.sigma_m = float(sigma_m)
+        self.rng = rng
+        self.timings_s: dict[str, float] = {}
+
+    def measure(self, t_s: float, state: np.ndarray) -> SensorReading:
+        noise = self.rng.normal(0.0, self.sigma_m) if self.sigma_m > 0 else 0.0
+        return SensorReading(z_m=float(state[0]) + noise, sigma_m=max(self.sigma_m, 1e-5),
+                             valid=True)
+
+
+@dataclass(frozen=True)
+class Faults:
+    """Fault injection on the measurement stream.
+
+    Attributes
+    ----------
+    drop_probability : float
+        Probability that a frame is lost (controller sees no measurement).
+    outlier_probability : float
+        Probability that a delivered frame is replaced by a gross error.
+    outlier_sigma_m : float
+        Standard deviation of the gross error added to the true reading, m.
+    extra_latency_samples : int
+        Whole samples by which every measurement is delayed (not told to the estimator unless
+        the controller was built with ``latency_samples``).
+    """
+
+    drop_probability: float = 0.0
+    outlier_probability: float = 0.0
+    outlier_sigma_m: float = 0.1
+    extra_latency_samples: int = 0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Reference and disturbances of one run.
+
+    Attributes
+    ----------
+    name : str
+    duration_s : float
+    reference : callable t_s -> r_m
+        Ball position reference from the beam centre, m.
+    pushes : tuple of (t_s, dv_mps)
+        "Pushes by hand": instantaneous changes of the ball's velocity, m/s.
+    x0 : (4,) tuple
+        Initial plant state.
+    """
+
+    name: str
+    duration_s: float
+    reference: Callable[[float], float]
+    pushes: tuple = ()
+    x0: tuple = (0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class SimLog:
+    """Everything one run produced, sampled at the controller's instants.
+
+    Attributes
+    ----------
+    t_s : (N,) array
+    r_m : (N,) array
+        Reference.
+    state : (N, 4) array
+        True plant state at the sample instants (before u(k) is applied).
+    u_N : (N,) array
+        Applied (saturated) force over [t_k, t_k + Ts).
+    z_m : (N,) array
+        Measurement the controller received (NaN = none).
+    z_truth_m : (N,) array
+        True x' at the instant the received measurement describes.
+    x_hat : (N, 4) array
+        Estimate used for the control.
+    correction : (N,) array of str
+        "ok", "missing", "gated", "reacquired".
+    controller : str
+    scenario : str
+    Ts_s : float
+    timings_s : dict
+        Wall-clock seconds spent in each stage over the run ("sensor", "render", "detect",
+        "control", "integrate", "total").
+    hit_end_stop_s : float
+        Time the ball first reached an end of the beam (NaN if never): the loop lost it.
+    """
+
+    t_s: np.ndarray
+    r_m: np.ndarray
+    state: np.ndarray
+    u_N: np.ndarray
+    z_m: np.ndarray
+    z_truth_m: np.ndarray
+    x_hat: np.ndarray
+    correction: np.ndarray
+    controller: str
+    scenario: str
+    Ts_s: float
+    timings_s: dict = field(default_factory=dict)
+    hit_end_stop_s: float = float("nan")
+
+    @property
+    def position_m(self) -> np.ndarray:
+        """True ball position x' (m)."""
+        return self.state[:, 0]
+
+    @property
+    def beam_angle_rad(self) -> np.ndarray:
+        return self.state[:, 2]
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated time / wall-clock time of the loop."""
+        total = self.timings_s.get("total", float("nan"))
+        return float(len(self.t_s) * self.Ts_s / total) if total > 0 else float("nan")
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Named 1-D columns, for CSV."""
+        return {
+            "t_s": self.t_s, "reference_m": self.r_m,
+            "position_m": self.state[:, 0], "velocity_mps": self.state[:, 1],
+            "beam_angle_rad": self.state[:, 2], "beam_rate_radps": self.state[:, 3],
+            "force_N": self.u_N, "measured_m": self.z_m, "measured_truth_m": self.z_truth_m,
+            "est_position_m": self.x_hat[:, 0], "est_velocity_mps": self.x_hat[:, 1],
+            "est_beam_angle_rad": self.x_hat[:, 2], "est_beam_rate_radps": self.x_hat[:, 3],
+            "correction": self.correction,
+        }
+
+
+def rk4_zoh(state: np.ndarray, u_N: float, params: RigParams, Ts_s: float, substeps: int,
+            rhs: Callable | None = None) -> np.ndarray:
+    """Integrate ``rhs`` over one sample with u held constant: fixed-step RK4, ``substeps`` steps.
+
+    Fixed steps because the controller samples at fixed instants anyway; 10 steps of 5 ms
+    resolve the stiffest mode (dry-friction regularisation, ~100 1/s) with lambda h ~ 0.5.
+    """
+    if rhs is None:
+        from control_loop.lagrange import rhs as _rhs
+
+        rhs = _rhs
+    h = Ts_s / substeps
+    x = np.asarray(state, float)
+    for _ in range(substeps):
+        k1 = rhs(x, u_N, params)
+        k2 = rhs(x + 0.5 * h * k1, u_N, params)
+        k3 = rhs(x + 0.5 * h * k2, u_N, params)
+        k4 = rhs(x + h * k3, u_N, params)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x
+
+
+def simulate(controller, scenario: Scenario, sensor: Sensor, rng: np.random.Generator,
+             params: RigParams = PAPER, faults: Faults = Faults(), substeps: int = 10,
+             u_limit_N: float | None = None) -> SimLog:
+    """Run the sampled-data loop for ``scenario.duration_s``.
+
+    Parameters
+    ----------
+    controller : control_loop.controllers.ObserverController
+        Anything with ``step(z, sigma_m, r_m) -> ControllerOutput`` and a ``name``.
+    scenario : Scenario
+    sensor : Sensor
+        Ideal or camera; its own time splits (``timings_s``) are merged into the log.
+    rng : numpy.random.Generator
+        For the faults (the sensor has its own).
+    params : RigParams
+        Plant parameters (friction, actuator limit ``u_max_N``).
+    faults : Faults
+    substeps : int
+        RK4 steps per sample.
+    u_limit_N : float, optional
+        Actuator limit of the plant; default ``params.u_max_N``. The controller clips to its
+        own limit too (anti-windup); the plant clips regardless.
+    """
+    from control_loop.lagrange import rhs
+
+    Ts = params.Ts_s
+    n = int(round(scenario.duration_s / Ts))
+    limit = params.u_max_N if u_limit_N is None else u_limit_N
+    pushes = {int(round(t / Ts)): dv for t, dv in scenario.pushes}
+    d = int(faults.extra_latency_samples)
+    buffer: list[tuple[SensorReading, float]] = []
+
+    t_log = np.arange(n) * Ts
+    r_log = np.empty(n)
+    x_log = np.empty((n, 4))
+    u_log = np.empty(n)
+    z_log = np.full(n, np.nan)
+    zt_log = np.full(n, np.nan)
+    xh_log = np.empty((n, 4))
+    c_log = np.empty(n, dtype=object)
+    t_sensor = t_control = t_integrate = 0.0
+
+    x = np.asarray(scenario.x0, float).copy()
+    x_stop = 0.5 * params.beam_length_m - params.R_ball_m
+    hit_stop = float("nan")
+    t_start = time.perf_counter()
+    for k in range(n):
+        t = k * Ts
+        if k in pushes:
+            x[1] += pushes[k]
+        x_log[k] = x
+        r = float(scenario.reference(t))
+        r_log[k] = r
+
+        t0 = time.perf_counter()
+        reading = sensor.measure(t, x)
+        t1 = time.perf_counter()
+        t_sensor += t1 - t0
+
+        buffer.append((reading, float(x[0])))
+        if len(buffer) > d:
+            reading, truth = buffer.pop(0)
+        else:
+            reading, truth = SensorReading(float("nan"), reading.sigma_m, False), float("nan")
+        z = reading.z_m if reading.valid else float("nan")
+        if np.isfinite(z):
+            if faults.drop_probability and rng.random() < faults.drop_probability:
+                z = float("nan")
+            elif faults.outlier_probability and rng.random() < faults.outlier_probability:
+                z = z + rng.normal(0.0, faults.outlier_sigma_m)
+        z_log[k] = z
+        zt_log[k] = truth if np.isfinite(z) else np.nan
+
+        t2 = time.perf_counter()
+        out = controller.step(z if np.isfinite(z) else None, reading.sigma_m, r)
+        t3 = time.perf_counter()
+        t_control += t3 - t2
+        u = out.u_N if limit is None else min(max(out.u_N, -limit), limit)
+        u_log[k] = u
+        xh_log[k] = out.x_hat[:4]
+        c_log[k] = out.correction.reason
+
+        x = rk4_zoh(x, u, params, Ts, substeps, rhs)
+        if abs(x[0]) > x_stop:
+            # End stop: the ball hits the end of the beam and stays there (inelastic).
+            x[0] = np.sign(x[0]) * x_stop
+            x[1] = 0.0
+            if not np.isfinite(hit_stop):
+                hit_stop = t + Ts
+        t_integrate += time.perf_counter() - t3
+    total = time.perf_counter() - t_start
+    timings = {"sensor": t_sensor, "control": t_control, "integrate": t_integrate,
+               "total": total}
+    for key, val in getattr(sensor, "timings_s", {}).items():
+        timings[key] = val
+    return SimLog(t_s=t_log, r_m=r_log, state=x_log, u_N=u_log, z_m=z_log, z_truth_m=zt_log,
+                  x_hat=xh_log, correction=c_log, controller=getattr(controller, "name", ""),
+                  scenario=scenario.name, Ts_s=Ts, timings_s=timings,
+                  hit_end_stop_s=hit_stop)
