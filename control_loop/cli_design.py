@@ -14,6 +14,7 @@ EPILOG = """\
 examples:
   ballbeam design
   ballbeam design --json > design.json
+  ballbeam design --ltr
 """
 
 
@@ -28,6 +29,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--json", action="store_true",
                         help="print the report as JSON instead of the table")
+    parser.add_argument("--ltr", action="store_true",
+                        help="LQG/LTR report instead: sweep q^2 and show recovery error, "
+                             "gain/phase/disk margins, Ms and control noise per mm")
     parser.set_defaults(func=run)
 
 
@@ -35,6 +39,12 @@ def run(args: argparse.Namespace) -> int:
     """Compute the design report and print it (table or JSON). Returns the exit code."""
     import json
 
+    if getattr(args, "ltr", False):
+        from control_loop.ltr_report import ltr_report
+
+        rep = ltr_report()
+        print(json.dumps(rep.to_dict(), indent=2, default=float) if args.json else rep.to_text())
+        return 0
     from control_loop.design import design_report
 
     report = design_report()
