@@ -147,25 +147,29 @@ class RigParams:
 
     def with_dry_friction(
         self,
-        bearing_coulomb_Nm: float = 0.05,
-        bearing_stribeck_Nm: float = 0.03,
+        bearing_coulomb_Nm: float = 0.1,
+        bearing_stribeck_Nm: float = 0.05,
         bearing_stribeck_radps: float = 0.05,
-        bearing_reg_radps: float = 0.005,
+        bearing_reg_radps: float = 0.003,
         rolling_resistance: float = 3e-4,
     ) -> "RigParams":
         """The same rig with dry friction in the beam bearing/drive and at the ball.
 
         The defaults are estimates, not measurements (the paper measures no friction):
 
-        - ``bearing_coulomb_Nm = 0.05`` N m: the beam is driven through a belt by a geared DC
+        - ``bearing_coulomb_Nm = 0.1`` N m: the beam is driven through a belt by a geared DC
           motor, whose brush and gear friction reflected to the beam dominates the pivot's ball
-          bearings. 0.05 N m is 0.1 N of belt force (1% of the assumed 10 N actuator range), the
-          same order as the torque of the ball 0.02 m off centre (0.053 N m). Friction of that
-          size is what makes a linear design limit-cycle, as the paper's Figs. 3-6 show.
-        - ``bearing_stribeck_Nm = 0.03`` N m above it at breakaway (static about 1.6 x Coulomb,
-          common for greased gears), decaying with ``bearing_stribeck_radps = 0.05`` rad/s.
-        - ``bearing_reg_radps = 0.005`` rad/s: below the speeds a 0.1 m step needs (~0.1 rad/s)
-          and large enough for an explicit integrator at ~1 ms steps.
+          bearings. 0.1 N m is 0.2 N of belt force (2% of the assumed 10 N actuator range), the
+          torque of the ball 4 cm off centre. With it, pole placement for the paper's poles as
+          full state feedback on this model (RK4, ZOH at 0.05 s, from a 5 cm offset) settles into
+          a limit cycle of 4.5 mm peak to peak in x' (0.0014 rad in alpha; 1.6 mm with the
+          paper's printed gains), which is what the paper's Figs. 3-6 describe qualitatively;
+          with a tenth of this friction the same loop settles to rest.
+        - ``bearing_stribeck_Nm = 0.05`` N m above it at breakaway (static 1.5 x Coulomb, common
+          for greased gears), decaying with ``bearing_stribeck_radps = 0.05`` rad/s.
+        - ``bearing_reg_radps = 0.003`` rad/s: small enough to behave like sticking at the
+          speeds of a limit cycle, large enough for fixed-step RK4 at 5 ms: the steepest slope
+          ``(T_c + T_s) / (w_reg I_w) = 360 1/s`` gives ``lambda h = 1.8`` (RK4 is stable to 2.8).
         - ``rolling_resistance = 3e-4``: the paper's value for steel (section 2.1).
 
         Returns
