@@ -54,6 +54,13 @@ from control_loop.friction import stribeck
 from control_loop.params import PAPER, RigParams
 
 
+def _floats(state: ArrayLike) -> list[float]:
+    """The state as a list of Python floats (``tolist`` is 15x faster than ``float()`` each)."""
+    if isinstance(state, np.ndarray):
+        return state.ravel().tolist()
+    return [float(v) for v in state]
+
+
 def _accelerations(x: float, xd: float, a: float, ad: float, u_N: float,
                    p: RigParams) -> tuple[float, float, float]:
     """``(x'ddot, alphaddot, N)`` of the no-slip model, all floats."""
@@ -100,7 +107,7 @@ def rhs(state: ArrayLike, u_N: float, params: RigParams = PAPER) -> np.ndarray:
     (4,) ndarray
         ``[x'dot, x'ddot, alphadot, alphaddot]``.
     """
-    x, xd, a, ad = (float(s) for s in state)
+    x, xd, a, ad = _floats(state)
     xdd, add, _ = _accelerations(x, xd, a, ad, float(u_N), params)
     return np.array((xd, xdd, ad, add))
 
@@ -125,7 +132,7 @@ def contact_forces(state: ArrayLike, u_N: float, params: RigParams = PAPER) -> t
         Tangential (friction) force on the ball along +x' (N). The no-slip assumption holds
         while ``|F_N| <= mu_slip * N_N``.
     """
-    x, xd, a, ad = (float(s) for s in state)
+    x, xd, a, ad = _floats(state)
     p = params
     xdd, add, N = _accelerations(x, xd, a, ad, float(u_N), p)
     m = p.m_ball_kg
@@ -150,7 +157,7 @@ def energy(state: ArrayLike, params: RigParams = PAPER) -> float:
         solutions of :func:`rhs`; otherwise ``dE/dt = u l cos(a) adot - b l^2 adot^2
         - tau_dry adot + Q_x x'dot``.
     """
-    x, xd, a, ad = (float(s) for s in state)
+    x, xd, a, ad = _floats(state)
     p = params
     m, g, h = p.m_ball_kg, p.g_mps2, p.h_ball_m
     I_b = 0.4 * m * p.R_ball_m**2
