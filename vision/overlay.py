@@ -1,0 +1,105 @@
+"""Draw the detection and the beam axis on a frame, and write such frames to a folder or video.
+
+Not for: measuring anything. Colours (BGR): green ok, orange out of range, red otherwise;
+the beam axis (ball-centre line at this frame's angle) in cyan.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from calibration.rig import Rig
+from vision.types import Detection, Frame, Measurement, Status
+
+VIDEO_EXTENSIONS = {".avi": "MJPG", ".mp4": "mp4v", ".mkv": "MJPG", ".mov": "mp4v"}
+
+
+def draw_overlay(image: np.ndarray, det: Detection, meas: Measurement, rig: Rig | None = None) -> np.ndarray:
+    """A BGR copy of ``image`` with the beam axis, the ball's circle and centre, and a caption.
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, 3) uint8 array
+    det, meas : the sensor's output for this frame
+    rig : Rig, optional
+        Needed for the beam axis.
+
+    Returns
+    -------
+    (H, W, 3) uint8 array
+    """
+    out = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image.copy()
+    sh = 4  # fixed-point bits: sub-pixel drawing
+    S = 1 << sh
+
+    def pt(p):
+        # OpenCV drawing with shift: pixel centres at integer coordinates, as ours
+        return int(round(p[0] * S)), int(round(p[1] * S))
+
+    if rig is not None and math.isfinite(meas.beam_angle_rad):
+        from vision.sensor import beam_segment_px
+
+        seg = beam_segment_px(rig, meas.beam_angle_rad)
+        cv2.line(out, pt(seg[0]), pt(seg[1]), (255, 255, 0), 1, cv2.LINE_AA, sh)
+    if math.isfinite(det.x_px):
+        colour = {Status.OK: (0, 220, 0), Status.OUT_OF_RANGE: (0, 160, 255)}.get(det.status, (0, 0, 255))
+        r = det.radius_px if math.isfinite(det.radius_px) else 5.0
+        cv2.circle(out, pt((det.x_px, det.y_px)), int(round(r * S)), colour, 1, cv2.LINE_AA, sh)
+        c = (det.x_px, det.y_px)
+        cv2.line(out, pt((c[0] - 3, c[1])), pt((c[0] + 3, c[1])), colour, 1, cv2.LINE_AA, sh)
+        cv2.line(out, pt((c[0], c[1] - 3)), pt((c[0], c[1] + 3)), colour, 1, cv2.LINE_AA, sh)
+    txt = f"{meas.status.value}"
+    if math.isfinite(meas.position_m):
+        txt += f"  {meas.position_m * 1e3:.1f} mm  {meas.voltage_V:.3f} V"
+    if math.isfinite(meas.beam_angle_rad):
+        txt += f"  {meas.beam_angle_rad:+.4f} rad"
+    cv2.putText(out, txt, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 3, cv2.LINE_AA)
+    cv2.putText(out, txt, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+    return out
+
+
+class OverlayWriter:
+    """Writes overlay frames to a folder of PNGs or to a video file (by the path's extension).
+
+    Parameters
+    ----------
+    path : path
+        A video file (.avi, .mp4, .mkv, .mov) or a folder (created).
+    fps : float
+        Frame rate of a video.
+    """
+
+    def __init__(self, path: str | Path, fps: float = 20.0):
+        self.path = Path(path)
+        self.fps = fps if fps and math.isfinite(fps) else 20.0
+        self.video = self.path.suffix.lower() in VIDEO_EXTENSIONS
+        self._vw = None
+        if not self.video:
+            self.path.mkdir(parents=True, exist_ok=True)
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+
+    def write(self, frame: Frame, det: Detection, meas: Measurement, rig: Rig | None = None) -> None:
+        """Draw and write one frame (a frame without an image is skipped)."""
+        if frame.image is None:
+            return
+        img = draw_overlay(frame.image, det, meas, rig)
+        if self.video:
+            size = (img.shape[1], img.shape[0])
+            if self._vw is None:
+                fourcc = cv2.VideoWriter_fourcc(*VIDEO_EXTENSIONS[self.path.suffix.lower()])
+                self._vw = cv2.VideoWriter(str(self.path), fourcc, self.fps, size, True)
+                self._size = size
+            if size == self._size:  # a video has one size: frames of another are skipped
+                self._vw.write(img)
+        else:
+            name = Path(frame.source).stem + ".png" if frame.source else f"frame_{frame.index:06d}.png"
+            cv2.imwrite(str(self.path / name), img)
+
+    def close(self) -> None:
+        if self._vw is not None:
+            self._vw.release()
+            self._vw = None
