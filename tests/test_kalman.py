@@ -1,0 +1,132 @@
+"""Kalman filter: steady-state gain vs the DARE, procedural vs class, gating, missed frames, latency."""
+import numpy as np
+import pytest
+import scipy.linalg
+
+from control_loop import kalman
+from control_loop.controllers import design_model
+from control_loop.ltr import ltr_process_noise
+
+
+@pytest.fixture(scope="module")
+def model():
+    return design_model()
+
+
+def test_steady_state_gain_matches_dare_and_dlqe(model):
+    import control
+
+    A, B, C = model.A, model.B, model.C
+    Q = ltr_process_noise(B, 3.0)
+    R = np.array([[0.25e-6]])
+    g = kalman.steady_state_gain(A, C, Q, R)
+    P = scipy.linalg.solve_discrete_are(A.T, C.T, Q, R)
+    # The Riccati residual of P is at rounding level relative to P.
+    res = A @ P @ A.T - A @ P @ C.T @ np.linalg.solve(C @ P @ C.T + R, C @ P @ A.T) + Q - P
+    assert np.max(np.abs(res)) < 1e-9 * np.max(np.abs(P))
+    # control.dlqe returns the predictor gain L = A M.
+    L, _, _ = control.dlqe(A, np.eye(4), C, Q, R)
+    np.testing.assert_allclose(g.L, L, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(g.L, A @ g.M, rtol=1e-12)
+
+
+def test_runtime_gain_converges_to_steady_state(model):
+    A, B, C = model.A, model.B, model.C
+    Q = ltr_process_noise(B, 3.0)
+    kf = kalman.BallKalman(A, B, C, Q, 0.5e-3, gate_probability=None, P0=np.eye(4) * 1e-2)
+    for _ in range(300):
+        kf.correct(0.0)
+        kf.predict(0.0)
+    # filterpy's K after an update is the current gain M; 300 samples converge to 1e-6 relative.
+    np.testing.assert_allclose(kf.kf.K, kf.steady.M, rtol=1e-5)
+
+
+def test_procedural_and_class_agree(model):
+    A, B, C = model.A, model.B, model.C
+    Q = ltr_process_noise(B, 1.0)
+    R = np.array([[1e-6]])
+    kf = kalman.BallKalman(A, B, C, Q, 1e-3, gate_probability=None)
+    x = np.zeros((4, 1))
+    P = kf.P.copy()
+    rng = np.random.default_rng(3)
+    for k in range(50):
+        z = float(rng.normal(0, 1e-2))
+        x, P, _, _, _ = kalman.update(x, P, z, C, R)
+        kf.correct(z)
+        np.testing.assert_allclose(kf.x, x, rtol=1e-9, atol=1e-12)
+        u = float(rng.normal())
+        x, P = kalman.predict(x, P, A, Q, B, u)
+        kf.predict(u)
+        np.testing.assert_allclose(kf.P, P, rtol=1e-9, atol=1e-15)
+    assert x.shape == (4, 1)            # stays a column (the filterpy pitfall)
+
+
+def test_missed_frame_is_predict_only_and_gate_uses_fresh_S(model):
+    A, B, C = model.A, model.B, model.C
+    kf = kalman.BallKalman(A, B, C, ltr_process_noise(B, 1.0), 0.5e-3)
+    kf.correct(0.0)
+    kf.predict(0.0)
+    x_before = kf.x.copy()
+    res = kf.correct(None)
+    assert res.reason == "missing" and not res.used
+    np.testing.assert_array_equal(kf.x, x_before)
+    # After a missed frame P grows; our S is computed from it, not filterpy's stale S.
+    P_before = kf.P.copy()
+    kf.predict(0.0)
+    assert kf.P[0, 0] > P_before[0, 0]
+    y, S = kalman.innovation(kf.x, kf.P, 0.0, kf.kf.H, np.array([[0.25e-6]]))
+    assert S[0, 0] == pytest.approx(kf.P[0, 0] + 0.25e-6, rel=1e-12)
+
+
+def test_gate_rejects_isolated_outlier_and_reacquires_persistent_offset(model):
+    A, B, C = model.A, model.B, model.C
+    kf = kalman.BallKalman(A, B, C, ltr_process_noise(B, 1.0), 0.5e-3, max_rejections=1)
+    for _ in range(20):
+        kf.correct(0.0)
+        kf.predict(0.0)
+    assert kalman.chi2_gate_threshold(0.999) == pytest.approx(10.83, abs=0.01)  # chi2(1) table
+    r = kf.correct(0.05)                         # 5 cm jump: 100 sigma
+    assert r.reason == "gated" and r.nis > 100
+    kf.predict(0.0)
+    assert kf.correct(0.0).reason == "ok"        # back to normal: the outlier left no trace
+    kf.predict(0.0)
+    assert kf.correct(0.05).reason == "gated"
+    kf.predict(0.0)
+    assert kf.correct(0.05).reason == "reacquired"   # persistent: a real move
+
+
+def test_per_measurement_sigma_sets_R(model):
+    A, B, C = model.A, model.B, model.C
+    a = kalman.BallKalman(A, B, C, ltr_process_noise(B, 1.0), 0.5e-3, gate_probability=None)
+    b = kalman.BallKalman(A, B, C, ltr_process_noise(B, 1.0), 0.5e-3, gate_probability=None)
+    a.correct(1e-3, sigma_m=0.1e-3)
+    b.correct(1e-3, sigma_m=5e-3)
+    # A precise frame moves the estimate most of the way; a vague one hardly at all.
+    assert a.x[0, 0] > 0.5e-3 > b.x[0, 0] > 0
+
+
+def test_latency_augmentation_tracks_delayed_measurement(model):
+    A, B, C = model.A, model.B, model.C
+    d = 2
+    aug = kalman.augment_latency(A, B, C, np.eye(4), d)
+    assert aug.F.shape == (6, 6) and aug.H[0, -1] == 1.0
+    # Noise-free open-loop run: the plant drifts on its unstable mode; the camera sees x' two
+    # samples late. The augmented filter's plant block follows x(k) itself, not x(k - 2).
+    kf = kalman.BallKalman(A, B, C, ltr_process_noise(B, 1.0), 0.2e-3, latency_samples=d,
+                           gate_probability=None)
+    rng = np.random.default_rng(0)
+    x = np.array([0.01, 0.0, 0.0, 0.0])
+    hist = [x.copy()] * d
+    errs = []
+    for k in range(60):
+        hist.append(x.copy())
+        z = hist[-1 - d][0] + rng.normal(0, 0.2e-3)
+        kf.correct(z)
+        errs.append(kf.x_plant[0] - x[0])
+        u = float(rng.normal(0, 0.2))
+        kf.predict(u)
+        x = A @ x + B.ravel() * u
+    lag = x[0] - hist[-1 - d][0]
+    # The ball moved several mm per 2 samples by the end; the estimate of now is within 1 mm.
+    assert abs(lag) > 3e-3
+    assert abs(errs[-1]) < 1e-3

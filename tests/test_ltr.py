@@ -1,0 +1,110 @@
+"""Discrete LTR: full recovery on a minimum-phase variant, partial on the real plant; margins cross-checked."""
+import numpy as np
+import pytest
+import scipy.signal
+
+from control_loop import ltr
+from control_loop.controllers import design_model, lqr_gain
+
+TS = 0.05
+
+
+@pytest.fixture(scope="module")
+def model():
+    return design_model()
+
+
+def _output_with_zeros(A, B, zeros):
+    """C (1, 4) such that C (zI - A)^-1 B has the given 3 zeros (and C B != 0)."""
+    n = A.shape[0]
+    cols = []
+    for i in range(n):
+        e = np.zeros((1, n))
+        e[0, i] = 1.0
+        num, _ = scipy.signal.ss2tf(A, B, e, np.zeros((1, 1)))
+        cols.append(np.asarray(num).ravel()[1:])          # degree-3 numerator coefficients
+    T = np.array(cols).T                                   # (4 coeffs, 4 states)
+    target = np.poly(zeros)                                # monic, degree 3
+    return np.linalg.solve(T, target).reshape(1, n)
+
+
+def test_full_recovery_on_minimum_phase_variant(model):
+    A, B = model.A, model.B
+    C_mp = _output_with_zeros(A, B, [0.5, 0.6, 0.7])
+    zeros = np.roots(np.asarray(scipy.signal.ss2tf(A, B, C_mp, np.zeros((1, 1)))[0]).ravel())
+    assert np.all(np.abs(zeros) < 1)                        # the variant is minimum phase
+    K = lqr_gain(A, B, np.diag([1.0, 0.3, 10.0, 0.0]), 0.01)
+    w = ltr.default_grid(TS, 600)
+    errs = [ltr.ltr_point(A, B, C_mp, K, q2, 1.0, TS, omega_rad_s=w, check_eigen=False).recovery_error
+            for q2 in (1e2, 1e6, 1e10)]
+    # Recovery error falls like 1/q^2 to zero; 1e-3 at q^2 = 1e10 leaves room for rounding.
+    assert errs[0] > errs[1] > errs[2]
+    assert errs[2] < 1e-3
+    tm = ltr.target_margins(A, B, K, TS, w)
+    pm = ltr.ltr_point(A, B, C_mp, K, 1e10, 1.0, TS, omega_rad_s=w, check_eigen=False).margins
+    # Recovered margins equal the target's to the recovery error's order.
+    assert pm.Ms == pytest.approx(tm.Ms, rel=1e-3)
+    assert pm.gain_margin_high == pytest.approx(tm.gain_margin_high, rel=1e-3)
+
+
+def test_recovery_stalls_on_the_real_plant(model):
+    A, B, C = model.A, model.B, model.C
+    K = lqr_gain(A, B, np.diag([1.0, 0.3, 10.0, 0.0]), 0.01)
+    w = ltr.default_grid(TS, 600)
+    pts = [ltr.ltr_point(A, B, C, K, q2, (0.5e-3) ** 2, TS, omega_rad_s=w, check_eigen=False)
+           for q2 in (1e4, 1e8)]
+    # The RHP zero (2.60 in z) bounds it: error stays O(1) and Ms stays above the bound 1.37.
+    assert min(p.recovery_error for p in pts) > 0.5
+    bound = ltr.rhp_zero_sensitivity_bound(19.07, 2.97)
+    assert bound == pytest.approx(1.37, abs=0.01)
+    assert all(p.margins.Ms > bound for p in pts)
+
+
+def test_grid_margins_match_eigenvalue_scans(model):
+    A, B, C = model.A, model.B, model.C
+    K = lqr_gain(A, B, np.diag([1.0, 0.3, 10.0, 0.0]), 0.01)
+    p = ltr.ltr_point(A, B, C, K, 3.0, (0.5e-3) ** 2, TS, omega_rad_s=ltr.default_grid(TS, 4000))
+    assert p.stable
+    # Two independent computations (grid interpolation vs. eigenvalues + bisection): 1% apart
+    # at most on a 4000-point grid.
+    assert p.margins.gain_margin_low == pytest.approx(p.gain_margin_eig[0], rel=1e-2)
+    assert p.margins.gain_margin_high == pytest.approx(p.gain_margin_eig[1], rel=1e-2)
+    assert p.margins.phase_margin_deg == pytest.approx(p.phase_margin_eig_deg, abs=0.5)
+    # The disk margin's guaranteed gain range lies inside the exact one (it is conservative).
+    lo, hi = p.margins.disk_gain_margin
+    assert lo >= p.gain_margin_eig[0] - 1e-6 and hi <= p.gain_margin_eig[1] + 1e-6
+
+
+def test_disk_margin_matches_python_control(model):
+    import control
+
+    A, B, C = model.A, model.B, model.C
+    K = lqr_gain(A, B, np.diag([1.0, 0.3, 10.0, 0.0]), 0.01)
+    p = ltr.ltr_point(A, B, C, K, 3.0, (0.5e-3) ** 2, TS, check_eigen=False)
+    Ac, Bc, Cc, Dc = ltr.controller_ss(A, B, C, K, p.M)
+    L = control.ss(Ac, Bc, Cc, Dc, TS) * control.ss(A, B, C, 0, TS)
+    w = ltr.default_grid(TS, 4000)[1:-1]
+    dm, _, _ = control.disk_margins(L, w, skew=0.0)
+    # Same definition (balanced, skew 0); grids differ only by the end points.
+    assert float(dm) == pytest.approx(p.margins.disk_margin, rel=2e-3)
+
+
+def test_noise_to_control_matches_simulated_rms(model):
+    A, B, C = model.A, model.B, model.C
+    K = lqr_gain(A, B, np.diag([1.0, 0.3, 10.0, 0.0]), 0.01)
+    p = ltr.ltr_point(A, B, C, K, 3.0, (0.5e-3) ** 2, TS, check_eigen=False)
+    Ac, Bc, Cc, Dc = ltr.controller_ss(A, B, C, K, p.M)
+    rng = np.random.default_rng(0)
+    x = np.zeros(4)
+    xc = np.zeros(4)
+    us = []
+    for _ in range(40000):
+        v = rng.normal(0, 1e-3)
+        yk = C @ x + v
+        u = -(Cc @ xc + Dc @ yk).item()
+        xc = Ac @ xc + (Bc @ yk).ravel()
+        x = A @ x + B.ravel() * u
+        us.append(u)
+    rms = np.sqrt(np.mean(np.square(us[1000:])))
+    # H2 norm vs sample RMS of 39000 correlated samples: a few percent.
+    assert rms == pytest.approx(p.noise_to_control_N_per_mm, rel=0.05)
