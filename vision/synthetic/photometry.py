@@ -1,0 +1,154 @@
+"""The sensor: exposure, gain and black level, gamma, shot and read noise, 8-bit quantisation.
+
+Signal chain (per pixel, ``E`` = linear radiance after the lens falloff, 1 ~ a white surface
+at the pivot lit by the lamps):
+
+    electrons  n_e = E * electrons_at_unit (Poisson) + read noise (Gaussian, read_noise_e)
+    linear     v   = black_level + gain * n_e / electrons_at_unit
+    output     DN  = round(255 * clip(v, 0, 1) ** (1 / gamma))            (uint8)
+
+Noise is applied in the output domain through the tone curve's slope (delta method):
+``DN = round(T(E) + T'(E) * sigma_E * z)``, ``z ~ N(0, 1)``, ``sigma_E = sqrt(E n_u + r^2) / n_u``.
+This is exact to first order; near the black level (v ~ 0.04) the neglected curvature of the
+gamma curve skews the noise by a few percent of sigma. Poisson is approximated by a Gaussian
+(above ~20 electrons the difference is invisible after 8-bit quantisation).
+
+Speed trade-off (documented, see ``NoiseBank``): the unit normals ``z`` come from a bank of
+pre-drawn normals, read at a random 2-D offset with a random sign each frame, instead of
+307 200 fresh normals per frame (about 3 ms alone). Within a frame the noise is i.i.d.; two
+frames share the same noise field (up to sign) only if they draw the same offset (probability
+1 / 131 072 per pair); a pixel's noise in two frames is that of two different bank cells.
+What is lost: frames are spatial translates of one field, so a test that correlated shifted
+frames could find it. Signal dependence (shot noise) is kept exactly in every pixel, moving
+objects included.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Photometry:
+    """Lighting-independent camera and exposure settings, and switches for tests.
+
+    Attributes
+    ----------
+    exposure_s : float
+        Exposure time; the frame's time stamp is mid-exposure, motion blur spans it.
+    electrons_at_unit : float
+        Electrons collected from radiance 1 during the exposure (sets the shot noise).
+    read_noise_e : float
+        Read noise, electrons RMS.
+    gain : float
+        Linear gain applied before the black level (1: radiance 1 fills the range).
+    black_level : float
+        Offset in the linear domain, fraction of full scale.
+    gamma : float
+        Output = linear ** (1 / gamma).
+    prnu : float
+        Pixel response non-uniformity (fixed pattern, relative std).
+    lens_falloff : float
+        Strength of the cos^4 falloff (0: none).
+    noise : bool
+        False: no temporal noise (the fixed pattern stays unless ``prnu`` is 0).
+    motion_blur : bool
+        False: render the instant at mid-exposure.
+    ball_shading : float
+        1: the ball is shaded by the lamps; 0: it has uniform radiance ``ball_albedo`` (tests).
+    highlight : bool
+        Draw the ball's specular highlight.
+    """
+
+    exposure_s: float = 0.004
+    electrons_at_unit: float = 6000.0
+    read_noise_e: float = 7.0
+    gain: float = 0.85
+    black_level: float = 0.035
+    gamma: float = 2.2
+    prnu: float = 0.006
+    lens_falloff: float = 0.45
+    noise: bool = True
+    motion_blur: bool = True
+    ball_shading: float = 1.0
+    highlight: bool = True
+
+    @staticmethod
+    def ideal() -> "Photometry":
+        """No noise, no fixed pattern, no falloff, no blur, linear tone, flat ball: for exact tests."""
+        return Photometry(noise=False, motion_blur=False, prnu=0.0, lens_falloff=0.0,
+                          gamma=1.0, black_level=0.0, gain=1.0, ball_shading=0.0, highlight=False)
+
+
+def tone(p: Photometry, E: np.ndarray) -> np.ndarray:
+    """Noise-free output level (float DN, before rounding) for linear radiance ``E``."""
+    v = np.clip(p.black_level + p.gain * np.asarray(E, dtype=np.float64), 0.0, 1.0)
+    return 255.0 * v ** (1.0 / p.gamma)
+
+
+def noise_sigma_dn(p: Photometry, E: np.ndarray) -> np.ndarray:
+    """Temporal noise std in output DN for linear radiance ``E`` (delta method through ``tone``)."""
+    E = np.clip(np.asarray(E, dtype=np.float64), 0.0, None)
+    if not p.noise:
+        return np.zeros_like(E)
+    nu = p.electrons_at_unit
+    sig_E = np.sqrt(E * nu + p.read_noise_e ** 2) / nu
+    v = p.black_level + p.gain * E
+    inside = (v > 0) & (v < 1)
+    slope = np.where(inside, 255.0 / p.gamma * np.clip(v, 1e-4, 1.0) ** (1.0 / p.gamma - 1.0), 0.0)
+    return slope * p.gain * sig_E
+
+
+class ToneTable:
+    """Look-up tables of :func:`tone` and :func:`noise_sigma_dn` over radiance [0, e_max].
+
+    65 536 entries: the step (3e-5 in radiance) moves the output by at most 0.02 DN.
+    """
+
+    def __init__(self, p: Photometry, e_max: float = 2.0, n: int = 65536):
+        self.e_max = float(e_max)
+        self.scale = (n - 1) / self.e_max
+        E = np.linspace(0.0, self.e_max, n)
+        self.level = tone(p, E).astype(np.float32)
+        self.sigma = noise_sigma_dn(p, E).astype(np.float32)
+        self.n = n
+
+    def index(self, E: np.ndarray) -> np.ndarray:
+        """Nearest table index for radiance ``E`` (int32, clipped)."""
+        idx = (np.asarray(E, dtype=np.float32) * np.float32(self.scale) + np.float32(0.5)).astype(np.int32)
+        np.clip(idx, 0, self.n - 1, out=idx)
+        return idx
+
+
+class NoiseBank:
+    """Pre-drawn unit normals read at a random offset and sign each frame (see module docstring).
+
+    Parameters
+    ----------
+    height, width : int
+        Frame size.
+    rng : numpy.random.Generator
+    pad : int
+        Extra rows and columns: the number of distinct offsets is ``2 * (pad + 1) ** 2``... with the
+        sign, ``2 * (pad_rows + 1) * (pad_cols + 1)``.
+    """
+
+    def __init__(self, height: int, width: int, rng: np.random.Generator, pad: int = 255):
+        self.h, self.w, self.pad = height, width, pad
+        self.field = rng.standard_normal((height + pad, width + pad), dtype=np.float32)
+        self.flat = self.field.ravel()
+        self.stride = width + pad
+
+    def draw(self, rng: np.random.Generator) -> tuple[int, int, float]:
+        """A random (row offset, column offset, sign) for one frame."""
+        oy, ox = (int(v) for v in rng.integers(0, self.pad + 1, size=2))
+        return oy, ox, float(rng.choice((-1.0, 1.0)))
+
+    def window(self, oy: int, ox: int) -> np.ndarray:
+        """(H, W) float32 view of the field at an offset."""
+        return self.field[oy:oy + self.h, ox:ox + self.w]
+
+    def at(self, oy: int, ox: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Values of the offset window at pixel indices (any shape, int arrays)."""
+        return np.take(self.flat, (rows + oy) * self.stride + (cols + ox))

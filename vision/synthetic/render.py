@@ -1,0 +1,580 @@
+"""Frames of the ball and beam rendered from the plant's state, with exact ground truth.
+
+Pixel convention (as everywhere in ballbeam, see :mod:`vision.types`): ``(x, y)``, x right, y
+down, origin at the *centre* of pixel (0, 0); pixel (i, j) covers ``[i-0.5, i+0.5] x [j-0.5, j+0.5]``.
+
+Ground truth
+------------
+``x_px, y_px`` is the projection of the ball's 3D centre through the rig's pose and lens
+(``cv2.projectPoints``): ``position_to_plane(rig, position_m, beam_angle_rad)`` at Z = 0. That is
+what :func:`calibration.beam_map.image_to_plane` inverts, so truth -> plane -> position is exact.
+The sphere's *silhouette* is an ellipse whose centre lies radially outward from the projected
+centre: in normalised coordinates by the factor ``Z^2 / (Z^2 - R^2)`` (Z: the centre's depth in
+the camera), i.e. by ``|m| * R^2 / (Z^2 - R^2)`` with ``m`` the projected centre. For the default
+rig (Z ~ 1.3 m, R = 0.02 m) that is 2.4e-4 times the distance from the principal point: at most
+~0.08 px at the beam's ends, 0 on the optical axis. ``ellipse_x_px, ellipse_y_px`` report it
+(distorted through the lens's local Jacobian), so a detector can be scored either way.
+
+How a frame is made (and why it is fast)
+---------------------------------------
+* The static scene (wall, table, stand) is rendered once as linear radiance, with the lens
+  falloff and the fixed-pattern gain folded in, and turned into output level and noise std maps
+  (cached per lamp level).
+* Every frame: one full-frame pass ``round(level + sigma * z)`` with ``z`` read from a noise bank
+  (see :mod:`vision.synthetic.photometry`), then only the pixels near the beam and the ball are
+  recomputed: the beam in a strip of ~22 rows per column, from its projected edges (exact 1-D
+  box coverage across each edge: anti-aliased); the ball in a small rectangle, by casting each
+  pixel's ray (lens distortion included, precomputed) against the sphere: exact silhouette,
+  anti-aliased by the signed distance to the limb, Lambert shading from the two lamps and a
+  Blinn-Phong highlight.
+* Motion blur: the exposure is sampled at ``n`` sub-instants centred on the mid-exposure time
+  stamp (state extrapolated with its velocities), ``n`` chosen so that successive sub-positions
+  are <= 0.35 px apart; coverages and radiances are averaged over them. Where a moving ball
+  meets a moving front face the product of time averages stands for the average of products.
+* The beam's end faces are cut by straight image lines through their projected corners.
+
+Not for: detection, calibration, or simulating dynamics (``control_loop``).
+"""
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass, field, replace
+
+import cv2
+import numpy as np
+
+from calibration.beam_map import position_to_plane
+from calibration.rig import Rig
+from vision.synthetic import faults as _faults
+from vision.synthetic.background import lens_falloff, static_radiance
+from vision.synthetic.faults import Faults
+from vision.synthetic.photometry import NoiseBank, Photometry, ToneTable, tone, noise_sigma_dn
+from vision.synthetic.scene import (
+    SceneParams,
+    beam_to_rig,
+    default_rig,
+    lamp_irradiance,
+    pixel_rays,
+    project_rig,
+    rig_pose,
+)
+
+__all__ = ["Renderer", "SceneState", "GroundTruth", "Photometry", "Faults", "SceneParams", "default_rig"]
+
+
+@dataclass(frozen=True)
+class SceneState:
+    """The plant's state at mid-exposure.
+
+    Attributes
+    ----------
+    t_s : float
+        Mid-exposure time stamp, seconds.
+    position_m : float
+        Ball centre's distance from the beam's left end along the axis, metres.
+    beam_angle_rad : float
+        Positive when the right end is down (the paper's alpha).
+    velocity_mps, beam_rate_radps : float
+        Rates, for the motion blur over the exposure.
+    """
+
+    t_s: float
+    position_m: float
+    beam_angle_rad: float
+    velocity_mps: float = 0.0
+    beam_rate_radps: float = 0.0
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """What the renderer knows exactly about one frame.
+
+    Attributes
+    ----------
+    t_s, position_m, beam_angle_rad : float
+        The state at mid-exposure.
+    x_px, y_px : float
+        Projection of the ball's 3D centre (distorted pixels, see the module docstring).
+    ball_visible : bool
+        The ball is present, its centre projects inside the image, and at most half of its
+        disc is occluded (``visible_fraction >= 0.5``).
+    radius_px : float
+        Apparent radius: ``f * R / sqrt(D^2 - R^2)`` times the lens's local scale (D: distance
+        camera - centre); the silhouette's minor semi-axis.
+    ellipse_x_px, ellipse_y_px : float
+        Centre of the sphere's silhouette (an ellipse), distorted pixels.
+    visible_fraction : float
+        Fraction of the disc not hidden by an occluder (the beam's front rail, which always
+        hides the ball's bottom ~2 mm, is not counted).
+    blur_px : float
+        Length of the ball's motion streak over the exposure, pixels.
+    frame_fault : str
+        "ok", "dropped", or "corrupt:<kind>".
+    lamp_factor : float
+        The lamps' mean light over the exposure (faults: dimming, flicker).
+    """
+
+    t_s: float
+    position_m: float
+    beam_angle_rad: float
+    x_px: float
+    y_px: float
+    ball_visible: bool
+    radius_px: float
+    ellipse_x_px: float = float("nan")
+    ellipse_y_px: float = float("nan")
+    visible_fraction: float = 1.0
+    blur_px: float = 0.0
+    frame_fault: str = "ok"
+    lamp_factor: float = 1.0
+
+
+@dataclass
+class _Static:
+    E: np.ndarray       # (H, W) float32 radiance after falloff and fixed pattern
+    level: np.ndarray   # (H, W) float32 noise-free output level, DN
+    sigma: np.ndarray   # (H, W) float32 noise std, DN
+
+
+def _box(lo, hi, r):
+    """Coverage of the pixel rows ``[r-0.5, r+0.5]`` by the interval [lo, hi] (broadcast)."""
+    return np.clip(np.minimum(r + 0.5, hi) - np.maximum(r - 0.5, lo), 0.0, 1.0)
+
+
+class Renderer:
+    """Render frames of a rig (see the module docstring for conventions and method).
+
+    Parameters
+    ----------
+    rig : calibration.rig.Rig
+        Must carry its pose (``plane.rvec_cam_rig``, ``plane.t_cam_rig_m``).
+    photometry : Photometry
+    rng : numpy.random.Generator
+        Source of all randomness: the background texture, the fixed pattern, the noise bank at
+        construction; noise offsets and fault details per frame. Same seed, same frames.
+    scene : SceneParams
+    """
+
+    def __init__(self, rig: Rig | None = None, photometry: Photometry = Photometry(),
+                 rng: np.random.Generator | None = None, scene: SceneParams = SceneParams()):
+        self.rig = rig if rig is not None else default_rig()
+        self.photometry = photometry
+        self.scene = scene
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        cam = self.rig.camera
+        self.H, self.W = cam.height_px, cam.width_px
+        R, t = rig_pose(self.rig)
+        self._R, self._t = R, t
+        self.eye = -R.T @ t
+        rays_cam = pixel_rays(cam)
+        rays_rig = rays_cam @ R                      # D_rig = R^T D_cam for row vectors
+        rays_rig /= np.linalg.norm(rays_rig, axis=-1, keepdims=True)
+        self._Dx = np.ascontiguousarray(rays_rig[..., 0], dtype=np.float32)
+        self._Dy = np.ascontiguousarray(rays_rig[..., 1], dtype=np.float32)
+        self._Dz = np.ascontiguousarray(rays_rig[..., 2], dtype=np.float32)
+        self.f_px = 0.5 * (cam.fx_px + cam.fy_px)
+        # one seed for the textures (the ambient and lamp parts must share them), then children
+        tex_seed = int(self.rng.integers(0, 2**63 - 1))
+        fp_rng, nb_rng = self.rng.spawn(2)
+        self._E_amb, self._E_lamp = static_radiance(self.rig, scene, rays_rig, self.eye,
+                                                    np.random.default_rng(tex_seed))
+        V = lens_falloff(rays_cam, photometry.lens_falloff)
+        if photometry.prnu > 0:
+            V = V * (1.0 + photometry.prnu * fp_rng.standard_normal(V.shape)).astype(np.float32)
+        self._V = V.astype(np.float32)
+        self._Vflat = self._V.ravel()
+        self._tone = ToneTable(photometry)
+        self._bank = NoiseBank(self.H, self.W, nb_rng)
+        self._static_cache: OrderedDict[float, _Static] = OrderedDict()
+        self._previous: np.ndarray | None = None
+        self._cols = np.arange(self.W, dtype=np.float32)
+        # beam polyline parameter: beyond the ends too, the end cut is done by the end lines
+        b = self.rig.beam
+        self._u0 = -b.pivot_from_left_m
+        self._u1 = b.length_m - b.pivot_from_left_m
+        self._u_line = np.linspace(self._u0 - 0.08, self._u1 + 0.08, 48)
+
+    # --- static part ------------------------------------------------------------------------
+    def _static(self, lamp_factor: float) -> _Static:
+        key = round(float(lamp_factor), 6)
+        st = self._static_cache.get(key)
+        if st is None:
+            E = (self._E_amb + key * self._E_lamp) * self._V
+            p = self.photometry
+            st = _Static(E=E.astype(np.float32), level=tone(p, E).astype(np.float32),
+                         sigma=noise_sigma_dn(p, E).astype(np.float32))
+            self._static_cache[key] = st
+            if len(self._static_cache) > 4:
+                self._static_cache.popitem(last=False)
+        else:
+            self._static_cache.move_to_end(key)
+        return st
+
+    # --- geometry of one instant -----------------------------------------------------------
+    def _beam_edges(self, angle: float) -> dict:
+        """Projected beam edges: per-column rows of the back-top, front-top and front-bottom edges."""
+        sp, b = self.scene, self.rig.beam
+        u = self._u_line
+        zf, zb = sp.beam_depth_m / 2, -sp.beam_depth_m / 2
+        pts = np.vstack([
+            beam_to_rig(u, 0.0, zb, angle), beam_to_rig(u, 0.0, zf, angle),
+            beam_to_rig(u, -sp.beam_height_m, zf, angle),
+            beam_to_rig([self._u0, self._u0, self._u1, self._u1], [0.0, -sp.beam_height_m] * 2, zf, angle),
+        ])
+        img = project_rig(self.rig, pts)
+        n = len(u)
+        cols = self._cols
+        out = {}
+        for name, k in (("yk", 0), ("yt", 1), ("yb", 2)):
+            xy = img[k * n:(k + 1) * n]
+            out[name] = np.interp(cols, xy[:, 0], xy[:, 1], left=np.nan, right=np.nan).astype(np.float32)
+        # a column missed by any edge polyline (beyond the ends) has no beam: rows far away
+        bad = np.isnan(out["yk"]) | np.isnan(out["yt"]) | np.isnan(out["yb"])
+        for name in ("yk", "yt", "yb"):
+            out[name][bad] = -1e6
+        out["valid"] = ~bad
+        ends = img[3 * n:]
+        out["left"] = ends[0:2]    # (top, bottom) corner pixels of the left end
+        out["right"] = ends[2:4]
+        out["u"] = np.interp(cols, img[n:2 * n, 0], u).astype(np.float32)
+        out["angle"] = angle
+        return out
+
+    @staticmethod
+    def _end_cut(edges: dict, r: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """Horizontal coverage of pixels by the beam between its two end lines."""
+        (xa, ya), (xb, yb) = edges["left"]
+        sl = (xb - xa) / (yb - ya) if yb != ya else 0.0
+        cl = np.clip(j - (xa + (r - ya) * sl) + 0.5, 0.0, 1.0)
+        (xa, ya), (xb, yb) = edges["right"]
+        sr = (xb - xa) / (yb - ya) if yb != ya else 0.0
+        cr = np.clip((xa + (r - ya) * sr) - j + 0.5, 0.0, 1.0)
+        return cl * cr
+
+    def _beam_radiance(self, edges: dict, lamp: float) -> tuple[np.ndarray, np.ndarray]:
+        """Front-face and top-face radiance for every column (before the lens falloff).
+
+        The lamps' light varies slowly along the beam: it is evaluated at 16 points along the
+        axis and interpolated to the columns.
+        """
+        if "Ef" in edges:
+            return edges["Ef"], edges["Et"]
+        sp = self.scene
+        a = edges["angle"]
+        u = np.linspace(self._u0, self._u1, 16)
+        Pf = beam_to_rig(u, -sp.beam_height_m / 2, sp.beam_depth_m / 2, a)
+        Pt = beam_to_rig(u, 0.0, 0.0, a)
+        nf = np.array([0.0, 0.0, 1.0])
+        nt = np.array([np.sin(a), np.cos(a), 0.0])
+        Ef = sp.beam_front_albedo * (sp.ambient + lamp * lamp_irradiance(sp, Pf, np.broadcast_to(nf, Pf.shape)))
+        Et = sp.beam_top_albedo * (sp.ambient + lamp * lamp_irradiance(sp, Pt, np.broadcast_to(nt, Pt.shape)))
+        uc = edges["u"]
+        edges["Ef"] = np.interp(uc, u, Ef).astype(np.float32)
+        edges["Et"] = np.interp(uc, u, Et).astype(np.float32)
+        return edges["Ef"], edges["Et"]
+
+    def _beam_extent(self, edges_list: list[dict]) -> tuple[int, int, np.ndarray, np.ndarray]:
+        """Columns the beam touches and per-column row span (lo, hi) over all sub-instants."""
+        lo = np.full(self.W, np.inf, np.float32)
+        hi = np.full(self.W, -np.inf, np.float32)
+        for e in edges_list:
+            v = e["valid"]
+            lo[v] = np.fmin(lo[v], np.fmin(e["yk"][v], e["yt"][v]))
+            hi[v] = np.fmax(hi[v], e["yb"][v])
+        ok = np.isfinite(lo) & np.isfinite(hi) & (hi > -1.5) & (lo < self.H + 0.5)
+        if not ok.any():
+            return 0, -1, lo, hi
+        idx = np.flatnonzero(ok)
+        return int(idx[0]), int(idx[-1]), np.floor(lo - 1.0), np.ceil(hi + 1.0)
+
+    # --- the frame ---------------------------------------------------------------------------
+    def render(self, state: SceneState, faults: Faults | None = None) -> tuple[np.ndarray, GroundTruth]:
+        """Render one frame.
+
+        Parameters
+        ----------
+        state : SceneState
+            The plant's state at mid-exposure.
+        faults : Faults or None
+
+        Returns
+        -------
+        image : (H, W) uint8 array
+        truth : GroundTruth
+        """
+        fl = faults if faults is not None else Faults()
+        p, sp, rig = self.photometry, self.scene, self.rig
+        rng = self.rng
+        T = p.exposure_s if p.motion_blur else 0.0
+        lamp = fl.lamp_level * _faults.flicker_factor(state.t_s, p.exposure_s, fl.flicker_depth, fl.mains_hz)
+        st = self._static(lamp)
+
+        # ball centre at mid-exposure, truth
+        XY = position_to_plane(rig, np.array([state.position_m]), state.beam_angle_rad)[0]
+        S_mid = np.array([XY[0], XY[1], 0.0])
+        C_cam = self._R @ S_mid + self._t
+        rad = rig.beam.ball_radius_m
+        k = C_cam[2] ** 2 / (C_cam[2] ** 2 - rad ** 2)
+        proj = rig.camera.project(np.array([C_cam, [C_cam[0] * k, C_cam[1] * k, C_cam[2]]]))
+        x_px, y_px = float(proj[0, 0]), float(proj[0, 1])
+        dist = float(np.linalg.norm(C_cam))
+        radius_px = self.f_px * rad / np.sqrt(dist ** 2 - rad ** 2)
+
+        # sub-instants of the exposure
+        v_img = self._ball_speed_px(state, S_mid, dist)
+        blur_px = v_img * T
+        n_ball = int(np.clip(np.ceil(blur_px / 0.35) + 1, 1, 24)) if blur_px > 0.05 else 1
+        beam_blur = abs(state.beam_rate_radps) * T * max(-self._u0, self._u1) * self.f_px / dist
+        n_beam = int(np.clip(np.ceil(beam_blur / 0.5) + 1, 1, 12)) if beam_blur > 0.1 else 1
+        tau_b = (np.arange(n_ball) + 0.5) / n_ball * T - T / 2
+        tau_m = (np.arange(n_beam) + 0.5) / n_beam * T - T / 2
+        edges = [self._beam_edges(state.beam_angle_rad + state.beam_rate_radps * tm) for tm in tau_m]\
+            if sp.draw_beam else []
+
+        # full frame: static level + noise
+        if p.noise:
+            oy, ox, sgn = self._bank.draw(rng)
+            img = cv2.add(st.level, cv2.multiply(st.sigma, self._bank.window(oy, ox), scale=sgn),
+                          dtype=cv2.CV_8U)
+        else:
+            oy = ox = 0
+            sgn = 0.0
+            img = cv2.convertScaleAbs(st.level)
+        noise = (oy, ox, sgn)
+
+        # the rectangle that needs everything: ball (+ occluder) (+ distractor)
+        ball_present = not fl.no_ball and fl.occlusion < 1.0
+        rects = []
+        occ = None
+        if ball_present or fl.occlusion >= 1.0 and not fl.no_ball:
+            pos = state.position_m + state.velocity_mps * tau_b
+            ang = state.beam_angle_rad + state.beam_rate_radps * tau_b
+            XYk = position_to_plane(rig, pos, ang)
+            centres = np.column_stack([XYk, np.zeros(n_ball)])
+            ck = project_rig(rig, centres)
+            m = radius_px + 2.5
+            rects.append([ck[:, 0].min() - m, ck[:, 1].min() - m, ck[:, 0].max() + m, ck[:, 1].max() + m])
+            if fl.occlusion > 0:
+                ux, uy = {"top": (0, -1), "left": (-1, 0), "right": (1, 0)}[fl.occluder_from]
+                far = np.array([x_px, y_px]) + 5.0 * radius_px * np.array([ux, uy])
+                w = 1.4 * radius_px + 1
+                rects.append([min(x_px, far[0]) - w, min(y_px, far[1]) - w,
+                              max(x_px, far[0]) + w, max(y_px, far[1]) + w])
+                occ = (np.array([x_px, y_px]), radius_px, fl.occlusion, fl.occluder_from)
+        else:
+            centres = np.zeros((0, 3))
+        if fl.distractor is not None:
+            dx, dy, dr, _ = fl.distractor
+            rects.append([dx - dr - 2, dy - dr - 2, dx + dr + 2, dy + dr + 2])
+        rect = None
+        if rects:
+            r_ = np.array(rects)
+            x0, y0 = np.floor(r_[:, :2].min(axis=0))
+            x1, y1 = np.ceil(r_[:, 2:].max(axis=0))
+            x0, x1 = int(max(x0, 0)), int(min(x1, self.W - 1))
+            y0, y1 = int(max(y0, 0)), int(min(y1, self.H - 1))
+            if x1 >= x0 and y1 >= y0:
+                rect = [x0, y0, x1, y1]
+
+        # the beam strip (columns outside the rectangle)
+        if edges:
+            c0, c1, lo, hi = self._beam_extent(edges)
+            if c1 >= c0:
+                if rect is not None:
+                    span = hi[rect[0]:rect[2] + 1]
+                    fin = np.isfinite(span)
+                    if fin.any():
+                        rect[1] = int(max(0, min(rect[1], lo[rect[0]:rect[2] + 1][fin].min())))
+                        rect[3] = int(min(self.H - 1, max(rect[3], span[fin].max())))
+                    cols = np.r_[c0:min(c1 + 1, rect[0]), max(c0, rect[2] + 1):c1 + 1]
+                else:
+                    cols = np.arange(c0, c1 + 1)
+                if cols.size:
+                    self._draw_strip(img, st, edges, cols, lo, hi, lamp, noise)
+        if rect is not None:
+            self._draw_rect(img, st, edges, rect, centres, lamp, noise, occ, fl.distractor,
+                            ball_present)
+
+        # truth and frame faults
+        inside = -0.5 <= x_px <= self.W - 0.5 and -0.5 <= y_px <= self.H - 0.5
+        visible_fraction = 0.0 if fl.no_ball else 1.0 - fl.occlusion
+        frame_fault = "ok"
+        if fl.frame == "dropped":
+            img = self._previous.copy() if self._previous is not None else np.zeros_like(img)
+            frame_fault = "dropped"
+        else:
+            if fl.frame == "corrupt":
+                img, kind = _faults.corrupt(img, rng, self._previous)
+                frame_fault = f"corrupt:{kind}"
+            if fl.jpeg_quality is not None:
+                img = _faults.jpeg(img, fl.jpeg_quality)
+            self._previous = img
+        truth = GroundTruth(
+            t_s=state.t_s, position_m=state.position_m, beam_angle_rad=state.beam_angle_rad,
+            x_px=x_px, y_px=y_px, ball_visible=bool(inside and visible_fraction >= 0.5),
+            radius_px=float(radius_px), ellipse_x_px=float(proj[1, 0]), ellipse_y_px=float(proj[1, 1]),
+            visible_fraction=visible_fraction, blur_px=float(blur_px), frame_fault=frame_fault,
+            lamp_factor=float(lamp),
+        )
+        return img, truth
+
+    def _ball_speed_px(self, state: SceneState, S_mid: np.ndarray, dist: float) -> float:
+        """Image speed of the ball centre, px/s (finite difference through the projection)."""
+        if state.velocity_mps == 0.0 and state.beam_rate_radps == 0.0:
+            return 0.0
+        h = 1e-3
+        XY = position_to_plane(self.rig, np.array([state.position_m + state.velocity_mps * h]),
+                               state.beam_angle_rad + state.beam_rate_radps * h)[0]
+        return float(np.hypot(*(XY - S_mid[:2]))) / h * self.f_px / dist
+
+    # --- drawing dynamic pixels -----------------------------------------------------------
+    def _write(self, img: np.ndarray, E: np.ndarray, rows: np.ndarray, cols: np.ndarray, noise) -> None:
+        """Tone-map radiance ``E`` at pixel indices, add the frame's noise, quantise, store."""
+        idx = self._tone.index(E)
+        val = np.take(self._tone.level, idx)
+        oy, ox, sgn = noise
+        if sgn != 0.0:
+            val += sgn * np.take(self._tone.sigma, idx) * self._bank.at(oy, ox, rows, cols)
+        val += 0.5
+        np.clip(val, 0.0, 255.0, out=val)
+        np.put(img, rows * self.W + cols, val.astype(np.uint8))
+
+    def _draw_strip(self, img, st: _Static, edges: list[dict], cols: np.ndarray, lo, hi, lamp, noise):
+        """The beam over the static scene in a strip of rows around its edges, per column."""
+        cols = cols[np.isfinite(lo[cols]) & np.isfinite(hi[cols])]
+        if cols.size == 0:
+            return
+        lo_c, hi_c = lo[cols], hi[cols]
+        K = int(np.max(hi_c - lo_c)) + 1
+        rows = lo_c[None, :].astype(np.int32) + np.arange(K, dtype=np.int32)[:, None]
+        np.clip(rows, 0, self.H - 1, out=rows)
+        colsb = np.broadcast_to(cols.astype(np.int32)[None, :], rows.shape)
+        lin = rows * self.W + colsb
+        bg = np.take(st.E, lin)
+        V = np.take(self._Vflat, lin)
+        r = rows.astype(np.float32)
+        n = len(edges)
+        cf = np.zeros(rows.shape, np.float32)
+        ct = np.zeros(rows.shape, np.float32)
+        for e in edges:
+            yk, yt, yb = e["yk"][cols], e["yt"][cols], e["yb"][cols]
+            cfk = _box(yt, yb, r)
+            ctk = _box(yk, yt, r)
+            # end faces: only the columns near (or beyond) the two ends need the cut
+            near = np.flatnonzero((cols < e["left"][:, 0].max() + 2) | (cols > e["right"][:, 0].min() - 2))
+            if near.size:
+                cut = self._end_cut(e, r[:, near], cols[near].astype(np.float32)[None, :])
+                cfk[:, near] *= cut
+                ctk[:, near] *= cut
+            cf += cfk
+            ct += ctk
+        if n > 1:
+            cf /= n
+            ct /= n
+        Ef, Et = self._beam_radiance(edges[n // 2], lamp)
+        Ef, Et = Ef[cols], Et[cols]
+        E = bg + cf * (Ef[None, :] * V - bg) + ct * (Et[None, :] * V - bg)
+        self._write(img, E, rows, colsb, noise)
+
+    def _draw_rect(self, img, st: _Static, edges, rect, centres, lamp, noise, occ, distractor,
+                   ball_present):
+        """Everything (beam, ball, occluder, distractor) in one rectangle of pixels."""
+        x0, y0, x1, y1 = rect
+        sp, p, rig = self.scene, self.photometry, self.rig
+        sl = (slice(y0, y1 + 1), slice(x0, x1 + 1))
+        bg = st.E[sl]
+        V = self._V[sl]
+        r = np.arange(y0, y1 + 1, dtype=np.float32)[:, None]
+        j = np.arange(x0, x1 + 1, dtype=np.float32)[None, :]
+        cols = np.arange(x0, x1 + 1)
+        cf = np.zeros(bg.shape, np.float32)
+        ct = np.zeros(bg.shape, np.float32)
+        if edges:
+            for e in edges:
+                cut = self._end_cut(e, r, j)
+                yk, yt, yb = (e[n][cols][None, :] for n in ("yk", "yt", "yb"))
+                cf += _box(yt, yb, r) * cut
+                ct += _box(yk, yt, r) * cut
+            cf /= len(edges)
+            ct /= len(edges)
+            Ef, Et = self._beam_radiance(edges[len(edges) // 2], lamp)
+            Ef, Et = Ef[cols], Et[cols]
+            base = bg * (1 - cf - ct) + ct * Et[None, :] * V
+            front = cf * Ef[None, :] * V
+        else:
+            base, front = bg, 0.0
+        E = base
+        if ball_present and len(centres):
+            cb, cbE = self._ball_layer(sl, centres, lamp)
+            E = base * (1 - cb) + cbE * V * (1 - cf)
+        E = E + front if edges else E
+        if occ is not None:
+            (ox_, oy_), orad, frac, side = occ
+            co = self._occluder(r, j, ox_, oy_, orad, frac, side)
+            Eo = 0.07 * (sp.ambient + lamp * 0.8)
+            E = E * (1 - co) + co * Eo * V
+        if distractor is not None:
+            dx, dy, dr, level = distractor
+            d = np.sqrt((j - dx) ** 2 + (r - dy) ** 2)
+            glint = level * (np.clip(dr + 0.5 - d, 0.0, 1.0) + 0.25 * np.exp(-((d / (dr + 1e-9)) ** 2)))
+            E = E + glint * V
+        rows_i = np.broadcast_to(np.arange(y0, y1 + 1, dtype=np.int32)[:, None], bg.shape)
+        cols_i = np.broadcast_to(cols.astype(np.int32)[None, :], bg.shape)
+        self._write(img, E.astype(np.float32), rows_i, cols_i, noise)
+
+    @staticmethod
+    def _occluder(r, j, cx, cy, rad, frac, side):
+        """A dark finger-like bar coming from ``side``, hiding ``frac`` of the ball's disc."""
+        cov_edge = _faults.occluder_coverage(j, r, np.array([cx, cy]), rad, frac, side)
+        ux, uy = {"top": (0.0, -1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}[side]
+        lateral = np.abs((j - cx) * uy - (r - cy) * ux)
+        return cov_edge * np.clip(1.3 * rad + 0.5 - lateral, 0.0, 1.0)
+
+    def _ball_layer(self, sl, centres: np.ndarray, lamp: float) -> tuple[np.ndarray, np.ndarray]:
+        """Time-averaged ball coverage and coverage-weighted radiance in a rectangle."""
+        sp, p = self.scene, self.photometry
+        Dx, Dy, Dz = self._Dx[sl][None], self._Dy[sl][None], self._Dz[sl][None]
+        rad = self.rig.beam.ball_radius_m
+        oc = (centres - self.eye).astype(np.float32)          # (n, 3) eye -> centre
+        ocx, ocy, ocz = (oc[:, i][:, None, None] for i in range(3))
+        b = Dx * ocx + Dy * ocy + Dz * ocz                     # along-ray distance of closest approach
+        oc2 = np.sum(oc * oc, axis=1)[:, None, None]
+        q = np.maximum(oc2 - b * b, 0.0)                       # squared ray-centre distance
+        dist = np.sqrt(q)
+        cov = np.clip(0.5 - (dist - rad) * (self.f_px / b), 0.0, 1.0)
+        # surface normal where the ray meets the sphere (at the limb for the anti-aliased rim)
+        tt = b - np.sqrt(np.maximum(rad * rad - q, 0.0))
+        nx = (tt * Dx - ocx) / rad
+        ny = (tt * Dy - ocy) / rad
+        nz = (tt * Dz - ocz) / rad
+        s = p.ball_shading
+        if s > 0 or p.highlight:
+            diff = np.zeros_like(cov)
+            spec = np.zeros_like(cov)
+            lamps = np.asarray(sp.lamps_rig_m, dtype=np.float64)
+            view = -(oc / np.linalg.norm(oc, axis=1, keepdims=True))   # (n, 3) centre -> camera
+            norm = 0.0
+            for L, pw in zip(lamps, sp.lamp_power):
+                norm += pw * max(L[2], 0.0) / np.linalg.norm(L) / float(L @ L)
+            for L, pw in zip(lamps, sp.lamp_power):
+                d = L[None, :] - centres                          # (n, 3)
+                r2 = np.sum(d * d, axis=1)
+                l = d / np.sqrt(r2)[:, None]
+                wgt = (pw / r2 / norm).astype(np.float32)[:, None, None]
+                lx, ly, lz = (l[:, i].astype(np.float32)[:, None, None] for i in range(3))
+                ndl = nx * lx + ny * ly + nz * lz
+                diff += wgt * np.maximum(ndl, 0.0)
+                if p.highlight:
+                    h = l + view
+                    h /= np.linalg.norm(h, axis=1, keepdims=True)
+                    hx, hy, hz = (h[:, i].astype(np.float32)[:, None, None] for i in range(3))
+                    ndh = np.maximum(nx * hx + ny * hy + nz * hz, 0.0)
+                    spec += wgt * ndh ** sp.specular_exponent
+            shade = (1 - s) + s * (sp.ambient + lamp * diff)
+            Eb = sp.ball_albedo * shade + sp.specular * lamp * spec
+        else:
+            Eb = np.full_like(cov, sp.ball_albedo)
+        n = len(centres)
+        cb = cov.sum(axis=0) / n
+        cbE = (cov * Eb).sum(axis=0) / n
+        return cb, cbE
