@@ -7,9 +7,10 @@ background pixel and is biased by a non-uniform background (the beam behind the 
 
 1. ``n`` rays leave the current centre estimate at equal angles; each is sampled (bilinear,
    ``cv2.remap``) at steps of ``step_px`` from ``r - w - 1`` to ``r + w + 1``.
-2. Each ray has its *own* inner and outer level (mean of its first and last pixel of samples), so
-   a background that differs around the ball (beam below, backdrop above, shading on the ball)
-   does not bias the edge. The edge offset along the ray is the integral of the normalised
+2. Each ray has its *own* inner and outer level (mean of its first and last pixel of samples,
+   smoothed over a few neighbouring rays), so a background that differs around the ball (beam
+   below, backdrop above) or shading on the ball does not bias the edge; the contrast may even
+   change sign around the ball (a ball lit from above is darker than the wall at its bottom). The edge offset along the ray is the integral of the normalised
    profile ``clip((p - outer) / (inner - outer), 0, 1)`` across the window: for any symmetric blur
    it is the position of the edge, and it uses every sample of the ramp.
 3. The edge offsets ``e_k`` are fitted by weighted least squares with the linearised circle
@@ -43,7 +44,7 @@ class DiscFit:
         Covariance of (x, y), pixels^2, from the fit residuals.
     rays_used, rays_total : int
     contrast : float
-        Median inner-minus-outer level of the rays used, grey levels.
+        Median edge step of the rays (grey levels across 1 px).
     rms_px : float
         RMS residual of the edge points, pixels.
     """
@@ -68,7 +69,7 @@ _FAIL = DiscFit(math.nan, math.nan, math.nan, np.full((2, 2), math.nan), 0, 0, 0
 def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *,
                 half_width_px: float = 2.5, first_extra_px: float = 1.5, iterations: int = 2,
                 step_px: float = 0.5, min_contrast: float = 4.0,
-                min_ray_fraction: float = 0.35, level_smooth: int = 2) -> DiscFit:
+                min_ray_fraction: float = 0.35) -> DiscFit:
     """Refine a disc's centre in a ball-up image.
 
     Parameters
@@ -85,12 +86,9 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
     step_px : float
         Sample spacing along the rays.
     min_contrast : float
-        Rays with less inner-minus-outer contrast (grey levels) are not used.
+        Rays whose edge step (grey levels over 1 px) is smaller are not used.
     min_ray_fraction : float
         Fewer usable rays than this fraction of all rays: the fit fails (not a disc).
-    level_smooth : int
-        The inner and outer levels are averaged over ``2 * level_smooth + 1`` neighbouring rays
-        (less noise in the levels; still local enough to follow the beam's edge).
 
     Returns
     -------
@@ -102,12 +100,11 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
     th = np.arange(n) * (2 * math.pi / n)
     c, s = np.cos(th), np.sin(th)
     A = np.column_stack([np.ones(n), c, s])
-    n_plateau = int(round(1.0 / step_px)) + 1
     cov = np.full((2, 2), math.nan)
     used, con_med, rms = 0, 0.0, math.nan
-    w_last = half_width_px
+    edge_sd = 1.0  # edge width (sigma of the derivative), pixels; measured below
     for it in range(iterations):
-        w = w_last + (first_extra_px if it == 0 and iterations > 1 else 0.0)
+        w = max(half_width_px, 2.5 * edge_sd + 0.5) + (first_extra_px if it == 0 and iterations > 1 else 0.0)
         d = np.arange(-w - 1.0, w + 1.0 + 1e-9, step_px)
         reach = r + w + 2.0
         xa, xb = max(0, int(x - reach)), min(W, int(math.ceil(x + reach)) + 1)
@@ -120,41 +117,49 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         mapy = (y - ya + np.outer(s, rad)).astype(np.float32)
         P = cv2.remap(crop, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         P = P.astype(np.float32)
-        inner = _smooth_circular(P[:, :n_plateau].mean(axis=1), level_smooth)
-        outer = _smooth_circular(P[:, -n_plateau:].mean(axis=1), level_smooth)
-        con = inner - outer
-        core = P[:, n_plateau - 1: P.shape[1] - n_plateau + 1]
-        # core spans d from -w to +w: edge = step * sum(f) - w - step / 2
-        f = (core - outer[:, None]) / np.maximum(con, 1e-3)[:, None]
-        e = step_px * np.clip(f, 0.0, 1.0).sum(axis=1) - w - 0.5 * step_px
-        con_med = float(np.median(con))
-        good = con > max(min_contrast, min_ray_fraction * con_med)
+        # derivative across 1 px (central difference of the half-pixel samples), at d[h:-h]
+        h = max(1, int(round(0.5 / step_px)))
+        G = P[:, :-2 * h] - P[:, 2 * h:]          # > 0 where the profile falls outward
+        dg = d[h:len(d) - h]
+        # the ball's edge is the strongest step along the ray, of either sign (a shaded ball
+        # can be darker than its background on one side)
+        jp = np.argmax(np.abs(G), axis=1)
+        sign = np.sign(G[np.arange(n), jp])
+        Gs = G * sign[:, None]
+        peak = Gs[np.arange(n), jp]
+        k = max(2, int(math.ceil((2.0 * edge_sd + 0.5) / step_px)))
+        idx = np.clip(jp[:, None] + np.arange(-k, k + 1)[None, :], 0, len(dg) - 1)
+        win = np.take_along_axis(Gs, idx, axis=1)
+        # derivative centroid around the peak; the 15 % floor keeps the tails' noise out
+        wgt = np.maximum(win - 0.15 * peak[:, None], 0.0)
+        sw = wgt.sum(axis=1)
+        e = (wgt * dg[idx]).sum(axis=1) / np.maximum(sw, 1e-6)
+        con_med = float(np.median(peak))
+        good = (peak > max(min_contrast, min_ray_fraction * con_med)) & (sw > 0)
+        # a peak on the window's border is another edge, not this one
+        good &= (jp >= k // 2) & (jp <= len(dg) - 1 - k // 2)
         if good.sum() < max(6, min_ray_fraction * n):
             return _FAIL
-        wts = np.where(good, con * con, 0.0)
+        wts = np.where(good, peak * peak, 0.0)
         sol, res = _wls(A, e, wts)
         # drop outliers (beam edge or a reflection inside the window) and refit
         sig = 1.4826 * np.median(np.abs(res[good])) + 0.02
         good &= np.abs(res) < max(3.0 * sig, 0.3)
         if good.sum() < max(6, min_ray_fraction * n):
             return _FAIL
-        wts = np.where(good, con * con, 0.0)
+        wts = np.where(good, peak * peak, 0.0)
         sol, res = _wls(A, e, wts)
         dr, dx, dy = sol
         if abs(dx) > w + 1 or abs(dy) > w + 1:
             return _FAIL
         x, y, r = x + dx, y + dy, r + dr
         used = int(good.sum())
-        # edge width from the mean normalised profile: widen the window for a blurred edge
-        fm = np.clip(f[good], 0.0, 1.0).mean(axis=0)
-        g = np.maximum(-np.diff(fm), 0.0)
-        if g.sum() > 0.5:
-            dc = d[n_plateau - 1:len(d) - n_plateau + 1]
-            dm = 0.5 * (dc[1:] + dc[:-1])
-            mu = (g * dm).sum() / g.sum()
-            sd = math.sqrt(max((g * (dm - mu) ** 2).sum() / g.sum(), 0.0))
-            w_last = max(half_width_px, 2.5 * sd + 0.5)
-        # noise model var(e_k) = kappa / con_k^2; kappa from the weighted residuals
+        # edge width: second moment of the rays' derivative around their edges
+        gm = wgt[good]
+        dd = dg[idx[good]] - e[good][:, None]
+        sd = math.sqrt(max(float((gm * dd * dd).sum() / max(gm.sum(), 1e-6)), 0.0))
+        edge_sd = min(max(1.3 * sd, 0.6), 4.0)  # the 15 % floor trims the tails: undo roughly
+        # noise model var(e_k) = kappa / peak_k^2; kappa from the weighted residuals
         kappa = float((wts * res * res).sum()) / max(used - 3, 1)
         Aw = A[good] * np.sqrt(wts[good])[:, None]
         try:
