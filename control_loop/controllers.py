@@ -240,11 +240,18 @@ class PolePlacementDesign:
         of sensor noise into more than ~2.5 N RMS of force (see ``ltr``'s noise measure).
     sigma_m : float
         Nominal sensor noise used only by the innovation gate, m.
+    latency_q2 : float
+        With a known latency the current gain cannot be placed (see ``build_controller``); the
+        observer is then the steady-state Kalman filter with ``Q = latency_q2 Bd Bd^T``, fast
+        enough to follow a push. CAUTION: in simulation with faults this latency-aware PP
+        loop saturates and loses the ball after pushes; the latency-unaware PP (placed
+        observer, extra latency unmodelled) survives the same faults.
     """
 
     poles_c_radps: tuple = (-1.0, -5.0, -15.0, -15.0)
     observer_poles_c_radps: tuple = (-10.0, -10.0, -12.0, -12.0)
     sigma_m: float = 0.5e-3
+    latency_q2: float = 10.0
 
 
 @dataclass(frozen=True)
@@ -289,7 +296,7 @@ def build_controller(kind: str, model: DesignModel | None = None, u_limit_N: flo
     if kind == "pole-placement":
         d = design if isinstance(design, PolePlacementDesign) else PolePlacementDesign()
         K = pole_placement_gain(m.A, m.B, np.exp(m.Ts_s * np.asarray(d.poles_c_radps)))
-        Qn = ltr_process_noise(m.B, 1.0)
+        Qn = ltr_process_noise(m.B, d.latency_q2)
         if latency_samples == 0:
             M = observer_gain_placement(m.A, m.C, np.exp(m.Ts_s * np.asarray(d.observer_poles_c_radps)))
         else:
@@ -297,7 +304,7 @@ def build_controller(kind: str, model: DesignModel | None = None, u_limit_N: flo
             # so the current gain cannot be placed; use the steady-state Kalman gain of the
             # augmented model instead (still a constant gain).
             M = None
-        Qn = ltr_process_noise(m.B, 1.0)
+        Qn = ltr_process_noise(m.B, d.latency_q2)
         est = BallKalman(m.A, m.B, m.C, Qn, d.sigma_m, latency_samples=latency_samples,
                          gate_probability=gate_probability, fixed_gain=M)
         if M is None:

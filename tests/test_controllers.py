@@ -65,6 +65,8 @@ def test_saturation_feeds_observer_and_freezes_integrator(model):
                      gate_probability=None)
     c = ctl.ObserverController("pi", Ka[:, :4], est, model.A, model.B, model.C,
                                u_limit_N=0.01, tracking="integral", Ki=Ka[0, 4])
+    c.step(0.0, None, 0.1)          # u = 0 (xi starts at 0): not saturated, integrates
+    assert c.xi == pytest.approx(0.05 * -0.1)
     x_prior = est.x_plant
     out = c.step(0.0, None, 0.1)
     assert abs(out.u_unsat_N) > 0.01 and abs(out.u_N) == pytest.approx(0.01)
@@ -73,14 +75,9 @@ def test_saturation_feeds_observer_and_freezes_integrator(model):
     np.testing.assert_allclose(est.x_plant, model.A @ x_post + model.B.ravel() * out.u_N,
                                atol=1e-15)
     assert x_prior.shape == (4,)
-    # Conditional integration: the first error (y - r = -0.1) pushes u further into the limit,
-    # so the integrator did not move; without saturation it integrates Ts * e.
-    assert c.xi == 0.0
-    c2 = ctl.ObserverController("pi", Ka[:, :4], BallKalman(
-        model.A, model.B, model.C, ltr_process_noise(model.B, 3.0), 0.5e-3, gate_probability=None),
-        model.A, model.B, model.C, u_limit_N=None, tracking="integral", Ki=Ka[0, 4])
-    c2.step(0.0, None, 0.1)
-    assert c2.xi == pytest.approx(0.05 * -0.1)
+    # Conditional integration: now saturated, and the error (y - r < 0) would push u further
+    # into the limit, so the integrator did not move.
+    assert c.xi == pytest.approx(0.05 * -0.1)
 
 
 def test_unknown_controller_raises(model):

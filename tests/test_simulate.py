@@ -1,0 +1,80 @@
+"""Sampled-data loop: ZOH integration against the exact discretisation, stability under faults."""
+import numpy as np
+import pytest
+
+from control_loop.controllers import build_controller, design_model
+from control_loop.params import PAPER, PAPER_DRY
+from control_loop.scenarios import disturbance, square_wave
+from control_loop.simulate import Faults, IdealSensor, rk4_zoh, simulate
+
+
+def test_rk4_zoh_matches_exact_discretisation_for_small_motion():
+    from control_loop.linearize import discretize, linearize
+
+    A, B = linearize(PAPER)
+    Ad, Bd = discretize(A, B, 0.05)
+    x0 = np.array([1e-4, 0.0, 1e-4, 0.0])
+    x1 = rk4_zoh(x0, 1e-3, PAPER, 0.05, 10)
+    # RK4 at h = 5 ms: local error ~ (lambda h)^5 / 120, far below the 1e-4 scale; the
+    # nonlinearity at 0.1 mm is ~1e-8 relative.
+    np.testing.assert_allclose(x1, Ad @ x0 + np.ravel(Bd) * 1e-3, rtol=1e-6, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["lqg-ltr", "pole-placement"])
+def test_tracks_square_wave_without_friction(kind):
+    sc = square_wave(duration_s=10.0)
+    log = simulate(build_controller(kind), sc, IdealSensor(0.5e-3, np.random.default_rng(0)),
+                   np.random.default_rng(1), params=PAPER)
+    tail = log.position_m[log.t_s > 8.0]
+    # 10 s at +0.1 m: settled within a few mm (the loop's noise and the model mismatch).
+    assert np.all(np.abs(tail - 0.1) < 5e-3)
+    assert not np.isfinite(log.hit_end_stop_s)
+
+
+# LQG/LTR with the latency in its model; pole placement with its placed observer, the extra
+# sample unmodelled (its latency-aware variant saturates after pushes: see PolePlacementDesign).
+@pytest.mark.parametrize("kind, modelled", [("lqg-ltr", 1), ("pole-placement", 0)])
+def test_stable_with_drops_outliers_and_extra_latency(kind, modelled):
+    sc = disturbance(duration_s=20.0, push_times_s=(5.0, 14.0), push_dv_mps=0.1)
+    faults = Faults(drop_probability=0.1, outlier_probability=0.02, extra_latency_samples=1)
+    ctrl = build_controller(kind, latency_samples=modelled)
+    log = simulate(ctrl, sc, IdealSensor(0.5e-3, np.random.default_rng(2)),
+                   np.random.default_rng(3), params=PAPER_DRY, faults=faults)
+    assert not np.isfinite(log.hit_end_stop_s)
+    # The faults happened at the rates asked for (binomial, 400 frames: +/- 3 sigma).
+    missing = np.mean(log.correction == "missing")
+    assert 0.05 < missing < 0.16
+    assert np.sum(log.correction == "gated") >= 2
+    # Back near the centre 6 s after each push, within 3 cm (the dry-friction limit cycle).
+    for t_push in (5.0, 14.0):
+        window = (log.t_s > t_push + 4) & (log.t_s < t_push + 6)
+        assert np.max(np.abs(log.position_m[window])) < 0.03
+
+
+def test_unmodelled_extra_latency_still_stable():
+    sc = square_wave(duration_s=12.0)
+    faults = Faults(extra_latency_samples=1)
+    log = simulate(build_controller("lqg-ltr"), sc, IdealSensor(0.5e-3, np.random.default_rng(4)),
+                   np.random.default_rng(5), params=PAPER, faults=faults)
+    tail = log.position_m[(log.t_s > 7.0) & (log.t_s < 10.0)]
+    # The filter does not know the extra sample: slower and more oscillatory, but bounded.
+    assert np.all(np.abs(tail - 0.1) < 0.02)
+
+
+def test_end_stop_when_loop_is_open():
+    class Zero:
+        name = "none"
+
+        def step(self, z, s, r):
+            from control_loop.controllers import ControllerOutput
+            from control_loop.kalman import CorrectionResult
+
+            return ControllerOutput(0.0, 0.0, np.zeros(4), CorrectionResult(False, "missing"))
+
+    sc = square_wave(duration_s=5.0)
+    sc = type(sc)(name="open", duration_s=5.0, reference=sc.reference, x0=(0.01, 0, 0, 0))
+    log = simulate(Zero(), sc, IdealSensor(0.0, np.random.default_rng(0)),
+                   np.random.default_rng(0), params=PAPER)
+    # The open loop is unstable (pole +2.97 rad/s): the ball reaches the end within 5 s.
+    assert np.isfinite(log.hit_end_stop_s)
+    assert np.max(np.abs(log.position_m)) <= 0.5 * PAPER.beam_length_m - PAPER.R_ball_m + 1e-12
