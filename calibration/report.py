@@ -99,6 +99,10 @@ def teach_in_report_dict(res: "TeachInResult") -> dict:
         "right_end_px": [_r(v, 3) for v in res.right_end_px],
         "warnings": list(res.warnings),
     }
+    if res.notes:
+        d["fit_notes"] = list(res.notes)
+    if res.scale_error == res.scale_error:
+        d["teach_in_scale_vs_plane"] = _r(1 + res.scale_error, 6)
     if res.plane_rms_px == res.plane_rms_px:
         d["plane_pattern_rms_px"] = _r(res.plane_rms_px)
     return d
@@ -119,5 +123,6 @@ def format_teach_in_report(res: "TeachInResult") -> str:
     lines.append(f"  beam in the image: left end ({res.left_end_px[0]:.1f}, {res.left_end_px[1]:.1f}) px, "
                  f"pivot ({res.pivot_px[0]:.1f}, {res.pivot_px[1]:.1f}) px, right end "
                  f"({res.right_end_px[0]:.1f}, {res.right_end_px[1]:.1f}) px")
+    lines += [f"  note: {n}" for n in res.notes]
     lines += [f"  WARNING: {w}" for w in res.warnings]
     return "\n".join(lines)

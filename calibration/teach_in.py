@@ -81,6 +81,7 @@ class TeachInResult:
     warnings: tuple[str, ...] = ()
     plane_rms_px: float = float("nan")
     scale_error: float = float("nan")
+    notes: tuple[str, ...] = ()
 
     @property
     def rms_residual_m(self) -> float:
@@ -150,9 +151,20 @@ def _points_in_plane(camera: CameraModel, ball_plane: ScenePlane, face_plane: Sc
     return q
 
 
+def _scale_planes(ball_plane: ScenePlane, face_plane: ScenePlane | None, k: float):
+    """The ball plane k times as far from the camera (in-plane coordinates scale by k too); the
+    face plane moved by the same distance."""
+    o = np.asarray(ball_plane.origin_cam_m)
+    dist = abs(float(o @ np.asarray(ball_plane.normal_cam)))
+    bp = ScenePlane(tuple(map(float, k * o)), ball_plane.normal_cam, ball_plane.e1_cam, ball_plane.e2_cam)
+    fp = None if face_plane is None else face_plane.shifted((k - 1.0) * dist)
+    return bp, fp, (k - 1.0) * dist
+
+
 def fit_with_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGeometry,
                    ball_plane: ScenePlane, face_plane: ScenePlane | None = None,
-                   plane_rms_px: float = float("nan")) -> TeachInResult:
+                   plane_rms_px: float = float("nan"), fit_distance: bool = True,
+                   max_distance_change: float = 0.02) -> TeachInResult:
     """Teach-in within a known ball-centre plane: rigid beam line, exact plane map.
 
     Parameters
@@ -165,33 +177,54 @@ def fit_with_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: Beam
     face_plane : ScenePlane, optional
         The beam's front face (the pattern plane); ``"axis"`` points are intersected with it,
         then projected onto the ball plane.
+    fit_distance : bool
+        Correct the plane's distance from the camera so that the teach-in points are as far
+        apart as their positions say. A single pattern view fixes the plane's orientation well
+        but its distance only to ~0.1 % (which is 0.5 mm at the ends of a 1 m beam); known
+        distances along the beam fix it better. The orientation is kept.
+    max_distance_change : float
+        Larger relative corrections are refused (warning, no correction): something else is
+        wrong (offset, spacing, camera file).
     """
     pos = _check_positions(points, beam)
     hgt = _heights(points, beam)
 
-    def fit(idx):
-        q = _points_in_plane(camera, ball_plane, face_plane, [points[i] for i in idx])
+    def fit(idx, bp, fp):
+        q = _points_in_plane(camera, bp, fp, [points[i] for i in idx])
         return _fit_in_plane(q, pos[idx], hgt[idx], beam.pivot_from_left_m)
 
-    O, u, scale = fit(list(range(len(points))))
-    pm = _plane_map_from_line(camera, ball_plane, O, u)
+    everything = list(range(len(points)))
+    O, u, scale = fit(everything, ball_plane, face_plane)
+    warnings, notes = [], []
+    bp, fp = ball_plane, face_plane
+    if fit_distance and abs(1 / scale - 1) <= max_distance_change:
+        bp, fp, moved = _scale_planes(ball_plane, face_plane, 1.0 / scale)
+        O, u, _ = fit(everything, bp, fp)
+        notes.append(f"plane distance corrected by {moved * 1e3:+.2f} mm from the teach-in distances")
+    elif abs(scale - 1) > 0.005:
+        warnings.append(f"the teach-in points are {scale:.4f} times as far apart in the plane as their "
+                        "positions say: check --plane-offset, the pattern --spacing and the camera file")
+    pm = _plane_map_from_line(camera, bp, O, u)
     loo = []
     for i in range(len(points)):
-        rest = [k for k in range(len(points)) if k != i]
+        rest = [k for k in everything if k != i]
         if len(points) < 3 or np.ptp(pos[rest]) < 0.05 * beam.length_m:
             loo.append(float("nan"))
             continue
-        Oi, ui, _ = fit(rest)
-        r, _ = _residuals(camera, _plane_map_from_line(camera, ball_plane, Oi, ui), beam, [points[i]], hgt[[i]])
+        Oi, ui, si = fit(rest, ball_plane, face_plane)
+        bpi = ball_plane
+        if fit_distance and abs(1 / si - 1) <= max_distance_change:
+            bpi, fpi, _ = _scale_planes(ball_plane, face_plane, 1.0 / si)
+            Oi, ui, _ = fit(rest, bpi, fpi)
+        r, _ = _residuals(camera, _plane_map_from_line(camera, bpi, Oi, ui), beam, [points[i]], hgt[[i]])
         loo.append(float(r[0]))
-    warnings = []
-    if abs(scale - 1) > 0.005:
-        warnings.append(f"the teach-in points are {scale:.4f} times as far apart in the plane as their "
-                        "positions say: check --plane-offset, the pattern --spacing and the camera file")
-    assumptions = ("beam level in the teach-in images",
-                   "pattern flat on the beam's front face, the ball-centre plane parallel to it at --plane-offset")
-    return _result(camera, pm, beam, points, hgt, "plane pose + rigid beam line", assumptions,
-                   warnings, loo, plane_rms_px, scale)
+    assumptions = ["beam level in the teach-in images",
+                   "pattern flat on the beam's front face, the ball-centre plane parallel to it at --plane-offset"]
+    if fit_distance:
+        assumptions.append("the plane's distance is scaled to the teach-in distances (orientation from the pattern)")
+    res = _result(camera, pm, beam, points, hgt, "plane pose + rigid beam line", assumptions,
+                  warnings, loo, plane_rms_px, scale)
+    return replace(res, notes=tuple(notes))
 
 
 # --- no pose: a map along the image line -----------------------------------------------------
@@ -359,9 +392,46 @@ def nominal_camera(width_px: int, height_px: int) -> CameraModel:
                        (0.0, 0.0, 0.0, 0.0, 0.0), "uncalibrated")
 
 
+def moving_blob_regions(images: Sequence[np.ndarray], polarity: str, min_diff: float = 20.0
+                        ) -> list[tuple[tuple[int, int, int, int], float] | None]:
+    """Where the ball is in each teach-in image: the part that differs from the other images.
+
+    The ball is the one thing that moves between teach-in images; distractors (lamps,
+    reflections, markings) stay. For image i the signed difference to the per-pixel median of
+    the others (ball brighter: image - others; darker: others - image) is thresholded, and the
+    largest blob taken.
+
+    Returns
+    -------
+    list, per image, of ((x0, y0, x1, y1) search region, equivalent radius px), or None
+    """
+    if len(images) < 2:
+        return [None] * len(images)
+    stack = np.stack([np.asarray(im, np.int16) for im in images])
+    out = []
+    for i in range(len(images)):
+        others = np.median(np.delete(stack, i, axis=0), axis=0)
+        d = (stack[i] - others) if polarity == "bright" else (others - stack[i])
+        mask = (cv2.GaussianBlur(d.astype(np.float32), (5, 5), 0) > min_diff).astype(np.uint8)
+        n, _lab, stats, _c = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        if n <= 1:
+            out.append(None)
+            continue
+        k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        x, y, w, h, area = stats[k]
+        r = 0.5 * max(w, h)          # the blob may miss the ball's shaded side: use its extent
+        cx, cy = x + 0.5 * w, y + 0.5 * h
+        m = 2.0 * r + 12.0           # a local window: the detector's threshold adapts to it
+        out.append(((int(cx - m), int(cy - m), int(np.ceil(cx + m)), int(np.ceil(cy + m))), float(r)))
+    return out
+
+
 def find_ball_centres(images: Sequence[tuple[str, np.ndarray]], settings: DetectionSettings
                       ) -> tuple[list, DetectionSettings, list[str]]:
     """Find the ball in each teach-in image, trying both polarities; propose the polarity.
+
+    With two or more images the search is limited to where the image differs from the others
+    (:func:`moving_blob_regions`), so a bright lamp or a marking elsewhere is not taken for the ball.
 
     Returns
     -------
@@ -375,10 +445,17 @@ def find_ball_centres(images: Sequence[tuple[str, np.ndarray]], settings: Detect
     tried = {}
     for pol in ("bright", "dark"):
         s = replace(settings, polarity=pol)
-        dets = [find_ball(im, s) for _, im in images]
-        ok = [d.status == Status.OK for d in dets]
-        contrast = [ball_contrast(im, d.x_px, d.y_px, d.radius_px) if d.status == Status.OK else 0.0
-                    for (_, im), d in zip(images, dets)]
+        regions = moving_blob_regions([im for _, im in images], pol)
+        dets = []
+        for (_, im), reg in zip(images, regions):
+            if reg is None and len(images) >= 2:
+                dets.append(None)
+                continue
+            kw = {} if reg is None else {"region": reg[0], "radius_px": settings.ball_radius_px or reg[1]}
+            dets.append(find_ball(im, s, **kw))
+        ok = [d is not None and d.status == Status.OK for d in dets]
+        contrast = [ball_contrast(im, d.x_px, d.y_px, d.radius_px) if o else 0.0
+                    for (_, im), d, o in zip(images, dets, ok)]
         # the polarity is right when the ball is found and its contrast has the polarity's sign
         agree = [o and ((c > 0) == (pol == "bright")) for o, c in zip(ok, contrast)]
         tried[pol] = (sum(agree), float(np.median(np.abs(contrast))), dets, contrast)
@@ -387,6 +464,9 @@ def find_ball_centres(images: Sequence[tuple[str, np.ndarray]], settings: Detect
     notes = [f"proposed ball polarity {best!r}: found with the matching contrast in {n_ok} of {len(images)} "
              f"teach-in images (median |contrast| {med:.0f} grey levels)"]
     for (name, _), d in zip(images, dets):
+        if d is None:
+            raise CalibrationError(f"teach-in image {name}: nothing moved there relative to the other "
+                                   "teach-in images (is the ball in a different place in each?)")
         if d.status != Status.OK:
             raise CalibrationError(f"teach-in image {name}: ball not found ({d.status.value}: {d.note})")
     return dets, replace(settings, polarity=best), notes
