@@ -1,0 +1,61 @@
+"""Vision-in-the-loop speed: simulated seconds per wall-clock second, with the split per stage.
+
+Run: /tmp/venv/bin/python benchmarks/bench_loop.py [--duration 20] [--controller lqg-ltr]
+
+One core (the loop is single-threaded; OpenCV is limited to one thread here). Stages per
+sample: render (synthetic VGA frame), detect (vision.sensor.BallSensor), filter + control
+(Kalman correct/predict + feedback), integrate (RK4, 10 substeps of the nonlinear plant).
+Goal: realtime factor >= 100 (0.5 ms per 50 ms sample).
+"""
+from __future__ import annotations
+
+import argparse
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
+    ap.add_argument("--controller", default="lqg-ltr", choices=("lqg-ltr", "pole-placement"))
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+
+    import cv2
+    import numpy as np
+
+    cv2.setNumThreads(1)
+    from control_loop.camera_sensor import CameraSensor
+    from control_loop.controllers import build_controller
+    from control_loop.params import PAPER_DRY
+    from control_loop.scenarios import square_wave
+    from control_loop.simulate import IdealSensor, simulate
+
+    sc = square_wave(duration_s=args.duration)
+    rows = []
+    for label, sensor in (
+        ("camera (VGA)", CameraSensor(rng=np.random.default_rng(args.seed))),
+        ("ideal", IdealSensor(0.5e-3, np.random.default_rng(args.seed))),
+    ):
+        log = simulate(build_controller(args.controller), sc, sensor,
+                       np.random.default_rng(args.seed + 1), params=PAPER_DRY)
+        n = len(log.t_s)
+        t = log.timings_s
+        other = t["total"] - t["sensor"] - t["control"] - t["integrate"]
+        rows.append((label, n, t.get("render", 0.0) / n, t.get("detect", 0.0) / n,
+                     (t["sensor"] - t.get("render", 0.0) - t.get("detect", 0.0)) / n,
+                     t["control"] / n, t["integrate"] / n, other / n, t["total"] / n,
+                     log.realtime_factor))
+    hdr = (f"{'sensor':<13} {'samples':>7} {'render':>8} {'detect':>8} {'sens.oth':>8} "
+           f"{'filt+ctl':>8} {'integr.':>8} {'loop oth':>8} {'total':>8} {'RT factor':>9}")
+    print(f"ms per sample (Ts = 50 ms), {args.controller}, dry friction, {args.duration:g} s simulated")
+    print(hdr)
+    print("-" * len(hdr))
+    for r in rows:
+        print(f"{r[0]:<13} {r[1]:>7d} " + " ".join(f"{v * 1e3:>8.3f}" for v in r[2:9])
+              + f" {r[9]:>9.1f}")
+    print("goal: realtime factor >= 100 with the camera in the loop")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
