@@ -1,8 +1,50 @@
-"""The ``ballbeam render`` subcommand: argument parsing only."""
+"""The ``ballbeam render`` subcommand: argument parsing here, the work in :func:`write_scenario`."""
 from __future__ import annotations
 
 import argparse
+import sys
+
+DESCRIPTION = """\
+Write synthetic camera frames with exact ground truth: numbered PNG frames (frame_000000.png,
+...), truth.csv (one row per frame: file, t_s, position_m, beam_angle_rad, x_px, y_px,
+ball_visible, and more), and rig.yaml describing the simulated camera and beam.
+Scenarios: square (the paper's closed-loop square-wave run), stress (lighting, noise, blur,
+occlusion, no ball, distractor, dropped/corrupt frames, JPEG), calibration (chessboard target
+views; also camera.yaml, targets.yaml with the true poses and points.csv with the true corners).
+x_px, y_px: projection of the ball's centre, pixel origin at the centre of pixel (0, 0).
+"""
+
+EPILOG = """\
+example:
+  ballbeam render sample_frames --frames 60 --seed 1 --scenario square
+  ballbeam render /tmp/stress --frames 24 --seed 2 --scenario stress
+  ballbeam render /tmp/calib --frames 15 --seed 3 --scenario calibration
+"""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``render`` to the ``ballbeam`` parser."""
+    p = sub.add_parser("render", help="write synthetic frames with exact ground truth",
+                       description=DESCRIPTION, epilog=EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("outdir", metavar="OUTDIR", help="output folder (created if missing)")
+    p.add_argument("--frames", type=int, default=100, metavar="N", help="number of frames (default 100)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--scenario", default="square", choices=("square", "stress", "calibration"),
+                   help="what to render (default square)")
+    p.add_argument("--quiet", action="store_true", help="no progress messages")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``ballbeam render``: one library call."""
+    if args.frames < 1:
+        print("ballbeam render: error: --frames must be at least 1", file=sys.stderr)
+        return 2
+    from vision.synthetic.writer import write_scenario
+
+    summary = write_scenario(args.outdir, args.scenario, args.frames, args.seed,
+                             command=" ".join(["ballbeam"] + sys.argv[1:]),
+                             progress=None if args.quiet else sys.stderr)
+    print(summary)
+    return 0

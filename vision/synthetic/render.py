@@ -178,14 +178,10 @@ class Renderer:
         fp_rng, nb_rng = self.rng.spawn(2)
         self._E_amb, self._E_lamp = static_radiance(self.rig, scene, rays_rig, self.eye,
                                                     np.random.default_rng(tex_seed))
-        V = lens_falloff(rays_cam, photometry.lens_falloff)
-        if photometry.prnu > 0:
-            V = V * (1.0 + photometry.prnu * fp_rng.standard_normal(V.shape)).astype(np.float32)
-        self._V = V.astype(np.float32)
-        self._Vflat = self._V.ravel()
-        self._tone = ToneTable(photometry)
+        self._cos4 = lens_falloff(rays_cam, 1.0)
+        self._fixed_pattern = fp_rng.standard_normal((self.H, self.W), dtype=np.float32)
         self._bank = NoiseBank(self.H, self.W, nb_rng)
-        self._static_cache: OrderedDict[float, _Static] = OrderedDict()
+        self._set_photometry(photometry)
         self._previous: np.ndarray | None = None
         self._cols = np.arange(self.W, dtype=np.float32)
         # beam polyline parameter: beyond the ends too, the end cut is done by the end lines
@@ -193,6 +189,25 @@ class Renderer:
         self._u0 = -b.pivot_from_left_m
         self._u1 = b.length_m - b.pivot_from_left_m
         self._u_line = np.linspace(self._u0 - 0.08, self._u1 + 0.08, 48)
+
+    def _set_photometry(self, photometry: Photometry) -> None:
+        self.photometry = photometry
+        V = 1.0 - photometry.lens_falloff * (1.0 - self._cos4)
+        if photometry.prnu > 0:
+            V = V * (1.0 + photometry.prnu * self._fixed_pattern)
+        self._V = V.astype(np.float32)
+        self._Vflat = self._V.ravel()
+        self._tone = ToneTable(photometry)
+        self._static_cache: OrderedDict[float, _Static] = OrderedDict()
+
+    def with_photometry(self, photometry: Photometry) -> "Renderer":
+        """A renderer of the same scene (same background, fixed pattern, noise bank, random
+        stream) with other sensor settings."""
+        import copy
+
+        other = copy.copy(self)
+        other._set_photometry(photometry)
+        return other
 
     # --- static part ------------------------------------------------------------------------
     def _static(self, lamp_factor: float) -> _Static:
@@ -343,10 +358,10 @@ class Renderer:
         noise = (oy, ox, sgn)
 
         # the rectangle that needs everything: ball (+ occluder) (+ distractor)
-        ball_present = not fl.no_ball and fl.occlusion < 1.0
+        ball_present = not fl.no_ball
         rects = []
         occ = None
-        if ball_present or fl.occlusion >= 1.0 and not fl.no_ball:
+        if ball_present:
             pos = state.position_m + state.velocity_mps * tau_b
             ang = state.beam_angle_rad + state.beam_rate_radps * tau_b
             XYk = position_to_plane(rig, pos, ang)
@@ -563,12 +578,12 @@ class Renderer:
                 wgt = (pw / r2 / norm).astype(np.float32)[:, None, None]
                 lx, ly, lz = (l[:, i].astype(np.float32)[:, None, None] for i in range(3))
                 ndl = nx * lx + ny * ly + nz * lz
-                diff += wgt * np.maximum(ndl, 0.0)
+                diff += wgt * np.clip(ndl, 0.0, 1.0)
                 if p.highlight:
                     h = l + view
                     h /= np.linalg.norm(h, axis=1, keepdims=True)
                     hx, hy, hz = (h[:, i].astype(np.float32)[:, None, None] for i in range(3))
-                    ndh = np.maximum(nx * hx + ny * hy + nz * hz, 0.0)
+                    ndh = np.clip(nx * hx + ny * hy + nz * hz, 0.0, 1.0)
                     spec += wgt * ndh ** sp.specular_exponent
             shade = (1 - s) + s * (sp.ambient + lamp * diff)
             Eb = sp.ball_albedo * shade + sp.specular * lamp * spec
