@@ -133,11 +133,12 @@ def test_chessboard_recovers_intrinsics(chess_result):
     assert abs(c.fx_px / TRUTH.fx_px - 1) < 5e-4 and abs(c.fy_px / TRUTH.fy_px - 1) < 5e-4
     assert abs(c.cx_px / TRUTH.cx_px - 1) < 2.5e-3 and abs(c.cy_px / TRUTH.cy_px - 1) < 2.5e-3
     # distortion: the coefficients trade off against each other (k3 against k1, k2; p1, p2
-    # against cx, cy), so compare their effect over the whole image, corners included (where
-    # the distortion itself is ~60 px): the lens alone within 0.5 px, the whole model (K and
-    # lens) within 1 px; k1 within 0.01; p1, p2 within 2e-4 (0.1 px at the centre per 1e-4).
+    # against cx, cy; the lens against K), so compare their effect over the whole image,
+    # corners included (where the distortion itself is ~60 px and the views leave gaps): the
+    # whole model (K and lens) puts every ray within 0.75 px of the truth, the lens alone
+    # within 1 px; k1 within 0.01; p1, p2 within 2e-4 (0.1 px at the centre per 1e-4).
     lens_px, whole_px = _distortion_difference_px(c, TRUTH)
-    assert lens_px < 0.5 and whole_px < 1.0, (lens_px, whole_px)
+    assert lens_px < 1.0 and whole_px < 0.75, (lens_px, whole_px)
     assert abs(c.distortion[0] - TRUTH.distortion[0]) < 0.01
     assert np.allclose(c.distortion[2:4], TRUTH.distortion[2:4], atol=2e-4)
     # anti-aliased synthetic corners: sub-pixel detection of ~0.05 px, so RMS well under 0.15

@@ -1,0 +1,135 @@
+"""Rig calibration on rendered frames: the synthetic rig's camera is not square to the beam.
+
+Teach-in frames and test frames come from ``vision.synthetic.render`` (ground truth exact);
+the ball is found by ``vision.detector.find_ball`` as at run time. Positions are compared with
+the truth both for the truth pixels (the calibration's own error) and for the detected centres
+(what the sensor will see).
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+render = pytest.importorskip("vision.synthetic.render", reason="the renderer (issue 3) is not in the tree")
+from calibration.beam_map import image_to_plane, plane_to_image, plane_to_position, position_to_plane  # noqa: E402
+from calibration.patterns import PatternSpec  # noqa: E402
+from calibration.rig import BeamGeometry, DetectionSettings, Rig, beam_points_px, load_rig, save_camera, save_rig  # noqa: E402
+from calibration.teach_in import calibrate_beam  # noqa: E402
+from vision.detector import find_ball  # noqa: E402
+from vision.types import Status  # noqa: E402
+
+TEACH_POS = (0.05, 0.27, 0.49, 0.71, 0.93)
+TEST_POS = np.linspace(0.03, 0.95, 24)
+FACE_Z_M = 0.02        # SceneParams.beam_depth_m / 2: the front face is 20 mm before the ball's plane
+PLATE = PatternSpec("chessboard", 9, 6, 0.02)
+
+
+@pytest.fixture(scope="module")
+def scene(tmp_path_factory):
+    d = tmp_path_factory.mktemp("rig")
+    truth = render.default_rig()
+    ren = render.Renderer(truth, rng=np.random.default_rng(20261213))
+    teach = []
+    for p in TEACH_POS:
+        img, _gt = ren.render(render.SceneState(0.0, p, 0.0))
+        f = d / f"ball_{p:.2f}.png"
+        cv2.imwrite(str(f), img)
+        teach.append((p, f))
+    test = [ren.render(render.SceneState(0.1 * k, p, 0.0)) for k, p in enumerate(TEST_POS)]
+    cam_file = save_camera(truth.camera, d / "camera.yaml")
+    return {"dir": d, "truth": truth, "teach": teach, "test": test, "camera_file": cam_file, "renderer": ren}
+
+
+def _plate_image(truth: Rig, path) -> None:
+    """A chessboard held flat on the beam's front face, left of the pivot, rendered through the lens."""
+    from test_calib_intrinsics import render_pattern
+
+    R_cam_rig, _ = cv2.Rodrigues(np.asarray(truth.plane.rvec_cam_rig).reshape(3, 1))
+    t = np.asarray(truth.plane.t_cam_rig_m)
+    R_rig_pattern = np.diag([1.0, -1.0, -1.0])   # pattern x along the beam, y down, z into the face
+    centre_cam = R_cam_rig @ np.array([-0.1, 0.0, FACE_Z_M]) + t
+    cv2.imwrite(str(path), render_pattern(truth.camera, PLATE, R_cam_rig @ R_rig_pattern, centre_cam))
+
+
+def _errors_mm(rig: Rig, scene, angle: float = 0.0):
+    """Position errors over the beam for the truth pixels and for the detected centres."""
+    truth_xy = np.array([[gt.x_px, gt.y_px] for _, gt in scene["test"]])
+    det_xy = []
+    for (img, _gt), p in zip(scene["test"], TEST_POS):
+        # the run-time tracker searches a window around the prediction; here the rig's own
+        guess = plane_to_image(rig, position_to_plane(rig, np.array([p]), angle))[0]
+        x, y = int(round(guess[0])), int(round(guess[1]))
+        d = find_ball(img, rig.detection, radius_px=11.0, region=(x - 34, y - 34, x + 35, y + 35))
+        assert d.status is Status.OK
+        det_xy.append((d.x_px, d.y_px))
+    pos_truth = plane_to_position(rig, image_to_plane(rig, truth_xy), angle)
+    pos_det = plane_to_position(rig, image_to_plane(rig, np.array(det_xy)), angle)
+    return (pos_truth - TEST_POS) * 1e3, (pos_det - TEST_POS) * 1e3
+
+
+def test_teach_in_projective_within_half_a_millimetre(scene):
+    beam = scene["truth"].beam
+    rig, res, notes = calibrate_beam(beam=beam, ball_at=scene["teach"], camera_file=scene["camera_file"],
+                                     rig_dir=scene["dir"], command="test")
+    assert "projective" in res.model
+    e_truth, e_det = _errors_mm(rig, scene)
+    # the issue's requirement: within 0.5 mm over the beam. The truth pixels also carry the
+    # detector's mean bias absorbed by the teach-in (~0.1 px), the detected centres its
+    # position-dependent part.
+    assert np.max(np.abs(e_truth)) < 0.5, e_truth
+    assert np.max(np.abs(e_det)) < 0.5, e_det
+    assert np.max(np.abs(res.residual_m)) < 0.5e-3
+    assert rig.detection.polarity == "bright"        # the synthetic ball is brighter than the beam
+
+
+def test_teach_in_with_plane_pose_two_points(scene):
+    truth = scene["truth"]
+    plate = scene["dir"] / "plate.png"
+    _plate_image(truth, plate)
+    two = [scene["teach"][0], scene["teach"][-1]]
+    rig, res, notes = calibrate_beam(beam=truth.beam, ball_at=two, camera_file=scene["camera_file"],
+                                     plane_image=plate, plane_offset_m=FACE_Z_M, pattern=PLATE,
+                                     rig_dir=scene["dir"], command="test")
+    assert res.model.startswith("plane pose")
+    # squares of 11 px at 1.3 m: the corner detector is good to a few tenths of a pixel there
+    assert res.plane_rms_px < 0.5
+    e_truth, e_det = _errors_mm(rig, scene)
+    assert np.max(np.abs(e_truth)) < 0.5, e_truth
+    assert np.max(np.abs(e_det)) < 0.5, e_det
+    # the plane's orientation comes from the pattern: a tilted beam maps correctly too (the
+    # truth pixels of a ball on a beam at -0.1 rad, with the angle known)
+    ren = scene["renderer"]
+    tilted = [ren.render(render.SceneState(0.0, p, -0.1))[1] for p in (0.1, 0.5, 0.9)]
+    xy = np.array([[g.x_px, g.y_px] for g in tilted])
+    err = plane_to_position(rig, image_to_plane(rig, xy), -0.1) - np.array([0.1, 0.5, 0.9])
+    assert np.max(np.abs(err)) < 0.5e-3, err
+
+
+def test_end_points_and_rig_file(scene, tmp_path):
+    truth = scene["truth"]
+    ends = beam_points_px(truth)[[0, 2]]
+    ref = scene["teach"][0][1]
+    rig, res, _ = calibrate_beam(beam=truth.beam, ends_px=(tuple(ends[0]), tuple(ends[1])),
+                                 reference_image=ref, camera_file=scene["camera_file"],
+                                 rig_dir=tmp_path, command="test")
+    assert "similarity" in res.model
+    out = save_rig(rig, tmp_path / "rig.yaml")
+    back = load_rig(out)
+    assert back == rig and back.camera == truth.camera
+    # the pivot in the image, from the end points: a similarity puts it midway, off by the
+    # perspective of a camera that is not square (~1.5 deg yaw: a few px)
+    assert np.hypot(*(np.array(res.pivot_px) - beam_points_px(truth)[1])) < 6.0
+
+
+def test_dark_ball_polarity_proposed(scene, tmp_path):
+    inverted = []
+    for p, f in scene["teach"][:3]:
+        g = tmp_path / f.name
+        cv2.imwrite(str(g), 255 - cv2.imread(str(f), cv2.IMREAD_GRAYSCALE))
+        inverted.append((p, g))
+    rig, res, notes = calibrate_beam(beam=scene["truth"].beam, ball_at=inverted,
+                                     camera_file=scene["camera_file"], rig_dir=tmp_path, command="test")
+    assert rig.detection.polarity == "dark"
+    assert any("dark" in n for n in notes)
+    assert np.max(np.abs(res.residual_m)) < 1e-9   # 3 points, 3 parameters: exact by construction
