@@ -150,12 +150,15 @@ class ObserverController:
         ``u = -K x_hat - Ki xi``.
     Ts : float
         Sample time, seconds.
+    friction_comp_N : float
+        Dry-friction compensation (deadband inverse), newtons of belt force: ``f sign(u)`` is
+        added to the linear control. 0 = the paper's purely linear controllers.
     """
 
     def __init__(self, name: str, K: np.ndarray, estimator: BallKalman, A: np.ndarray,
                  B: np.ndarray, C: np.ndarray, u_limit_N: float | None = None,
                  form: str = "current", tracking: str = "prefilter", Ki: float = 0.0,
-                 Ts: float = 0.05) -> None:
+                 Ts: float = 0.05, friction_comp_N: float = 0.0) -> None:
         if form not in ("current", "predictor"):
             raise ValueError(f"form must be 'current' or 'predictor', got {form!r}")
         if tracking not in ("prefilter", "integral"):
@@ -171,6 +174,7 @@ class ObserverController:
         self.Ts = float(Ts)
         self.Nx, self.Nu = tracking_gains(A, B, C)
         self.xi = 0.0
+        self.friction_comp_N = float(friction_comp_N)
 
     def reset_integrator(self) -> None:
         self.xi = 0.0
@@ -192,15 +196,18 @@ class ObserverController:
             u = self.Nu * r_m - (self.K @ (x_used - self.Nx * r_m)).item()
         else:
             u = -(self.K @ x_used).item() - self.Ki * self.xi
-        u_sat = saturate(u, self.u_limit_N)
+        fc = self.friction_comp_N * (1.0 if u > 0 else -1.0 if u < 0 else 0.0)
+        u_sat = saturate(u + fc, self.u_limit_N)
         if self.tracking == "integral":
             e = (self.C @ x_used).item() - r_m
             # Conditional integration: freeze while saturated if integrating would push further.
             pushing = (u != u_sat) and np.sign(-self.Ki * e) == np.sign(u - u_sat)
             if not pushing:
                 self.xi += self.Ts * e
-        est.predict(u_sat)
-        return ControllerOutput(u_N=u_sat, u_unsat_N=u, x_hat=x_used, correction=corr)
+        # The estimator's model has no dry friction: tell it the force net of the compensation
+        # (what friction leaves over when the compensation cancels it).
+        est.predict(u_sat - fc)
+        return ControllerOutput(u_N=u_sat, u_unsat_N=u + fc, x_hat=x_used, correction=corr)
 
 
 # --------------------------------------------------------------------------- the two designs
