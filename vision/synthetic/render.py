@@ -12,8 +12,10 @@ The sphere's *silhouette* is an ellipse whose centre lies radially outward from 
 centre: in normalised coordinates by the factor ``Z^2 / (Z^2 - R^2)`` (Z: the centre's depth in
 the camera), i.e. by ``|m| * R^2 / (Z^2 - R^2)`` with ``m`` the projected centre. For the default
 rig (Z ~ 1.3 m, R = 0.02 m) that is 2.4e-4 times the distance from the principal point: at most
-~0.08 px at the beam's ends, 0 on the optical axis. ``ellipse_x_px, ellipse_y_px`` report it
-(distorted through the lens's local Jacobian), so a detector can be scored either way.
+~0.08 px at the beam's ends, 0 on the optical axis. The lens then bends that ellipse a little
+(another <= 0.02 px on the default rig). ``ellipse_x_px, ellipse_y_px`` report the centroid of
+the distorted silhouette (:func:`vision.synthetic.scene.silhouette_centroid_px`, with
+``silhouette_truth=True``), so a detector can be scored against either.
 
 How a frame is made (and why it is fast)
 ---------------------------------------
@@ -57,6 +59,7 @@ from vision.synthetic.scene import (
     pixel_rays,
     project_rig,
     rig_pose,
+    silhouette_centroid_px,
 )
 
 __all__ = ["Renderer", "SceneState", "GroundTruth", "Photometry", "Faults", "SceneParams", "default_rig"]
@@ -102,7 +105,8 @@ class GroundTruth:
         Apparent radius: ``f * R / sqrt(D^2 - R^2)`` times the lens's local scale (D: distance
         camera - centre); the silhouette's minor semi-axis.
     ellipse_x_px, ellipse_y_px : float
-        Centre of the sphere's silhouette (an ellipse), distorted pixels.
+        Area centroid of the sphere's silhouette in the distorted image (NaN unless the renderer
+        was made with ``silhouette_truth=True``); see the module docstring.
     visible_fraction : float
         Fraction of the disc not hidden by an occluder (the beam's front rail, which always
         hides the ball's bottom ~2 mm, is not counted).
@@ -153,11 +157,16 @@ class Renderer:
         Source of all randomness: the background texture, the fixed pattern, the noise bank at
         construction; noise offsets and fault details per frame. Same seed, same frames.
     scene : SceneParams
+    silhouette_truth : bool
+        Also compute the silhouette's centroid (``GroundTruth.ellipse_x_px``/``ellipse_y_px``,
+        ~0.1 ms a frame); otherwise those fields are NaN.
     """
 
     def __init__(self, rig: Rig | None = None, photometry: Photometry = Photometry(),
-                 rng: np.random.Generator | None = None, scene: SceneParams = SceneParams()):
+                 rng: np.random.Generator | None = None, scene: SceneParams = SceneParams(),
+                 silhouette_truth: bool = False):
         self.rig = rig if rig is not None else default_rig()
+        self.silhouette_truth = silhouette_truth
         self.photometry = photometry
         self.scene = scene
         self.rng = rng if rng is not None else np.random.default_rng(0)
@@ -329,9 +338,10 @@ class Renderer:
         S_mid = np.array([XY[0], XY[1], 0.0])
         C_cam = self._R @ S_mid + self._t
         rad = rig.beam.ball_radius_m
-        k = C_cam[2] ** 2 / (C_cam[2] ** 2 - rad ** 2)
-        proj = rig.camera.project(np.array([C_cam, [C_cam[0] * k, C_cam[1] * k, C_cam[2]]]))
+        proj = rig.camera.project(C_cam[None, :])
         x_px, y_px = float(proj[0, 0]), float(proj[0, 1])
+        ell = silhouette_centroid_px(rig.camera, C_cam, rad) if self.silhouette_truth \
+            else (float("nan"), float("nan"))
         dist = float(np.linalg.norm(C_cam))
         radius_px = self.f_px * rad / np.sqrt(dist ** 2 - rad ** 2)
 
@@ -427,7 +437,7 @@ class Renderer:
         truth = GroundTruth(
             t_s=state.t_s, position_m=state.position_m, beam_angle_rad=state.beam_angle_rad,
             x_px=x_px, y_px=y_px, ball_visible=bool(inside and visible_fraction >= 0.5),
-            radius_px=float(radius_px), ellipse_x_px=float(proj[1, 0]), ellipse_y_px=float(proj[1, 1]),
+            radius_px=float(radius_px), ellipse_x_px=float(ell[0]), ellipse_y_px=float(ell[1]),
             visible_fraction=visible_fraction, blur_px=float(blur_px), frame_fault=frame_fault,
             lamp_factor=float(lamp),
         )

@@ -126,7 +126,7 @@ def _analytic_square(n_frames: int, pivot_m: float, amplitude_m: float = 0.1,
 
 
 def _square(rig: Rig, n: int, rng: np.random.Generator):
-    r = Renderer(rig, Photometry(), rng=rng)
+    r = Renderer(rig, Photometry(), rng=rng, silhouette_truth=True)
     states, _ = square_states(n, rng, rig.beam.pivot_from_left_m)
     for t, p, a, v, w in states:
         yield r.render(SceneState(float(t), float(p), float(a), float(v), float(w)))
@@ -165,7 +165,7 @@ def stress_case(k: int, rng: np.random.Generator, truth_xy: tuple[float, float] 
 
 def _stress(rig: Rig, n: int, rng: np.random.Generator):
     base = Photometry()
-    normal = Renderer(rig, base, rng=rng)
+    normal = Renderer(rig, base, rng=rng, silhouette_truth=True)
     renderers = {
         "normal": normal,
         # a dark scene pushed by gain: fewer electrons, more read noise

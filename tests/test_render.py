@@ -1,0 +1,221 @@
+"""The synthetic camera: pixel convention, sub-pixel truth, pose consistency, blur, determinism."""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from calibration.beam_map import image_to_plane, plane_to_position
+from calibration.camera_model import CameraModel
+from calibration.rig import BeamGeometry, PlaneMap, Rig
+from vision.synthetic.render import (
+    Faults,
+    GroundTruth,
+    Photometry,
+    Renderer,
+    SceneParams,
+    SceneState,
+    default_rig,
+)
+from vision.synthetic.scene import look_at_pose
+
+BARE = SceneParams(flat_background=0.0, draw_beam=False, draw_stand=False)
+
+
+def _centroid(img: np.ndarray, bg: np.ndarray | float = 0.0) -> np.ndarray:
+    w = img.astype(np.float64) - bg
+    ys, xs = np.mgrid[0:img.shape[0], 0:img.shape[1]]
+    return np.array([(w * xs).sum() / w.sum(), (w * ys).sum() / w.sum()])
+
+
+def _rig_with_pose(rig: Rig, eye, roll) -> Rig:
+    rv, tv = look_at_pose(eye, (0.0, -0.02, 0.0), roll)
+    return replace(rig, plane=PlaneMap.from_pose(rig.camera, rv, tv))
+
+
+@pytest.fixture(scope="module")
+def bare_renderer() -> Renderer:
+    return Renderer(default_rig(), Photometry.ideal(), rng=np.random.default_rng(0), scene=BARE,
+                    silhouette_truth=True)
+
+
+def test_pixel_convention_disc_at_10_7():
+    """A ball whose centre projects to (10.0, 7.0) lights pixel (col 10, row 7) symmetrically."""
+    # fronto-parallel camera 1 m away, no distortion, principal point next to the ball so that
+    # the perspective offset of the silhouette (|m| R^2 / (Z^2 - R^2)) is below 1e-3 px
+    f, Z, h = 250.0, 1.0, 0.018
+    cam = CameraModel(320, 200, f, f, 11.0, 7.0 + f * h / Z)
+    rvec = np.array([np.pi, 0.0, 0.0])                 # camera y down = rig -Y, z = rig -Z
+    tvec = np.array([0.0, 0.0, Z])
+    rig = Rig(camera=cam, plane=PlaneMap.from_pose(cam, rvec, tvec), beam=BeamGeometry())
+    x_rel = (10.0 - cam.cx_px) * Z / f                 # beam-centre coordinate for x_px = 10
+    r = Renderer(rig, Photometry.ideal(), rng=np.random.default_rng(1), scene=BARE)
+    img, truth = r.render(SceneState(0.0, rig.beam.pivot_from_left_m + x_rel, 0.0))
+    assert truth.x_px == pytest.approx(10.0, abs=1e-9)
+    assert truth.y_px == pytest.approx(7.0, abs=1e-9)
+    assert img.shape == (200, 320)
+    # brightest at (row 7, col 10), and symmetric about it (a half-pixel slip breaks both)
+    assert np.unravel_index(np.argmax(img), img.shape) == (7, 10) or img[7, 10] == img.max()
+    assert abs(int(img[7, 5]) - int(img[7, 15])) <= 1 and abs(int(img[2, 10]) - int(img[12, 10])) <= 1
+    # intensity centroid: AA ramp error ~0.01 px, quantisation ~1e-3 px
+    c = _centroid(img)
+    assert np.allclose(c, [10.0, 7.0], atol=0.02)
+
+
+@pytest.mark.parametrize("position_m", [0.04, 0.21, 0.49, 0.77, 0.95])
+def test_noise_free_centroid_matches_truth(bare_renderer, position_m):
+    """Sub-pixel positions along the beam: centroid within 0.02 px of the silhouette truth."""
+    img, t = bare_renderer.render(SceneState(0.0, position_m, 0.07))
+    c = _centroid(img)
+    # measured worst case over the beam 0.013 px (anti-aliasing ramp on a curved edge)
+    assert np.allclose(c, [t.ellipse_x_px, t.ellipse_y_px], atol=0.02)
+    # silhouette centroid vs projected centre: perspective (radially outward, <= 0.08 px on this
+    # rig) plus lens curvature; never more than 0.1 px, and ~0 near the principal point
+    off = np.hypot(t.ellipse_x_px - t.x_px, t.ellipse_y_px - t.y_px)
+    assert off < 0.1
+    if abs(position_m - 0.49) < 1e-9:
+        assert np.allclose(c, [t.x_px, t.y_px], atol=0.02)
+
+
+@pytest.mark.parametrize("eye,roll", [((0.035, 0.10, 1.3), 0.014), ((0.30, 0.25, 1.0), -0.05),
+                                      ((-0.2, -0.1, 1.6), 0.1)])
+def test_truth_consistent_under_pose_changes(eye, roll):
+    """Truth pixel -> calibration.beam_map -> position_m recovers the rendered position."""
+    rig = _rig_with_pose(default_rig(), eye, roll)
+    r = Renderer(rig, Photometry.ideal(), rng=np.random.default_rng(2), scene=BARE,
+                 silhouette_truth=True)
+    for p, a in [(0.05, 0.1), (0.49, 0.0), (0.90, -0.12)]:
+        img, t = r.render(SceneState(0.0, p, a))
+        XY = image_to_plane(rig, np.array([[t.x_px, t.y_px]]))
+        # exact maps both ways; the iterative undistortion converges to ~1e-12 m here
+        assert plane_to_position(rig, XY, a)[0] == pytest.approx(p, abs=1e-6)
+        if t.ball_visible and 15 < t.x_px < rig.camera.width_px - 15:
+            assert np.allclose(_centroid(img), [t.ellipse_x_px, t.ellipse_y_px], atol=0.02)
+
+
+def test_blur_centred_on_mid_exposure(bare_renderer):
+    """A fast ball's streak is centred on the mid-exposure position and as long as v T."""
+    p = replace(Photometry.ideal(), motion_blur=True, exposure_s=0.02)
+    r = bare_renderer.with_photometry(p)
+    still, t0 = bare_renderer.render(SceneState(0.0, 0.40, 0.0))
+    img, t = r.render(SceneState(0.0, 0.40, 0.0, velocity_mps=1.0))
+    assert t.blur_px > 8.0
+    # same mid-exposure truth; centroid within 0.02 px (projection nonlinearity over 2 cm: ~1e-3 px)
+    assert t.x_px == t0.x_px
+    assert np.allclose(_centroid(img), [t.ellipse_x_px, t.ellipse_y_px], atol=0.02)
+    # the streak adds (v T)^2 / 12 to the variance along the motion (sampled at <= 0.35 px steps)
+    def var_x(im):
+        w = im.astype(float)
+        xs = np.arange(im.shape[1])[None, :]
+        m = (w * xs).sum() / w.sum()
+        return (w * (xs - m) ** 2).sum() / w.sum()
+    added = var_x(img) - var_x(still)
+    assert added == pytest.approx(t.blur_px ** 2 / 12, rel=0.05)
+
+
+def test_beam_rotation_blur_is_centred():
+    """A rotating beam: the ball's truth is the mid-exposure state and the streak centres on it."""
+    p = replace(Photometry.ideal(), motion_blur=True, exposure_s=0.02)
+    r = Renderer(default_rig(), p, rng=np.random.default_rng(3), scene=BARE, silhouette_truth=True)
+    img, t = r.render(SceneState(0.0, 0.85, 0.05, velocity_mps=0.0, beam_rate_radps=2.0))
+    assert t.blur_px > 5.0
+    # rotation about the pivot moves the ball on an arc: centroid of the arc vs its mid point
+    # differs by ~r w^2 T^2 / 24 ~ 1e-3 px here
+    assert np.allclose(_centroid(img), [t.ellipse_x_px, t.ellipse_y_px], atol=0.03)
+
+
+def test_same_seed_same_frames_and_different_seeds_differ():
+    states = [SceneState(0.05 * k, 0.3 + 0.05 * k, 0.02 * k, 0.3, 0.1) for k in range(3)]
+
+    def frames(seed):
+        r = Renderer(default_rig(), rng=np.random.default_rng(seed))
+        return [r.render(s) for s in states]
+
+    a, b, c = frames(7), frames(7), frames(8)
+    for (ia, ta), (ib, tb), (ic, tc) in zip(a, b, c):
+        assert np.array_equal(ia, ib) and repr(ta) == repr(tb)   # repr: NaN fields compare equal
+        assert not np.array_equal(ia, ic)
+        assert ta.x_px == tc.x_px          # truth does not depend on the noise
+    # successive frames of one renderer get different noise
+    r = Renderer(default_rig(), rng=np.random.default_rng(7))
+    i1, _ = r.render(states[0])
+    i2, _ = r.render(states[0])
+    assert np.mean(i1 != i2) > 0.3
+
+
+def test_noise_matches_its_model():
+    """Temporal noise std in a flat region is the photometry's sigma (delta method)."""
+    from vision.synthetic.photometry import noise_sigma_dn, tone
+
+    p = replace(Photometry(), prnu=0.0, lens_falloff=0.0)
+    scene = SceneParams(flat_background=0.3, draw_beam=False, draw_stand=False)
+    r = Renderer(default_rig(), p, rng=np.random.default_rng(4), scene=scene)
+    imgs = np.stack([r.render(SceneState(0.0, 0.49, 0.0), Faults(no_ball=True))[0] for _ in range(6)])
+    sample = imgs[:, 300:460, 20:300].astype(float)
+    # 6 x 44 800 samples: std known to 0.5 %; quantisation adds 1/12 DN^2
+    expected = np.sqrt(float(noise_sigma_dn(p, 0.3)) ** 2 + 1 / 12)
+    assert sample.std() == pytest.approx(expected, rel=0.03)
+    assert sample.mean() == pytest.approx(float(tone(p, 0.3)), abs=0.05)
+
+
+def test_faults_do_what_they_say():
+    rig = default_rig()
+    r = Renderer(rig, rng=np.random.default_rng(5), silhouette_truth=True)
+    s = SceneState(0.0, 0.3, 0.05)
+    ok, t_ok = r.render(s)
+    assert t_ok.ball_visible and t_ok.frame_fault == "ok"
+    x, y = int(round(t_ok.x_px)), int(round(t_ok.y_px))
+    roi = (slice(y - 8, y + 6), slice(x - 8, x + 9))   # the ball's upper part (above the rail)
+
+    img, t = r.render(s, Faults(no_ball=True))
+    assert not t.ball_visible and t.visible_fraction == 0.0
+    assert img[roi].mean() < ok[roi].mean() - 40      # the ball is much brighter than the wall
+
+    img, t = r.render(s, Faults(occlusion=0.7))
+    assert not t.ball_visible                          # more than half hidden
+    img, t = r.render(s, Faults(occlusion=0.3, occluder_from="left"))
+    assert t.ball_visible and t.visible_fraction == pytest.approx(0.7)
+    left = (slice(y - 6, y + 3), slice(x - 9, x - 5))
+    assert img[left].mean() < ok[left].mean() - 40     # the left of the ball is dark now
+
+    dim, t = r.render(s, Faults(lamp_level=0.3))
+    off, t_off = r.render(s, Faults(lamp_level=0.0))
+    assert off.mean() < dim.mean() < ok.mean() and t_off.lamp_factor == 0.0
+
+    img, t = r.render(s, Faults(distractor=(100.0, 120.0, 6.0, 1.2)))
+    assert img[120, 100] > 240 and img[120, 100] > ok[120, 100] + 60
+
+    prev, _ = r.render(s)
+    img, t = r.render(SceneState(0.05, 0.6, -0.05), Faults(frame="dropped"))
+    assert np.array_equal(img, prev) and t.frame_fault == "dropped" and t.position_m == 0.6
+
+    img, t = r.render(s, Faults(frame="corrupt"))
+    assert t.frame_fault.startswith("corrupt:") and np.mean(img != ok) > 0.1
+
+    img, t = r.render(s, Faults(jpeg_quality=20))
+    clean, _ = r.render(s)
+    diff = np.abs(img.astype(int) - clean.astype(int))
+    assert 0.3 < diff.mean() < 8.0                     # artefacts, but the same picture
+
+
+def test_flicker_factor_is_exposure_average():
+    from vision.synthetic.faults import flicker_factor
+
+    t, T, d, f = 0.0123, 0.004, 0.6, 50.0
+    ts = np.linspace(t - T / 2, t + T / 2, 20001)
+    numeric = np.mean(1 - d * (1 + np.cos(2 * np.pi * 2 * f * ts)) / 2)
+    assert flicker_factor(t, T, d, f) == pytest.approx(numeric, abs=1e-6)
+
+
+def test_ball_off_image_is_not_visible():
+    rig = _rig_with_pose(default_rig(), (0.25, 0.0, 0.7), 0.0)   # close camera: ends leave the image
+    r = Renderer(rig, rng=np.random.default_rng(6))
+    _, t = r.render(SceneState(0.0, 0.02, 0.0))
+    assert not (-0.5 <= t.x_px <= 639.5) and not t.ball_visible
+
+
+def test_ground_truth_type():
+    img, t = Renderer(default_rig(), rng=np.random.default_rng(0)).render(SceneState(0.0, 0.49, 0.0))
+    assert isinstance(t, GroundTruth) and img.dtype == np.uint8 and img.shape == (480, 640)
+    assert t.radius_px == pytest.approx(default_rig().detection.ball_radius_px, rel=0.02)
