@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from control_loop.simulate import SensorReading
+from control_loop.simulate import SensorReading, encoder_reading
 
 __all__ = ["CameraSensor"]
 
@@ -27,14 +27,18 @@ class CameraSensor:
     rng : numpy.random.Generator, optional
         Passed to the renderer when it takes one (image noise).
     use_encoder : bool
-        Give the vision the true beam angle as an "encoder" reading (the rig measures it; the
-        paper does not feed it back, but the position mapping may use it).
+        Give the vision the encoder's beam angle for its position mapping (otherwise the
+        vision measures the angle in the image).
+    encoder_sigma_rad : float
+        Noise of the beam-angle encoder reading returned beside the position (see
+        ``control_loop.simulate.encoder_reading``); used only by two-output estimators.
     renderer_kwargs : dict
         Extra arguments for ``Renderer``.
     """
 
     def __init__(self, rig=None, rng: np.random.Generator | None = None,
-                 use_encoder: bool = False, renderer_kwargs: dict | None = None) -> None:
+                 use_encoder: bool = False, renderer_kwargs: dict | None = None,
+                 encoder_sigma_rad: float = 0.5e-3) -> None:
         from vision.sensor import BallSensor
         from vision.synthetic.render import Renderer, default_rig
 
@@ -50,6 +54,8 @@ class CameraSensor:
         self.sensor = BallSensor(self.rig)
         self.pivot_m = float(self.rig.beam.pivot_from_left_m)
         self.use_encoder = use_encoder
+        self.encoder_sigma_rad = float(encoder_sigma_rad)
+        self._enc_rng = rng if rng is not None else np.random.default_rng(0)
         self.timings_s = {"render": 0.0, "detect": 0.0}
         self._index = 0
 
@@ -65,12 +71,13 @@ class CameraSensor:
         t1 = time.perf_counter()
         frame = Frame(image=image, t_s=t_s, index=self._index)
         self._index += 1
-        _, meas = self.sensor.measure(frame, encoder_angle_rad=a if self.use_encoder else None)
+        enc, enc_sigma = encoder_reading(a, self.encoder_sigma_rad, self._enc_rng)
+        _, meas = self.sensor.measure(frame, encoder_angle_rad=enc if self.use_encoder else None)
         t2 = time.perf_counter()
         self.timings_s["render"] += t1 - t0
         self.timings_s["detect"] += t2 - t1
         if not meas.valid or not np.isfinite(meas.position_m):
             return SensorReading(float("nan"), float(meas.sigma_m) if np.isfinite(meas.sigma_m)
-                                 else 1e-3, False)
+                                 else 1e-3, False, enc, enc_sigma)
         sigma = float(meas.sigma_m) if np.isfinite(meas.sigma_m) and meas.sigma_m > 0 else 1e-3
-        return SensorReading(float(meas.position_m) - self.pivot_m, sigma, True)
+        return SensorReading(float(meas.position_m) - self.pivot_m, sigma, True, enc, enc_sigma)

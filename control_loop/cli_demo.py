@@ -25,10 +25,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="closed-loop simulation with the camera in the loop",
                        description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--controller", choices=("lqg-ltr", "pole-placement"), default="lqg-ltr",
-                   help="controller to run (default: lqg-ltr)")
+    p.add_argument("--controller", choices=("lqg-ltr", "pole-placement", "lqg-ltr-angle"),
+                   default="lqg-ltr",
+                   help="the paper's lqg-ltr or pole-placement, or lqg-ltr-angle (LQG/LTR whose "
+                        "filter also reads the beam-angle encoder; not in the paper) "
+                        "(default: lqg-ltr)")
     p.add_argument("--compare", action="store_true",
-                   help="run both controllers on the same scenario: one table, overlaid figure")
+                   help="run pole-placement, lqg-ltr and lqg-ltr-angle on the same scenario: "
+                        "one table, overlaid figure")
     p.add_argument("--scenario", choices=("square", "disturbance"), default="square",
                    help="square: +/-0.1 m square wave; disturbance: zero reference, pushes at "
                         "14 s and 32 s (default: square)")

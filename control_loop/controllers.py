@@ -150,15 +150,12 @@ class ObserverController:
         ``u = -K x_hat - Ki xi``.
     Ts : float
         Sample time, seconds.
-    friction_comp_N : float
-        Dry-friction compensation (deadband inverse), newtons of belt force: ``f sign(u)`` is
-        added to the linear control. 0 = the paper's purely linear controllers.
     """
 
     def __init__(self, name: str, K: np.ndarray, estimator: BallKalman, A: np.ndarray,
                  B: np.ndarray, C: np.ndarray, u_limit_N: float | None = None,
                  form: str = "current", tracking: str = "prefilter", Ki: float = 0.0,
-                 Ts: float = 0.05, friction_comp_N: float = 0.0) -> None:
+                 Ts: float = 0.05) -> None:
         if form not in ("current", "predictor"):
             raise ValueError(f"form must be 'current' or 'predictor', got {form!r}")
         if tracking not in ("prefilter", "integral"):
@@ -174,7 +171,6 @@ class ObserverController:
         self.Ts = float(Ts)
         self.Nx, self.Nu = tracking_gains(A, B, C)
         self.xi = 0.0
-        self.friction_comp_N = float(friction_comp_N)
 
     def reset_integrator(self) -> None:
         self.xi = 0.0
@@ -196,18 +192,15 @@ class ObserverController:
             u = self.Nu * r_m - (self.K @ (x_used - self.Nx * r_m)).item()
         else:
             u = -(self.K @ x_used).item() - self.Ki * self.xi
-        fc = self.friction_comp_N * (1.0 if u > 0 else -1.0 if u < 0 else 0.0)
-        u_sat = saturate(u + fc, self.u_limit_N)
+        u_sat = saturate(u, self.u_limit_N)
         if self.tracking == "integral":
             e = (self.C @ x_used).item() - r_m
             # Conditional integration: freeze while saturated if integrating would push further.
             pushing = (u != u_sat) and np.sign(-self.Ki * e) == np.sign(u - u_sat)
             if not pushing:
                 self.xi += self.Ts * e
-        # The estimator's model has no dry friction: tell it the force net of the compensation
-        # (what friction leaves over when the compensation cancels it).
-        est.predict(u_sat - fc)
-        return ControllerOutput(u_N=u_sat, u_unsat_N=u + fc, x_hat=x_used, correction=corr)
+        est.predict(u_sat)
+        return ControllerOutput(u_N=u_sat, u_unsat_N=u, x_hat=x_used, correction=corr)
 
 
 # --------------------------------------------------------------------------- the two designs
@@ -289,13 +282,71 @@ class LqgLtrDesign:
     sigma_m: float = 0.5e-3
 
 
+@dataclass(frozen=True)
+class LqgLtrAngleDesign:
+    """Not in the paper: LQG/LTR whose Kalman filter also reads the beam-angle encoder.
+
+    The rig measures the beam angle (the paper: "not used for the closed loop control"). With
+    it the plant seen by the filter, ``u -> [x', alpha]``, has no transmission zero outside
+    the unit circle, so loop-transfer recovery at the input is no longer blocked by the
+    +19 rad/s zero, and the filter sees the beam stick in its bearing instead of guessing it
+    from the ball: the dry-friction limit cycle shrinks (see ``ballbeam demo --compare``).
+
+    The design model is the linearisation of the derived Lagrange model (``linearize``), not
+    eq. 35 as printed: eq. 35's ``A[1,0] = -0.0342`` is ten times smaller than the physics
+    gives (``-r A[3,0] = -0.34``), and a filter that trusts the measured angle turns that
+    inconsistency into a 2.5 cm offset at x' = 0.1 m. (Position-only filters absorb it into
+    their angle estimate.)
+
+    Attributes
+    ----------
+    Q_diag, R_lqr : as ``LqgLtrDesign``
+    q2 : float
+        LTR intensity; with the angle measured, recovery converges, and 100 recovers most of
+        the target's margins (``ballbeam design --ltr``).
+    sigma_m : float
+        Design noise of the camera's position, m.
+    encoder_sigma_rad : float
+        Design noise of the encoder, rad.
+    ball_velocity_sigma_mps : float
+        Real process noise ``Q0`` on the ball's velocity per sample, m/s: pushes and rolling
+        resistance act on the ball directly, not through B. A position-only filter does not
+        need it (it explains any ball motion by a beam angle it cannot see); a filter that
+        sees the angle does, or it refuses a push as an outlier and loses the ball.
+    """
+
+    Q_diag: tuple = (1.0, 0.3, 10.0, 0.0)
+    R_lqr: float = 0.01
+    q2: float = 100.0
+    sigma_m: float = 0.5e-3
+    encoder_sigma_rad: float = 0.5e-3
+    ball_velocity_sigma_mps: float = 0.03
+
+
+def physical_design_model(Ts_s: float = 0.05) -> DesignModel:
+    """``(Ad, Bd, C2)``: the linearised Lagrange model (``linearize(PAPER)``), outputs x' and alpha."""
+    from control_loop.linearize import discretize, linearize
+    from control_loop.params import PAPER
+
+    A, B = linearize(PAPER)
+    Ad, Bd = discretize(A, B, Ts_s)
+    C2 = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
+    return DesignModel(A=np.asarray(Ad, float), B=np.asarray(Bd, float).reshape(4, 1), C=C2,
+                       Ts_s=Ts_s)
+
+
+CONTROLLER_KINDS = ("lqg-ltr", "pole-placement", "lqg-ltr-angle")
+
+
 def build_controller(kind: str, model: DesignModel | None = None, u_limit_N: float | None = 10.0,
                      latency_samples: int = 0, form: str = "current",
                      design: PolePlacementDesign | LqgLtrDesign | None = None,
                      gate_probability: float | None = 0.999) -> ObserverController:
-    """``"pole-placement"`` or ``"lqg-ltr"``, ready to run (prefilter tracking).
+    """``"pole-placement"``, ``"lqg-ltr"`` or ``"lqg-ltr-angle"``, ready to run (prefilter).
 
     ``latency_samples`` is the latency the *estimator* is told about (state augmentation).
+    ``model`` applies to the two paper controllers; ``lqg-ltr-angle`` always uses
+    ``physical_design_model()``.
     """
     from control_loop.ltr import ltr_process_noise
 
@@ -329,4 +380,14 @@ def build_controller(kind: str, model: DesignModel | None = None, u_limit_N: flo
         est = BallKalman(m.A, m.B, m.C, Q, d.sigma_m, latency_samples=latency_samples,
                          gate_probability=gate_probability)
         return ObserverController("lqg-ltr", K, est, m.A, m.B, m.C, u_limit_N, form, Ts=m.Ts_s)
-    raise ValueError(f"unknown controller {kind!r}; expected 'pole-placement' or 'lqg-ltr'")
+    if kind == "lqg-ltr-angle":
+        d = design if isinstance(design, LqgLtrAngleDesign) else LqgLtrAngleDesign()
+        pm = physical_design_model(m.Ts_s)
+        K = lqr_gain(pm.A, pm.B, np.diag(d.Q_diag), d.R_lqr)
+        Q0 = np.diag([0.0, d.ball_velocity_sigma_mps ** 2, 0.0, 0.0])
+        Q = ltr_process_noise(pm.B, d.q2, Q0)
+        est = BallKalman(pm.A, pm.B, pm.C, Q, (d.sigma_m, d.encoder_sigma_rad),
+                         latency_samples=latency_samples, gate_probability=gate_probability)
+        return ObserverController("lqg-ltr-angle", K, est, pm.A, pm.B, pm.C[:1], u_limit_N,
+                                  form, Ts=pm.Ts_s)
+    raise ValueError(f"unknown controller {kind!r}; expected one of {CONTROLLER_KINDS}")

@@ -15,7 +15,9 @@ import numpy as np
 
 __all__ = ["DemoOptions", "DemoResult", "run_one", "run_demo", "format_table"]
 
-CONTROLLERS = ("lqg-ltr", "pole-placement")
+CONTROLLERS = ("lqg-ltr", "pole-placement", "lqg-ltr-angle")
+#: What ``--compare`` runs: the paper's two controllers, then the encoder variant.
+COMPARE = ("pole-placement", "lqg-ltr", "lqg-ltr-angle")
 SENSORS = ("camera", "ideal")
 
 
@@ -25,9 +27,11 @@ class DemoOptions:
 
     Attributes
     ----------
-    controller : "lqg-ltr" or "pole-placement"
+    controller : "lqg-ltr", "pole-placement" or "lqg-ltr-angle"
+        The paper's two, or LQG/LTR whose filter also reads the beam-angle encoder (not in
+        the paper; see ``controllers.LqgLtrAngleDesign``).
     compare : bool
-        Run both controllers on the same scenario, sensor and seed.
+        Run all three on the same scenario, sensor and seed (the paper's two first).
     scenario : "square" or "disturbance"
     sensor : "camera" or "ideal"
         "camera": the renderer + vision pipeline in the loop; "ideal": truth + Gaussian noise.
@@ -153,7 +157,7 @@ def run_demo(opts: DemoOptions = DemoOptions(), stream=None) -> DemoResult:
     """
     out = Path(opts.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    names = list(CONTROLLERS) if opts.compare else [opts.controller]
+    names = list(COMPARE) if opts.compare else [opts.controller]
     logs, mets, files, notes = [], [], [], []
     for name in names:
         log, met = run_one(name, opts)

@@ -24,7 +24,8 @@ is exact for a known, constant latency; with d = 0 it is the plain 4-state filte
 
 Shapes: ``x`` is always an ``(n, 1)`` column (filterpy's convention; a 1-D ``x`` with an
 ``(n, 1)`` ``B`` would silently broadcast into an ``n x n`` matrix), ``P`` and ``Q`` are
-``(n, n)``, ``H`` is ``(1, n)``, ``R`` is ``(1, 1)``.
+``(n, n)``, ``H`` is ``(p, n)``, ``R`` is ``(p, p)`` (p = 1: ball position; p = 2: position
+and beam angle from the encoder).
 """
 from __future__ import annotations
 
@@ -82,10 +83,10 @@ def innovation(x: np.ndarray, P: np.ndarray, z: float, H: np.ndarray, R: np.ndar
 
     Returns
     -------
-    y : (1, 1) array, metres
-    S : (1, 1) array, metres squared
+    y : (p, 1) array
+    S : (p, p) array
     """
-    y = np.atleast_2d(z) - H @ x
+    y = np.asarray(z, float).reshape(-1, 1) - H @ x
     S = H @ P @ H.T + R
     return y, S
 
@@ -98,7 +99,7 @@ def update(x: np.ndarray, P: np.ndarray, z: float, H: np.ndarray, R: np.ndarray
     -------
     x, P : (n, 1), (n, n) arrays
         Posterior ``x(k|k)``, ``P(k|k)``.
-    y, S, M : (1, 1), (1, 1), (n, 1) arrays
+    y, S, M : (p, 1), (p, p), (n, p) arrays
         Innovation, its covariance, and the current gain used.
     """
     y, S = innovation(x, P, z, H, R)
@@ -165,16 +166,16 @@ def steady_state_gain(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray
 # --------------------------------------------------------------------------- latency
 @dataclass(frozen=True)
 class AugmentedModel:
-    """The plant with ``d`` samples of measurement latency, as an ``n + d`` state model.
+    """The plant with ``d`` samples of measurement latency, as an ``n + p d`` state model.
 
-    State ``[x(k) (n), y(k-1), ..., y(k-d)]``; the camera measures ``y(k-d) = C x(k-d)``.
+    State ``[x(k) (n), y(k-1) (p), ..., y(k-d) (p)]``; the sensor delivers ``y(k-d) = C x(k-d)``.
 
     Attributes
     ----------
-    F : (n+d, n+d) array
-    B : (n+d, 1) array
-    H : (1, n+d) array
-    Q : (n+d, n+d) array
+    F : (N, N) array, N = n + p d
+    B : (N, 1) array
+    H : (p, N) array
+    Q : (N, N) array
         Process noise only on the plant block (the delayed outputs are exact copies).
     n_plant : int
     latency_samples : int
@@ -190,7 +191,10 @@ class AugmentedModel:
 
 def augment_latency(A: np.ndarray, B: np.ndarray, C: np.ndarray, Q: np.ndarray,
                     latency_samples: int) -> AugmentedModel:
-    """Augment ``(A, B, C, Q)`` with a chain of ``latency_samples`` delayed outputs."""
+    """Augment ``(A, B, C, Q)`` with a chain of ``latency_samples`` delayed output vectors.
+
+    With p outputs the state grows by ``p d``: ``[x(k), y(k-1) (p), ..., y(k-d) (p)]``.
+    """
     d = int(latency_samples)
     if d < 0:
         raise ValueError(f"latency_samples must be >= 0, got {latency_samples}")
@@ -198,19 +202,20 @@ def augment_latency(A: np.ndarray, B: np.ndarray, C: np.ndarray, Q: np.ndarray,
     B = np.asarray(B, float).reshape(A.shape[0], -1)
     C = np.atleast_2d(np.asarray(C, float))
     n = A.shape[0]
-    N = n + d
+    p = C.shape[0]
+    N = n + p * d
     F = np.zeros((N, N))
     F[:n, :n] = A
     Ba = np.zeros((N, B.shape[1]))
     Ba[:n] = B
-    H = np.zeros((1, N))
+    H = np.zeros((p, N))
     if d == 0:
         H[:, :n] = C
     else:
-        F[n, :n] = C                      # y(k) becomes the newest delayed output
+        F[n:n + p, :n] = C                          # y(k) becomes the newest delayed output
         for j in range(1, d):
-            F[n + j, n + j - 1] = 1.0     # shift the chain
-        H[0, N - 1] = 1.0
+            F[n + j * p:n + (j + 1) * p, n + (j - 1) * p:n + j * p] = np.eye(p)   # shift
+        H[:, N - p:] = np.eye(p)
     Qa = np.zeros((N, N))
     Qa[:n, :n] = Q
     return AugmentedModel(F=F, B=Ba, H=H, Q=Qa, n_plant=n, latency_samples=d)
@@ -250,58 +255,69 @@ class BallKalman:
 
     Parameters
     ----------
-    A, B, C : arrays (n, n), (n, 1), (1, n)
-        Discrete design model (Ts already applied).
+    A, B, C : arrays (n, n), (n, 1), (p, n)
+        Discrete design model (Ts already applied). p = 1: ball position only (the paper);
+        p = 2: ball position and beam angle (encoder).
     Q : (n, n) array
         Process noise covariance of the plant block (for LTR: ``Q0 + q^2 B B^T``).
-    sigma_m : float
-        Nominal one-sigma sensor noise, metres (used when ``correct`` gets no sigma).
+    sigma_m : float or (p,) sequence
+        Nominal one-sigma noise of each output (m, rad), used when ``correct`` gets none.
     latency_samples : int
         Known latency of the measurement, in samples (state augmentation).
     gate_probability : float or None
-        Chi-square gate acceptance probability; None disables gating.
+        Chi-square gate acceptance probability; None disables gating. The gate has as many
+        degrees of freedom as the frame has valid components.
     max_rejections : int
         After this many consecutive gated frames the next one is accepted ("reacquired"). An
         outlier is a single frame; a real push on the ball (a sudden state change the model
         does not know) keeps the innovation large on consecutive frames, so 1 gates isolated
         outliers while delaying a real push by one sample only.
-    fixed_gain : (n+d, 1) array, optional
+    fixed_gain : (N, p) array, optional
         Use this constant current gain M instead of the Kalman gain (a Luenberger observer in
-        current form, e.g. from pole placement). The gate then uses the steady-state S of
-        the given Q and sigma_m.
+        current form, e.g. from pole placement). The gate then uses the steady-state error
+        covariance of that observer under the given Q and sigma_m.
     x0 : (n,) array, optional
-    P0 : (n+d, n+d) array, optional
+    P0 : (N, N) array, optional
         Initial covariance (default: the steady-state prior, so the filter starts in steady state).
     """
 
     def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, Q: np.ndarray,
-                 sigma_m: float, latency_samples: int = 0,
+                 sigma_m, latency_samples: int = 0,
                  gate_probability: float | None = 0.999, max_rejections: int = 1,
                  fixed_gain: np.ndarray | None = None, x0: np.ndarray | None = None,
                  P0: np.ndarray | None = None) -> None:
         from filterpy.kalman import KalmanFilter
 
-        if sigma_m <= 0:
+        C = np.atleast_2d(np.asarray(C, float))
+        p = C.shape[0]
+        sig = np.broadcast_to(np.asarray(sigma_m, float), (p,)).copy()
+        if np.any(sig <= 0):
             raise ValueError(f"sigma_m must be > 0, got {sigma_m}")
         self.model = augment_latency(A, B, C, Q, latency_samples)
         m = self.model
         N = m.F.shape[0]
-        self.sigma_m = float(sigma_m)
-        self.gate = None if gate_probability is None else chi2_gate_threshold(gate_probability)
+        self.p = p
+        self.sigma = sig
+        self.sigma_m = float(sig[0])
+        self.gate_probability = gate_probability
+        self._gates = {} if gate_probability is None else {
+            k: chi2_gate_threshold(gate_probability, k) for k in range(1, p + 1)}
+        self.gate = self._gates.get(1)
         self.max_rejections = int(max_rejections)
         self._rejections = 0
-        R = np.array([[self.sigma_m ** 2]])
+        R = np.diag(sig ** 2)
         # A tiny regulariser keeps the DARE solvable on the exact (noise-free) delay states.
         Qreg = m.Q + 1e-12 * np.eye(N)
         self.steady = steady_state_gain(m.F, m.H, Qreg, R)
-        self.fixed_gain = None if fixed_gain is None else np.asarray(fixed_gain, float).reshape(N, 1)
+        self.fixed_gain = None if fixed_gain is None else np.asarray(fixed_gain, float).reshape(N, p)
         if self.fixed_gain is not None:
-            # Error covariance of the fixed-gain current observer: P = Acl P Acl^T + Q + ...
+            # Prior error covariance of the fixed-gain current observer:
+            # e+ = F (I - M H) e + F M v + w.
             I_MH = np.eye(N) - self.fixed_gain @ m.H
             Acl = m.F @ I_MH
             Qcl = m.F @ self.fixed_gain @ R @ self.fixed_gain.T @ m.F.T + Qreg
             self._P_fixed = scipy.linalg.solve_discrete_lyapunov(Acl, Qcl)
-        kf = KalmanFilter(dim_x=N, dim_z=1, dim_u=1)
+        kf = KalmanFilter(dim_x=N, dim_z=p, dim_u=1)
         kf.F = m.F.copy()
         kf.B = m.B.copy()
         kf.H = m.H.copy()
@@ -311,8 +327,9 @@ class BallKalman:
         if x0 is not None:
             x0 = np.asarray(x0, float).reshape(-1)
             kf.x[: m.n_plant, 0] = x0
-            Cp = np.atleast_2d(np.asarray(C, float))
-            kf.x[m.n_plant:, 0] = (Cp @ x0).item()   # at rest before t = 0
+            y0 = C @ x0
+            for j in range(m.latency_samples):   # at rest before t = 0
+                kf.x[m.n_plant + j * p:m.n_plant + (j + 1) * p, 0] = y0
         kf.P = self.steady.P_pred.copy() if P0 is None else np.asarray(P0, float).copy()
         if self.fixed_gain is not None:
             kf.P = self._P_fixed.copy()
@@ -321,7 +338,7 @@ class BallKalman:
     # ------------------------------------------------------------------ state access
     @property
     def x(self) -> np.ndarray:
-        """Full (augmented) state estimate, (n+d, 1)."""
+        """Full (augmented) state estimate, (N, 1)."""
         return self.kf.x
 
     @property
@@ -334,27 +351,39 @@ class BallKalman:
         return self.kf.P
 
     # ------------------------------------------------------------------ one sample
-    def correct(self, z: float | None, sigma_m: float | None = None) -> CorrectionResult:
-        """Measurement update with gating; ``z`` None/NaN = missed frame (state untouched).
+    def correct(self, z, sigma_m=None) -> CorrectionResult:
+        """Measurement update with gating; ``z`` None (or all NaN) = missed frame.
 
         Parameters
         ----------
-        z : float or None
-            Ball position from the beam centre, metres (the sensor's ``position_m`` minus
-            ``pivot_from_left_m``).
-        sigma_m : float, optional
-            This frame's one-sigma uncertainty, metres; R = sigma_m^2 for this update only.
+        z : float, (p,) array or None
+            Outputs in the model's coordinates: ball position from the beam centre (m; the
+            sensor's ``position_m`` minus ``pivot_from_left_m``), then the beam angle (rad) when
+            p = 2. NaN components are missing (e.g. the encoder read but the ball not found).
+        sigma_m : float or (p,) array, optional
+            This frame's one-sigma uncertainties; R = diag(sigma^2) for this update only.
         """
-        if z is None or not np.isfinite(z):
+        if z is None:
             return CorrectionResult(used=False, reason="missing")
-        sig = self.sigma_m if sigma_m is None or not np.isfinite(sigma_m) or sigma_m <= 0 \
-            else float(sigma_m)
-        R = np.array([[sig * sig]])
+        z = np.atleast_1d(np.asarray(z, float)).reshape(-1)
+        if z.shape[0] != self.p:
+            raise ValueError(f"expected {self.p} measurement components, got {z.shape[0]}")
+        ok = np.isfinite(z)
+        if not np.any(ok):
+            return CorrectionResult(used=False, reason="missing")
+        sig = self.sigma.copy()
+        if sigma_m is not None:
+            s_in = np.broadcast_to(np.asarray(sigma_m, float), (self.p,))
+            good = np.isfinite(s_in) & (s_in > 0)
+            sig[good] = s_in[good]
+        H = self.kf.H[ok]
+        R = np.diag(sig[ok] ** 2)
+        zc = z[ok].reshape(-1, 1)
         P_for_gate = self._P_fixed if self.fixed_gain is not None else self.kf.P
-        y, S = innovation(self.kf.x, P_for_gate, z, self.kf.H, R)
-        nis = float(y[0, 0] ** 2 / S[0, 0])
+        y, S = innovation(self.kf.x, P_for_gate, zc, H, R)
+        nis = float((y.T @ np.linalg.solve(S, y)).item())
         reason = "ok"
-        if self.gate is not None and nis > self.gate:
+        if self._gates and nis > self._gates[int(ok.sum())]:
             self._rejections += 1
             if self._rejections <= self.max_rejections:
                 return CorrectionResult(used=False, reason="gated", nis=nis,
@@ -362,9 +391,11 @@ class BallKalman:
             reason = "reacquired"
         self._rejections = 0
         if self.fixed_gain is not None:
-            self.kf.x = self.kf.x + self.fixed_gain @ y
+            self.kf.x = self.kf.x + self.fixed_gain[:, ok] @ y
+        elif ok.all():
+            self.kf.update(z.reshape(-1, 1), R=R)
         else:
-            self.kf.update(np.array([[z]]), R=R)
+            self.kf.x, self.kf.P, _, _, _ = update(self.kf.x, self.kf.P, zc, H, R)
         return CorrectionResult(used=True, reason=reason, nis=nis, innovation_m=float(y[0, 0]))
 
     def predict(self, u: float) -> None:

@@ -27,6 +27,7 @@ __all__ = [
     "SensorReading",
     "Sensor",
     "IdealSensor",
+    "encoder_reading",
     "Faults",
     "Scenario",
     "SimLog",
@@ -46,11 +47,17 @@ class SensorReading:
     sigma_m : float
         One-sigma uncertainty the sensor claims, m.
     valid : bool
+    angle_rad : float
+        Beam angle from the encoder (rad, NaN when the sensor has none).
+    angle_sigma_rad : float
+        Its one-sigma uncertainty (rad).
     """
 
     z_m: float
     sigma_m: float
     valid: bool
+    angle_rad: float = float("nan")
+    angle_sigma_rad: float = float("nan")
 
 
 class Sensor(Protocol):
@@ -59,18 +66,36 @@ class Sensor(Protocol):
     def measure(self, t_s: float, state: np.ndarray) -> SensorReading: ...
 
 
-class IdealSensor:
-    """True x' plus white Gaussian noise (``sigma_m``), from the Generator passed in."""
+def encoder_reading(angle_rad: float, sigma_rad: float, rng: np.random.Generator
+                    ) -> tuple[float, float]:
+    """The beam-angle encoder: true angle + white noise (``sigma_rad``; 0 = exact).
 
-    def __init__(self, sigma_m: float, rng: np.random.Generator) -> None:
+    ASSUMPTION (the paper gives no encoder data): 0.5 mrad one-sigma, the order of a
+    1000-line quadrature encoder (1.5 mrad per count, uniform quantisation sigma 0.44 mrad).
+    """
+    noise = rng.normal(0.0, sigma_rad) if sigma_rad > 0 else 0.0
+    return float(angle_rad) + noise, max(float(sigma_rad), 1e-6)
+
+
+class IdealSensor:
+    """True x' plus white Gaussian noise (``sigma_m``), from the Generator passed in.
+
+    Also reads the beam-angle encoder (``encoder_sigma_rad``), which only controllers with a
+    two-output estimator use.
+    """
+
+    def __init__(self, sigma_m: float, rng: np.random.Generator,
+                 encoder_sigma_rad: float = 0.5e-3) -> None:
         self.sigma_m = float(sigma_m)
+        self.encoder_sigma_rad = float(encoder_sigma_rad)
         self.rng = rng
         self.timings_s: dict[str, float] = {}
 
     def measure(self, t_s: float, state: np.ndarray) -> SensorReading:
         noise = self.rng.normal(0.0, self.sigma_m) if self.sigma_m > 0 else 0.0
+        a, sa = encoder_reading(state[2], self.encoder_sigma_rad, self.rng)
         return SensorReading(z_m=float(state[0]) + noise, sigma_m=max(self.sigma_m, 1e-5),
-                             valid=True)
+                             valid=True, angle_rad=a, angle_sigma_rad=sa)
 
 
 @dataclass(frozen=True)
@@ -86,8 +111,9 @@ class Faults:
     outlier_sigma_m : float
         Standard deviation of the gross error added to the true reading, m.
     extra_latency_samples : int
-        Whole samples by which every measurement is delayed (not told to the estimator unless
-        the controller was built with ``latency_samples``).
+        Whole samples by which every measurement (camera frame and encoder reading alike) is
+        delayed; not told to the estimator unless the controller was built with
+        ``latency_samples``. Dropped frames and outliers hit the camera's position only.
     """
 
     drop_probability: float = 0.0
@@ -245,6 +271,8 @@ def simulate(controller, scenario: Scenario, sensor: Sensor, rng: np.random.Gene
     pushes = {int(round(t / Ts)): dv for t, dv in scenario.pushes}
     d = int(faults.extra_latency_samples)
     buffer: list[tuple[SensorReading, float]] = []
+    est = getattr(controller, "estimator", None)
+    n_out = getattr(est, "p", 1)
 
     t_log = np.arange(n) * Ts
     r_log = np.empty(n)
@@ -288,7 +316,12 @@ def simulate(controller, scenario: Scenario, sensor: Sensor, rng: np.random.Gene
         zt_log[k] = truth if np.isfinite(z) else np.nan
 
         t2 = time.perf_counter()
-        out = controller.step(z if np.isfinite(z) else None, reading.sigma_m, r)
+        if n_out == 2:
+            # Camera frame lost or not: the encoder is read at every sample.
+            zz = np.array([z, reading.angle_rad])
+            out = controller.step(zz, np.array([reading.sigma_m, reading.angle_sigma_rad]), r)
+        else:
+            out = controller.step(z if np.isfinite(z) else None, reading.sigma_m, r)
         t3 = time.perf_counter()
         t_control += t3 - t2
         u = out.u_N if limit is None else min(max(out.u_N, -limit), limit)

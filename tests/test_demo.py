@@ -47,15 +47,18 @@ def test_run_demo_writes_files_and_metrics(tmp_path):
     opts = DemoOptions(compare=True, sensor="ideal", friction=False, duration_s=8.0,
                        out_dir=str(tmp_path), write_figures=False)
     res = run_demo(opts)
-    assert [lg.controller for lg in res.logs] == ["lqg-ltr", "pole-placement"]
+    names = [lg.controller for lg in res.logs]
+    assert names == ["pole-placement", "lqg-ltr", "lqg-ltr-angle"]
     meta = json.loads((tmp_path / "metrics.json").read_text())
     keys = {"overshoot_pct", "settling_time_s", "limit_cycle_pp_m", "control_rms",
             "sensor_rms_error_m", "realtime_factor"}
     assert keys <= set(meta["metrics"]["lqg-ltr"])
-    m = res.metrics[0]
+    m = res.metrics[names.index("lqg-ltr")]
     # Ideal sensor, no dry friction, LQG/LTR: the goals (overshoot < 10%, settling < 4 s).
     assert m.overshoot_pct < 10
     assert m.settling_time_s < 4
+    ma = res.metrics[names.index("lqg-ltr-angle")]
+    assert ma.overshoot_pct < 10 and ma.settling_time_s < 4
     # The ideal sensor's error is its noise: 0.5 mm RMS within sampling spread (160 draws).
     assert m.sensor_rms_error_m == pytest.approx(0.5e-3, rel=0.2)
     lines = (tmp_path / "square_lqg-ltr.csv").read_text().splitlines()
