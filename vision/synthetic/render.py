@@ -140,11 +140,6 @@ class _Static:
     sigma: np.ndarray   # (H, W) float32 noise std, DN
 
 
-def _box(lo, hi, r):
-    """Coverage of the pixel rows ``[r-0.5, r+0.5]`` by the interval [lo, hi] (broadcast)."""
-    return np.clip(np.minimum(r + 0.5, hi) - np.maximum(r - 0.5, lo), 0.0, 1.0)
-
-
 class Renderer:
     """Render frames of a rig (see the module docstring for conventions and method).
 
@@ -197,7 +192,13 @@ class Renderer:
         b = self.rig.beam
         self._u0 = -b.pivot_from_left_m
         self._u1 = b.length_m - b.pivot_from_left_m
-        self._u_line = np.linspace(self._u0 - 0.08, self._u1 + 0.08, 48)
+        self._u_line = np.linspace(self._u0 - 0.08, self._u1 + 0.08, 33)
+        self._u_rad = np.linspace(self._u0, self._u1, 16)
+        self._arange = np.arange(max(self.H, self.W), dtype=np.int32)
+        self._lamps = np.asarray(scene.lamps_rig_m, dtype=np.float64)
+        self._lamp_w = np.asarray(scene.lamp_power, dtype=np.float64)
+        self._lamp_norm = float(sum(w * max(L[2], 0.0) / np.linalg.norm(L) / float(L @ L)
+                                    for L, w in zip(self._lamps, self._lamp_w)))
 
     def _set_photometry(self, photometry: Photometry) -> None:
         self.photometry = photometry
@@ -234,82 +235,126 @@ class Renderer:
             self._static_cache.move_to_end(key)
         return st
 
-    # --- geometry of one instant -----------------------------------------------------------
-    def _beam_edges(self, angle: float) -> dict:
-        """Projected beam edges: per-column rows of the back-top, front-top and front-bottom edges."""
-        sp, b = self.scene, self.rig.beam
+    # --- geometry of the beam over the exposure -------------------------------------------
+    def _beam_edges(self, angles: np.ndarray) -> dict:
+        """Projected beam edges at the sub-instants' angles, one lens projection for all.
+
+        Returns a dict of (n, W) float32 arrays ``yk``, ``yt``, ``yb`` (rows of the back-top,
+        front-top and front-bottom edges in every column; -1e6 where a column misses the beam),
+        (n, 2, 2) ``left``/``right`` (top and bottom corner pixels of the end faces), ``u`` (W,)
+        the axis coordinate of each column, and ``angle`` (the middle sub-instant's angle).
+        """
+        sp = self.scene
+        n = len(angles)
         u = self._u_line
-        zf, zb = sp.beam_depth_m / 2, -sp.beam_depth_m / 2
-        pts = np.vstack([
-            beam_to_rig(u, 0.0, zb, angle), beam_to_rig(u, 0.0, zf, angle),
-            beam_to_rig(u, -sp.beam_height_m, zf, angle),
-            beam_to_rig([self._u0, self._u0, self._u1, self._u1], [0.0, -sp.beam_height_m] * 2, zf, angle),
-        ])
-        img = project_rig(self.rig, pts)
-        n = len(u)
+        m = len(u)
+        zf, zb, hb = sp.beam_depth_m / 2, -sp.beam_depth_m / 2, -sp.beam_height_m
+        # beam coordinates (u, w, z) of all points of one instant: 3 edges, then 4 end corners
+        U = np.concatenate([u, u, u, [self._u0, self._u0, self._u1, self._u1]])
+        Wc = np.concatenate([np.zeros(m), np.zeros(m), np.full(m, hb), [0.0, hb, 0.0, hb]])
+        Z = np.concatenate([np.full(m, zb), np.full(m, zf), np.full(m, zf), np.full(4, zf)])
+        c, s_ = np.cos(angles)[:, None], np.sin(angles)[:, None]
+        pts = np.stack([U * c + Wc * s_, -U * s_ + Wc * c, np.broadcast_to(Z, (n, len(U)))], axis=-1)
+        img = project_rig(self.rig, pts.reshape(-1, 3)).reshape(n, len(U), 2)
         cols = self._cols
-        out = {}
-        for name, k in (("yk", 0), ("yt", 1), ("yb", 2)):
-            xy = img[k * n:(k + 1) * n]
-            out[name] = np.interp(cols, xy[:, 0], xy[:, 1], left=np.nan, right=np.nan).astype(np.float32)
-        # a column missed by any edge polyline (beyond the ends) has no beam: rows far away
-        bad = np.isnan(out["yk"]) | np.isnan(out["yt"]) | np.isnan(out["yb"])
-        for name in ("yk", "yt", "yb"):
-            out[name][bad] = -1e6
-        out["valid"] = ~bad
-        ends = img[3 * n:]
-        out["left"] = ends[0:2]    # (top, bottom) corner pixels of the left end
-        out["right"] = ends[2:4]
-        out["u"] = np.interp(cols, img[n:2 * n, 0], u).astype(np.float32)
-        out["angle"] = angle
-        return out
+        ys = np.empty((3, n, self.W), np.float32)
+        for k in range(n):
+            for e in range(3):
+                xy = img[k, e * m:(e + 1) * m]
+                ys[e, k] = np.interp(cols, xy[:, 0], xy[:, 1], left=np.nan, right=np.nan)
+        bad = np.isnan(ys).any(axis=0)
+        ys[:, bad] = -1e6
+        mid = n // 2
+        return {"yk": ys[0], "yt": ys[1], "yb": ys[2], "valid": ~bad,
+                "left": img[:, 3 * m:3 * m + 2], "right": img[:, 3 * m + 2:],
+                "u": np.interp(cols, img[mid, m:2 * m, 0], u).astype(np.float32),
+                "angle": float(angles[mid])}
 
     @staticmethod
-    def _end_cut(edges: dict, r: np.ndarray, j: np.ndarray) -> np.ndarray:
-        """Horizontal coverage of pixels by the beam between its two end lines."""
-        (xa, ya), (xb, yb) = edges["left"]
+    def _end_cut(left: np.ndarray, right: np.ndarray, r: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """Horizontal coverage of pixels by the beam between its end lines (top, bottom corners)."""
+        (xa, ya), (xb, yb) = left
         sl = (xb - xa) / (yb - ya) if yb != ya else 0.0
-        cl = np.clip(j - (xa + (r - ya) * sl) + 0.5, 0.0, 1.0)
-        (xa, ya), (xb, yb) = edges["right"]
+        cut = np.clip(j - (xa + (r - ya) * sl) + 0.5, 0.0, 1.0)
+        (xa, ya), (xb, yb) = right
         sr = (xb - xa) / (yb - ya) if yb != ya else 0.0
-        cr = np.clip((xa + (r - ya) * sr) - j + 0.5, 0.0, 1.0)
-        return cl * cr
+        cut *= np.clip((xa + (r - ya) * sr) - j + 0.5, 0.0, 1.0)
+        return cut
 
     def _beam_radiance(self, edges: dict, lamp: float) -> tuple[np.ndarray, np.ndarray]:
         """Front-face and top-face radiance for every column (before the lens falloff).
 
         The lamps' light varies slowly along the beam: it is evaluated at 16 points along the
-        axis and interpolated to the columns.
+        axis (inverse square, cosine, as ``scene.lamp_irradiance``) and interpolated to the columns.
         """
         if "Ef" in edges:
             return edges["Ef"], edges["Et"]
         sp = self.scene
         a = edges["angle"]
-        u = np.linspace(self._u0, self._u1, 16)
-        Pf = beam_to_rig(u, -sp.beam_height_m / 2, sp.beam_depth_m / 2, a)
-        Pt = beam_to_rig(u, 0.0, 0.0, a)
-        nf = np.array([0.0, 0.0, 1.0])
-        nt = np.array([np.sin(a), np.cos(a), 0.0])
-        Ef = sp.beam_front_albedo * (sp.ambient + lamp * lamp_irradiance(sp, Pf, np.broadcast_to(nf, Pf.shape)))
-        Et = sp.beam_top_albedo * (sp.ambient + lamp * lamp_irradiance(sp, Pt, np.broadcast_to(nt, Pt.shape)))
-        uc = edges["u"]
-        edges["Ef"] = np.interp(uc, u, Ef).astype(np.float32)
-        edges["Et"] = np.interp(uc, u, Et).astype(np.float32)
+        c, s_ = np.cos(a), np.sin(a)
+        u = self._u_rad
+        hb = -sp.beam_height_m / 2
+        Pf = np.column_stack([u * c + hb * s_, -u * s_ + hb * c, np.full(len(u), sp.beam_depth_m / 2)])
+        Pt = np.column_stack([u * c, -u * s_, np.zeros(len(u))])
+        out = []
+        for P, nrm, alb in ((Pf, (0.0, 0.0, 1.0), sp.beam_front_albedo),
+                            (Pt, (s_, c, 0.0), sp.beam_top_albedo)):
+            d = self._lamps[:, None, :] - P[None, :, :]               # (lamps, 16, 3)
+            r2 = np.einsum("lki,lki->lk", d, d)
+            cosang = (d @ np.asarray(nrm)) / np.sqrt(r2)
+            irr = (self._lamp_w[:, None] * np.maximum(cosang, 0.0) / r2).sum(axis=0) / self._lamp_norm
+            out.append(np.interp(edges["u"], u, alb * (sp.ambient + lamp * irr)).astype(np.float32))
+        edges["Ef"], edges["Et"] = out
         return edges["Ef"], edges["Et"]
 
-    def _beam_extent(self, edges_list: list[dict]) -> tuple[int, int, np.ndarray, np.ndarray]:
-        """Columns the beam touches and per-column row span (lo, hi) over all sub-instants."""
-        lo = np.full(self.W, np.inf, np.float32)
-        hi = np.full(self.W, -np.inf, np.float32)
-        for e in edges_list:
-            v = e["valid"]
-            lo[v] = np.fmin(lo[v], np.fmin(e["yk"][v], e["yt"][v]))
-            hi[v] = np.fmax(hi[v], e["yb"][v])
-        ok = np.isfinite(lo) & np.isfinite(hi) & (hi > -1.5) & (lo < self.H + 0.5)
+    def _beam_extent(self, edges: dict) -> tuple[int, int, np.ndarray, np.ndarray]:
+        """Columns the beam touches and per-column first/last row it may cover (all sub-instants)."""
+        valid = edges["valid"].any(axis=0)
+        yk, yt, yb = edges["yk"], edges["yt"], edges["yb"]
+        big = np.float32(1e9)
+        lo = np.where(edges["valid"], np.minimum(yk, yt), big).min(axis=0)
+        hi = np.where(edges["valid"], yb, -big).max(axis=0)
+        # a pixel row r is touched by an edge at y when r + 0.5 > y and r - 0.5 < y
+        lo = np.floor(lo - 0.5)
+        hi = np.ceil(hi + 0.5)
+        ok = valid & (hi >= 0) & (lo <= self.H - 1)
         if not ok.any():
             return 0, -1, lo, hi
         idx = np.flatnonzero(ok)
-        return int(idx[0]), int(idx[-1]), np.floor(lo - 1.0), np.ceil(hi + 1.0)
+        return int(idx[0]), int(idx[-1]), lo, hi
+
+    def _beam_coverage(self, edges: dict, cols: np.ndarray, r: np.ndarray, near: np.ndarray | None
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """Time-averaged coverage of pixels (rows ``r``, columns ``cols``) by the front and top faces.
+
+        Exact 1-D box coverage across each edge: ``ramp(edge - r + 1/2)`` differences, with
+        ``ramp = clip(., 0, 1)``; the end faces cut the columns in ``near`` (all when None).
+        """
+        n = edges["yk"].shape[0]
+        h = np.float32(0.5) - r
+        cf = ct = None
+        for k in range(n):
+            rk = np.clip(edges["yk"][k][cols] + h, 0.0, 1.0)
+            rt = np.clip(edges["yt"][k][cols] + h, 0.0, 1.0)
+            rb = np.clip(edges["yb"][k][cols] + h, 0.0, 1.0)
+            cfk = rb - rt
+            ctk = np.maximum(rt - rk, 0.0)          # none when the camera is below the top face
+            if near is None:
+                cut = self._end_cut(edges["left"][k], edges["right"][k], r, cols.astype(np.float32))
+                cfk *= cut
+                ctk *= cut
+            elif near.size:
+                rn = r if r.shape[1] == 1 else r[:, near]
+                cut = self._end_cut(edges["left"][k], edges["right"][k], rn,
+                                    cols[near].astype(np.float32)[None, :])
+                cfk[:, near] *= cut
+                ctk[:, near] *= cut
+            cf = cfk if cf is None else cf + cfk
+            ct = ctk if ct is None else ct + ctk
+        if n > 1:
+            cf /= n
+            ct /= n
+        return cf, ct
 
     # --- the frame ---------------------------------------------------------------------------
     def render(self, state: SceneState, faults: Faults | None = None) -> tuple[np.ndarray, GroundTruth]:
@@ -353,8 +398,8 @@ class Renderer:
         n_beam = int(np.clip(np.ceil(beam_blur / 0.5) + 1, 1, 12)) if beam_blur > 0.1 else 1
         tau_b = (np.arange(n_ball) + 0.5) / n_ball * T - T / 2
         tau_m = (np.arange(n_beam) + 0.5) / n_beam * T - T / 2
-        edges = [self._beam_edges(state.beam_angle_rad + state.beam_rate_radps * tm) for tm in tau_m]\
-            if sp.draw_beam else []
+        edges = self._beam_edges(state.beam_angle_rad + state.beam_rate_radps * tau_m) \
+            if sp.draw_beam else None
 
         # full frame: static level + noise
         if p.noise:
@@ -402,15 +447,14 @@ class Renderer:
                 rect = [x0, y0, x1, y1]
 
         # the beam strip (columns outside the rectangle)
-        if edges:
+        if edges is not None:
             c0, c1, lo, hi = self._beam_extent(edges)
             if c1 >= c0:
                 if rect is not None:
-                    span = hi[rect[0]:rect[2] + 1]
-                    fin = np.isfinite(span)
-                    if fin.any():
-                        rect[1] = int(max(0, min(rect[1], lo[rect[0]:rect[2] + 1][fin].min())))
-                        rect[3] = int(min(self.H - 1, max(rect[3], span[fin].max())))
+                    v = edges["valid"].any(axis=0)[rect[0]:rect[2] + 1]
+                    if v.any():
+                        rect[1] = int(max(0, min(rect[1], lo[rect[0]:rect[2] + 1][v].min())))
+                        rect[3] = int(min(self.H - 1, max(rect[3], hi[rect[0]:rect[2] + 1][v].max())))
                     cols = np.r_[c0:min(c1 + 1, rect[0]), max(c0, rect[2] + 1):c1 + 1]
                 else:
                     cols = np.arange(c0, c1 + 1)
@@ -453,86 +497,73 @@ class Renderer:
         return float(np.hypot(*(XY - S_mid[:2]))) / h * self.f_px / dist
 
     # --- drawing dynamic pixels -----------------------------------------------------------
-    def _write(self, img: np.ndarray, E: np.ndarray, rows: np.ndarray, cols: np.ndarray, noise) -> None:
-        """Tone-map radiance ``E`` at pixel indices, add the frame's noise, quantise, store."""
-        idx = self._tone.index(E)
-        val = np.take(self._tone.level, idx)
+    def _write(self, img: np.ndarray, E: np.ndarray, lin: np.ndarray, lin_bank: np.ndarray | None,
+               noise) -> None:
+        """Tone-map radiance ``E`` at flat pixel indices ``lin``, add the frame's noise, store."""
+        tt = self._tone
+        idx = (E * np.float32(tt.scale) + np.float32(0.5)).astype(np.int32)
+        np.clip(idx, 0, tt.n - 1, out=idx)
+        val = np.take(tt.level, idx)
         oy, ox, sgn = noise
         if sgn != 0.0:
-            val += sgn * np.take(self._tone.sigma, idx) * self._bank.at(oy, ox, rows, cols)
-        val += 0.5
+            z = np.take(self._bank.flat, lin_bank + (oy * self._bank.stride + ox))
+            z *= np.take(tt.sigma, idx)
+            if sgn > 0:
+                val += z
+            else:
+                val -= z
+        val += np.float32(0.5)
         np.clip(val, 0.0, 255.0, out=val)
-        np.put(img, rows * self.W + cols, val.astype(np.uint8))
+        np.put(img, lin, val.astype(np.uint8))
 
-    def _draw_strip(self, img, st: _Static, edges: list[dict], cols: np.ndarray, lo, hi, lamp, noise):
+    def _draw_strip(self, img, st: _Static, edges: dict, cols: np.ndarray, lo, hi, lamp, noise):
         """The beam over the static scene in a strip of rows around its edges, per column."""
         cols = cols[np.isfinite(lo[cols]) & np.isfinite(hi[cols])]
         if cols.size == 0:
             return
-        lo_c, hi_c = lo[cols], hi[cols]
-        K = int(np.max(hi_c - lo_c)) + 1
-        rows = lo_c[None, :].astype(np.int32) + np.arange(K, dtype=np.int32)[:, None]
+        lo_c = lo[cols].astype(np.int32)
+        K = int(np.max(hi[cols] - lo[cols])) + 1
+        rows = lo_c[None, :] + self._arange[:K, None]
         np.clip(rows, 0, self.H - 1, out=rows)
-        colsb = np.broadcast_to(cols.astype(np.int32)[None, :], rows.shape)
-        lin = rows * self.W + colsb
+        cols_i = cols.astype(np.int32)
+        lin = rows * self.W + cols_i
+        lin_bank = rows * self._bank.stride + cols_i
+        r = rows.astype(np.float32)
+        L = edges["left"][:, :, 0]
+        R = edges["right"][:, :, 0]
+        near = np.flatnonzero((cols < L.max() + 2) | (cols > R.min() - 2))
+        cf, ct = self._beam_coverage(edges, cols, r, near)
+        Ef, Et = self._beam_radiance(edges, lamp)
         bg = np.take(st.E, lin)
         V = np.take(self._Vflat, lin)
-        r = rows.astype(np.float32)
-        n = len(edges)
-        cf = np.zeros(rows.shape, np.float32)
-        ct = np.zeros(rows.shape, np.float32)
-        for e in edges:
-            yk, yt, yb = e["yk"][cols], e["yt"][cols], e["yb"][cols]
-            cfk = _box(yt, yb, r)
-            ctk = _box(yk, yt, r)
-            # end faces: only the columns near (or beyond) the two ends need the cut
-            near = np.flatnonzero((cols < e["left"][:, 0].max() + 2) | (cols > e["right"][:, 0].min() - 2))
-            if near.size:
-                cut = self._end_cut(e, r[:, near], cols[near].astype(np.float32)[None, :])
-                cfk[:, near] *= cut
-                ctk[:, near] *= cut
-            cf += cfk
-            ct += ctk
-        if n > 1:
-            cf /= n
-            ct /= n
-        Ef, Et = self._beam_radiance(edges[n // 2], lamp)
-        Ef, Et = Ef[cols], Et[cols]
-        E = bg + cf * (Ef[None, :] * V - bg) + ct * (Et[None, :] * V - bg)
-        self._write(img, E, rows, colsb, noise)
+        E = bg * (1.0 - cf - ct)
+        E += cf * Ef[cols] * V
+        E += ct * Et[cols] * V
+        self._write(img, E, lin, lin_bank, noise)
 
     def _draw_rect(self, img, st: _Static, edges, rect, centres, lamp, noise, occ, distractor,
                    ball_present):
         """Everything (beam, ball, occluder, distractor) in one rectangle of pixels."""
         x0, y0, x1, y1 = rect
-        sp, p, rig = self.scene, self.photometry, self.rig
+        sp = self.scene
         sl = (slice(y0, y1 + 1), slice(x0, x1 + 1))
         bg = st.E[sl]
         V = self._V[sl]
         r = np.arange(y0, y1 + 1, dtype=np.float32)[:, None]
         j = np.arange(x0, x1 + 1, dtype=np.float32)[None, :]
         cols = np.arange(x0, x1 + 1)
-        cf = np.zeros(bg.shape, np.float32)
-        ct = np.zeros(bg.shape, np.float32)
-        if edges:
-            for e in edges:
-                cut = self._end_cut(e, r, j)
-                yk, yt, yb = (e[n][cols][None, :] for n in ("yk", "yt", "yb"))
-                cf += _box(yt, yb, r) * cut
-                ct += _box(yk, yt, r) * cut
-            cf /= len(edges)
-            ct /= len(edges)
-            Ef, Et = self._beam_radiance(edges[len(edges) // 2], lamp)
-            Ef, Et = Ef[cols], Et[cols]
-            base = bg * (1 - cf - ct) + ct * Et[None, :] * V
-            front = cf * Ef[None, :] * V
+        if edges is not None:
+            cf, ct = self._beam_coverage(edges, cols, r, None)
+            Ef, Et = self._beam_radiance(edges, lamp)
+            base = bg * (1 - cf - ct) + ct * Et[cols][None, :] * V
+            front = cf * Ef[cols][None, :] * V
         else:
-            base, front = bg, 0.0
+            cf, base, front = 0.0, bg, 0.0
         E = base
         if ball_present and len(centres):
             cb, cbE = self._ball_layer(sl, centres, lamp)
             E = base * (1 - cb) + cbE * V * (1 - cf)
-        E = E + front if edges else E
+        E = E + front
         if occ is not None:
             (ox_, oy_), orad, frac, side = occ
             co = self._occluder(r, j, ox_, oy_, orad, frac, side)
@@ -543,9 +574,10 @@ class Renderer:
             d = np.sqrt((j - dx) ** 2 + (r - dy) ** 2)
             glint = level * (np.clip(dr + 0.5 - d, 0.0, 1.0) + 0.25 * np.exp(-((d / (dr + 1e-9)) ** 2)))
             E = E + glint * V
-        rows_i = np.broadcast_to(np.arange(y0, y1 + 1, dtype=np.int32)[:, None], bg.shape)
-        cols_i = np.broadcast_to(cols.astype(np.int32)[None, :], bg.shape)
-        self._write(img, E.astype(np.float32), rows_i, cols_i, noise)
+        rows_i = np.arange(y0, y1 + 1, dtype=np.int32)[:, None]
+        cols_i = cols.astype(np.int32)[None, :]
+        self._write(img, np.ascontiguousarray(E, dtype=np.float32), rows_i * self.W + cols_i,
+                    rows_i * self._bank.stride + cols_i, noise)
 
     @staticmethod
     def _occluder(r, j, cx, cy, rad, frac, side):
