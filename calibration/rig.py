@@ -153,7 +153,9 @@ def beam_points_px(rig: Rig) -> np.ndarray:
     return rig.camera.distort_px(h[:, :2] / h[:, 2:3])
 
 
-def _check_keys(d: dict, where: str, known: set[str]) -> None:
+def _check_keys(d: Any, where: str, known: set[str]) -> None:
+    if not isinstance(d, dict):
+        raise RigFileError(f"{where}: expected a mapping, got {type(d).__name__}")
     extra = set(d) - known
     if extra:
         raise RigFileError(f"{where}.{sorted(extra)[0]}: unknown key (known: {', '.join(sorted(known))})")

@@ -1,0 +1,158 @@
+"""Rig and camera files: a person edits them, so every mistake is refused naming the key."""
+from __future__ import annotations
+
+import copy
+
+import cv2
+import numpy as np
+import pytest
+import yaml
+
+from calibration.camera_model import CameraModel
+from calibration.rig import (
+    PlaneMap,
+    Rig,
+    beam_points_px,
+    load_camera,
+    load_rig,
+    rig_from_dict,
+    rig_to_dict,
+    save_camera,
+    save_rig,
+)
+from calibration.validate import RigFileError
+
+CAM = CameraModel(752, 480, 800.0, 805.0, 371.5, 236.0, (-0.2, 0.05, 0.001, -0.0005, 0.0), "c")
+
+
+def _rig() -> Rig:
+    R, _ = cv2.Rodrigues(np.array([0.05, -0.03, 0.01]))
+    rvec, _ = cv2.Rodrigues(R @ np.diag([1.0, -1.0, -1.0]))
+    return Rig(camera=CAM, plane=PlaneMap.from_pose(CAM, rvec.ravel(), np.array([0.01, -0.02, 1.25])))
+
+
+BASE = rig_to_dict(_rig())
+
+
+def _edit(path, value=None, delete=False):
+    d = copy.deepcopy(BASE)
+    node = d
+    for k in path[:-1]:
+        node = node[k]
+    if delete:
+        del node[path[-1]]
+    else:
+        node[path[-1]] = value
+    return d
+
+
+def _refused(d, key_regex):
+    with pytest.raises(RigFileError, match=key_regex):
+        rig_from_dict(d)
+
+
+def test_written_file_is_readable_and_round_trips(tmp_path):
+    rig = _rig().with_provenance("test")
+    text = save_rig(rig, tmp_path / "rig.yaml").read_text()
+    assert text.startswith("# ballbeam rig file") and "pivot_px:" in text and "length_m: 0.98" in text
+    assert load_rig(tmp_path / "rig.yaml") == rig
+    # the beam's points in the image are written for people, and agree with the homography
+    assert np.allclose(BASE["plane"]["pivot_px"], beam_points_px(rig)[1], atol=1e-3)
+
+
+@pytest.mark.parametrize("section", ["format", "version", "camera", "beam", "plane", "voltage"])
+def test_missing_section_named(section):
+    _refused(_edit((section,), delete=True), rf"{section}: missing|rig\.{section}: missing")
+
+
+@pytest.mark.parametrize("path", [("beam", "length_m"), ("beam", "pivot_from_left_m"),
+                                  ("plane", "plane_from_image"), ("voltage", "volts_at_right_V"),
+                                  ("camera", "camera_matrix"), ("camera", "image_height")])
+def test_missing_key_named(path):
+    _refused(_edit(path, delete=True), rf"{path[0]}\.{path[1]}: missing")
+
+
+@pytest.mark.parametrize("path,value,key", [
+    (("beam", "length_m"), "long", r"beam\.length_m: expected a number"),
+    (("beam", "length_m"), True, r"beam\.length_m: expected a number"),
+    (("plane", "plane_from_image"), [[1, 0], [0, 1]], r"plane\.plane_from_image: expected shape 3x3"),
+    (("plane", "pivot_px"), "middle", r"plane\.pivot_px: expected a list"),
+    (("detection", "min_circularity"), "high", r"detection\.min_circularity: expected a number"),
+    (("camera", "distortion_coefficients"), {"rows": 1, "cols": 3, "data": [0, 0, 0]},
+     r"camera\.distortion_coefficients: expected 4, 5, 8"),
+    (("beam",), [0.98], r"beam: expected a mapping"),
+])
+def test_wrong_type_named(path, value, key):
+    _refused(_edit(path, value), key)
+
+
+@pytest.mark.parametrize("path,value,key", [
+    (("version",), 2, r"version: unknown rig file version 2"),
+    (("format",), "other-rig", r"format: expected 'ballbeam-rig'"),
+    (("beam", "length_m"), -0.98, r"beam\.length_m: must be positive"),
+    (("beam", "length_m"), 980.0, r"beam\.length_m: .*metres expected"),
+    (("beam", "pivot_from_left_m"), 1.5, r"beam\.pivot_from_left_m: .*beyond the beam length"),
+    (("beam", "ball_centre_height_m"), -0.01, r"beam\.ball_centre_height_m: must not be negative"),
+    (("beam", "ball_radius_m"), 0.0, r"beam\.ball_radius_m: must be positive"),
+    (("beam", "ball_radius_m"), float("nan"), r"beam\.ball_radius_m: must be finite"),
+    (("voltage", "volts_at_right_V"), 0.0, r"voltage\.volts_at_right_V: must differ"),
+    (("camera", "image_width"), -640, r"camera\.image_width: must be positive"),
+    (("detection", "min_circularity"), 1.5, r"detection\.min_circularity: must be in \[0, 1\]"),
+    (("detection", "polarity"), "grey", r"detection\.polarity: expected one of bright, dark"),
+    (("plane", "plane_from_image"), [[0, 0, 0], [0, 0, 0], [0, 0, 1]], r"plane\.plane_from_image: singular"),
+])
+def test_unknown_version_and_non_physical_values_named(path, value, key):
+    _refused(_edit(path, value), key)
+
+
+@pytest.mark.parametrize("path", [("colour",), ("beam", "width_m"), ("plane", "pivot"), ("voltage", "gain"),
+                                  ("detection", "thresh")])
+def test_unknown_key_refused(path):
+    # a misspelt key must not be silently ignored (the default would be used instead)
+    _refused(_edit(path, 1.0), rf"{path[-1]}: unknown key")
+
+
+def test_edited_pixel_points_disagreeing_with_the_map_refused():
+    d = copy.deepcopy(BASE)
+    d["plane"]["pivot_px"] = [d["plane"]["pivot_px"][0] + 3.0, d["plane"]["pivot_px"][1]]
+    _refused(d, r"plane\.pivot_px: .* disagrees by 3\.0 px")
+    d = copy.deepcopy(BASE)
+    for k in ("left_end_px", "pivot_px", "right_end_px"):
+        del d["plane"][k]
+    assert rig_from_dict(d) == rig_from_dict(BASE)   # they are optional
+
+
+def test_camera_reference(tmp_path):
+    cam_file = save_camera(CAM, tmp_path / "camera.yaml")
+    d = copy.deepcopy(BASE)
+    d["camera"] = {"file": "camera.yaml"}
+    (tmp_path / "rig.yaml").write_text(yaml.safe_dump(d))
+    rig = load_rig(tmp_path / "rig.yaml")        # relative to the rig file's folder
+    assert rig.camera == CAM and rig.camera_file == "camera.yaml" and cam_file.exists()
+    d["camera"] = {"file": "nowhere.yaml"}
+    (tmp_path / "rig2.yaml").write_text(yaml.safe_dump(d))
+    with pytest.raises(RigFileError, match=r"camera\.file: .*nowhere\.yaml does not exist"):
+        load_rig(tmp_path / "rig2.yaml")
+
+
+def test_files_missing_or_not_yaml(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        load_rig(tmp_path / "absent.yaml")
+    with pytest.raises(FileNotFoundError):
+        load_camera(tmp_path / "absent.yaml")
+    (tmp_path / "bad.yaml").write_text("beam: [unclosed\n")
+    with pytest.raises(RigFileError, match="not valid YAML"):
+        load_rig(tmp_path / "bad.yaml")
+
+
+def test_camera_file_keys_named(tmp_path):
+    d = CAM.to_ros_dict()
+    del d["camera_matrix"]
+    (tmp_path / "cam.yaml").write_text(yaml.safe_dump(d))
+    with pytest.raises(RigFileError, match=r"cam\.yaml: camera\.camera_matrix: missing"):
+        load_camera(tmp_path / "cam.yaml")
+    d = CAM.to_ros_dict()
+    d["camera_matrix"]["data"][0] = -800.0
+    (tmp_path / "cam.yaml").write_text(yaml.safe_dump(d))
+    with pytest.raises(RigFileError, match=r"camera\.camera_matrix: focal lengths must be positive"):
+        load_camera(tmp_path / "cam.yaml")
