@@ -45,24 +45,31 @@ class DetectorParams:
     ambiguity_ratio : float
         A second candidate scoring at least this fraction of the best one -> ambiguous.
     refine_half_width_px : float
-        Half-width of the edge window of the sub-pixel fit (about 2 blur sigmas + 1).
+        Half-range searched for each ray's edge in the sub-pixel fit's last iterations.
     max_candidates : int
         How many of the best-scoring blobs are refined.
+    threshold_levels : tuple of float
+        Thresholds tried, as fractions of the way from the background level to the ball level.
+    radius_prior_sigma : float
+        Relative standard deviation of the expected radius in the sub-pixel fit (small when the
+        radius comes from a calibrated pose: the fit then relies on it where the edge is weak).
     """
 
     coarse_radius_px: float = 4.0
     min_contrast: float = 12.0
     radius_tolerance: float = 0.45
     ambiguity_ratio: float = 0.8
-    refine_half_width_px: float = 2.5
+    refine_half_width_px: float = 1.5
     max_candidates: int = 3
+    radius_prior_sigma: float = 0.02
+    threshold_levels: tuple[float, ...] = (0.5, 0.75)
 
 
 def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: float | None = None,
               region: tuple[int, int, int, int] | None = None,
               predicted_xy: tuple[float, float] | None = None, gate_px: float | None = None,
               beam_segment: np.ndarray | None = None, beam_margin_px: float | None = None,
-              params: DetectorParams = DetectorParams()) -> Detection:
+              radius_at=None, shape_at=None, params: DetectorParams = DetectorParams()) -> Detection:
     """Find the ball in an image (full-frame or in a region) with a sub-pixel centre.
 
     Parameters
@@ -85,6 +92,11 @@ def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: floa
     beam_segment : (2, 2) array, optional
         Image of the ball-centre line (left end, right end), pixels. Candidates farther than
         ``beam_margin_px`` (default ``settings.search_margin_px``) from it are rejected.
+    radius_at : callable (x_px, y_px) -> float, optional
+        Expected radius at an image point (the sensor's, from the rig's geometry); used for the
+        gates and as the sub-pixel fit's radius prior at each candidate.
+    shape_at : callable (x_px, y_px) -> (2, 2) array or None, optional
+        Expected silhouette (ellipse conic, see :func:`vision.subpixel.refine_disc`).
     params : DetectorParams
 
     Returns
@@ -117,8 +129,9 @@ def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: floa
     scored = []
     for b, x, y, r in cands:
         score = b.circularity
-        if r_exp > 0:
-            score *= math.exp(-0.5 * ((r / r_exp - 1.0) / 0.25) ** 2)
+        r_here = float(radius_at(x, y)) if radius_at is not None else r_exp
+        if r_here > 0:
+            score *= math.exp(-0.5 * ((r / r_here - 1.0) / 0.25) ** 2)
         if beam_segment is not None:
             dist = _distance_to_segment(x, y, np.asarray(beam_segment, dtype=np.float64))
             if dist > margin:
@@ -129,18 +142,21 @@ def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: floa
             if dp > gate:
                 continue
             score *= math.exp(-0.5 * (dp / (0.5 * gate)) ** 2)
-        scored.append((score, x, y, r))
+        scored.append((score, x, y, r, r_here))
     scored.sort(key=lambda t: -t[0])
 
     refined = []
-    for score, x, y, r in scored[:params.max_candidates]:
+    for score, x, y, r, r_here in scored[:params.max_candidates]:
         fit = refine_disc(up, x, y, r, half_width_px=params.refine_half_width_px,
-                          first_extra_px=max(1.5, 0.25 * r))
+                          first_extra_px=max(3.0, 0.45 * max(r, r_here)), radius_prior_px=r_here or None,
+                          radius_prior_sigma=params.radius_prior_sigma,
+                          shape_px2=shape_at(x, y) if shape_at is not None else None)
         if not fit.ok:
             continue
-        if r_exp > 0 and abs(fit.radius_px / r_exp - 1.0) > params.radius_tolerance:
+        if r_here > 0 and abs(fit.radius_px / r_here - 1.0) > params.radius_tolerance:
             continue
-        if math.hypot(fit.x_px - x, fit.y_px - y) > max(3.0, 0.5 * r):
+        # the blob of a shaded ball is its bright cap: its centroid can sit half a radius off
+        if math.hypot(fit.x_px - x, fit.y_px - y) > max(3.0, 0.6 * max(r, r_here)):
             continue
         q = score * min(1.0, fit.rays_used / (0.6 * fit.rays_total))
         refined.append((q, fit))
@@ -180,22 +196,31 @@ def _candidates(up: np.ndarray, region: tuple[int, int, int, int], r_exp: float,
     lev = region_levels(sub, area, min_contrast=params.min_contrast)
     if lev.threshold >= 256:
         return []
-    mask = binarize(sub, lev.threshold)
     if r_exp > 0:
         lo = 0.4 * math.pi * ((1 - params.radius_tolerance) * rc) ** 2
         hi = 1.3 * math.pi * ((1 + params.radius_tolerance) * rc + 1) ** 2
     else:
         lo, hi = 12.0, math.pi * (0.25 * min(sub.shape)) ** 2
-    out = []
-    for b in find_blobs(mask, lo, hi):
-        if b.circularity < settings.min_circularity:
-            continue
-        x = x0 + (b.x_px + 0.5) * s - 0.5
-        y = y0 + (b.y_px + 0.5) * s - 0.5
-        r = b.radius_px * s
-        if r_exp <= 0 and r < 2.0:
-            continue
-        out.append((b, x, y, r))
+    out: list = []
+    # several levels between background and ball: at the lowest the ball may merge with a
+    # bright part of the beam touching it, at a higher one it stands alone
+    for frac in params.threshold_levels:
+        thr = int(lev.background + frac * lev.contrast)
+        mask = binarize(sub, thr)
+        for b in find_blobs(mask, lo, hi):
+            if b.circularity < settings.min_circularity:
+                continue
+            x = x0 + (b.x_px + 0.5) * s - 0.5
+            y = y0 + (b.y_px + 0.5) * s - 0.5
+            r = b.radius_px * s
+            if r_exp <= 0 and r < 2.0:
+                continue
+            dup = next((i for i, (b2, x2, y2, r2) in enumerate(out)
+                        if math.hypot(x - x2, y - y2) < 0.5 * max(r, r2)), None)
+            if dup is None:
+                out.append((b, x, y, r))
+            elif b.circularity > out[dup][0].circularity:
+                out[dup] = (b, x, y, r)
     return out
 
 

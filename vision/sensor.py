@@ -71,6 +71,83 @@ def expected_radius_px(rig: Rig, position_m: float | None = None, beam_angle_rad
     return 0.25 * (np.linalg.norm(pts[1] - pts[0]) + np.linalg.norm(pts[3] - pts[2]))
 
 
+def sphere_radius_px(rig: Rig, x_px: float, y_px: float) -> float:
+    """Apparent radius of the ball whose silhouette is centred near (x, y), from the rig's pose.
+
+    ``f * rho / sqrt(D^2 - rho^2)`` (the silhouette's minor semi-axis; D: camera to ball centre,
+    the centre taken where the pixel's ray meets the plane of the ball's centre), times the
+    lens's local scale. Without a pose: :func:`expected_radius_px` at that point.
+    """
+    cam, pl = rig.camera, rig.plane
+    und = cam.undistort_px(np.array([[x_px, y_px]]))[0]
+    if pl.rvec_cam_rig is None or pl.t_cam_rig_m is None:
+        XY = _ideal_to_plane(pl.H, und[None, :])
+        p = plane_to_position(rig, XY, 0.0)[0]
+        return float(expected_radius_px(replace(rig, detection=replace(rig.detection, ball_radius_px=0.0)), p))
+    R, _ = cv2.Rodrigues(np.asarray(pl.rvec_cam_rig, dtype=np.float64).reshape(3, 1))
+    t = np.asarray(pl.t_cam_rig_m, dtype=np.float64)
+    d = np.array([(und[0] - cam.cx_px) / cam.fx_px, (und[1] - cam.cy_px) / cam.fy_px, 1.0])
+    d /= np.linalg.norm(d)
+    C = -R.T @ t
+    dr = R.T @ d
+    D = -C[2] / dr[2] if abs(dr[2]) > 1e-12 else math.nan
+    rho = rig.beam.ball_radius_m
+    if not math.isfinite(D) or D <= rho:
+        return float(expected_radius_px(rig))
+    r_ideal = math.sqrt(cam.fx_px * cam.fy_px) * rho / math.sqrt(D * D - rho * rho)
+    if not np.any(cam.dist_coeffs):
+        return r_ideal
+    e = 2.0
+    q = cam.distort_px(np.array([und + [e, 0], und - [e, 0], und + [0, e], und - [0, e]]))
+    J = np.column_stack([(q[0] - q[1]) / (2 * e), (q[2] - q[3]) / (2 * e)])
+    return r_ideal * math.sqrt(abs(float(np.linalg.det(J))))
+
+
+def silhouette_px2(rig: Rig, x_px: float, y_px: float) -> np.ndarray | None:
+    """The ball's expected silhouette near (x, y) as a conic ``S`` (2, 2), pixels^2, or None.
+
+    The silhouette of a sphere (angular radius ``beta``, ``sin beta = rho / D``) seen at an angle
+    ``theta`` off the optical axis is an ellipse with semi-axes, in normalised coordinates,
+    ``a = sin(beta) cos(beta) / (cos^2 theta - sin^2 beta)`` (radial) and
+    ``b = sin(beta) / sqrt(cos^2 theta - sin^2 beta)`` (tangential); the lens's local Jacobian
+    maps it into distorted pixels. ``S = M M^T`` with ``M`` the map from the unit circle. Needs
+    the rig's pose (None without it).
+    """
+    cam, pl = rig.camera, rig.plane
+    if pl.rvec_cam_rig is None or pl.t_cam_rig_m is None:
+        return None
+    und = cam.undistort_px(np.array([[x_px, y_px]]))[0]
+    R, _ = cv2.Rodrigues(np.asarray(pl.rvec_cam_rig, dtype=np.float64).reshape(3, 1))
+    t = np.asarray(pl.t_cam_rig_m, dtype=np.float64)
+    un = np.array([(und[0] - cam.cx_px) / cam.fx_px, (und[1] - cam.cy_px) / cam.fy_px])
+    d = np.array([un[0], un[1], 1.0])
+    d /= np.linalg.norm(d)
+    C = -R.T @ t
+    dr = R.T @ d
+    D = -C[2] / dr[2] if abs(dr[2]) > 1e-12 else math.nan
+    rho = rig.beam.ball_radius_m
+    if not math.isfinite(D) or D <= rho:
+        return None
+    sb = rho / D
+    cb = math.sqrt(1 - sb * sb)
+    c2 = 1.0 / (1.0 + float(un @ un))          # cos^2 theta
+    den = c2 - sb * sb
+    if den <= 0:
+        return None
+    a, b = sb * cb / den, sb / math.sqrt(den)
+    nrm = float(np.hypot(*un))
+    ur = un / nrm if nrm > 1e-12 else np.array([1.0, 0.0])
+    ut = np.array([-ur[1], ur[0]])
+    M = np.column_stack([a * ur, b * ut])       # normalised coordinates
+    M = np.diag([cam.fx_px, cam.fy_px]) @ M     # ideal pixels
+    if np.any(cam.dist_coeffs):
+        e = 2.0
+        q = cam.distort_px(np.array([und + [e, 0], und - [e, 0], und + [0, e], und - [0, e]]))
+        J = np.column_stack([(q[0] - q[1]) / (2 * e), (q[2] - q[3]) / (2 * e)])
+        M = J @ M
+    return M @ M.T
+
+
 def beam_segment_px(rig: Rig, beam_angle_rad: float, overshoot_m: float = 0.0) -> np.ndarray:
     """Image of the ball-centre line from the left end to the right end (plus overshoot), (2, 2)."""
     L = rig.beam.length_m
@@ -190,6 +267,30 @@ class BallSensor:
         self.rig = rig
         self.params = params
         self.radius_px = float(expected_radius_px(rig))
+        self._has_pose = rig.plane.rvec_cam_rig is not None and rig.plane.t_cam_rig_m is not None
+        self._shape_cache: dict = {}
+
+    def radius_at(self, x_px: float, y_px: float) -> float:
+        """Expected apparent (mean) radius at an image point: from the pose when the rig has one
+        (:func:`silhouette_px2`), else the rig's ``ball_radius_px`` or the plane geometry."""
+        S = self.shape_at(x_px, y_px)
+        if S is not None:
+            ev = np.linalg.eigvalsh(S)
+            return float(0.5 * (math.sqrt(max(ev[0], 0.0)) + math.sqrt(max(ev[1], 0.0))))
+        return self.radius_px
+
+    def shape_at(self, x_px: float, y_px: float) -> np.ndarray | None:
+        """Expected silhouette conic at an image point (None without a pose); cached on a 4 px grid."""
+        if not self._has_pose:
+            return None
+        key = (int(round(x_px / 4)), int(round(y_px / 4)))
+        S = self._shape_cache.get(key)
+        if S is None:
+            S = silhouette_px2(self.rig, 4.0 * key[0], 4.0 * key[1])
+            if len(self._shape_cache) > 20000:
+                self._shape_cache.clear()
+            self._shape_cache[key] = S
+        return S
         self._track = _Track()
         self._seg_cache: dict[float, np.ndarray] = {}
 
@@ -275,22 +376,26 @@ class BallSensor:
             # fast path: refine straight at the prediction
             if tr.coast == 0 and np.hypot(*tr.v) < 2.0:
                 up = ball_up(img, s.polarity)
-                fit = refine_disc(up, float(pred[0]), float(pred[1]), tr.radius if math.isfinite(tr.radius) else r,
-                                  half_width_px=P.detector.refine_half_width_px, first_extra_px=1.5)
-                if (fit.ok and abs(fit.radius_px / r - 1) < P.detector.radius_tolerance
+                r_here = self.radius_at(float(pred[0]), float(pred[1]))
+                fit = refine_disc(up, float(pred[0]), float(pred[1]), r_here,
+                                  half_width_px=P.detector.refine_half_width_px, first_extra_px=2.0,
+                                  radius_prior_px=r_here, radius_prior_sigma=P.detector.radius_prior_sigma,
+                                  shape_px2=self.shape_at(float(pred[0]), float(pred[1])))
+                if (fit.ok and abs(fit.radius_px / r_here - 1) < P.detector.radius_tolerance
                         and fit.rays_used >= 0.75 * fit.rays_total
                         and math.hypot(fit.x_px - pred[0], fit.y_px - pred[1]) < 2.5):
                     return detection_from_fit(fit, Status.OK, fit.rays_used / fit.rays_total)
             gate = (P.gate_px or 1.5 * r + 6) * (1 + tr.coast)
             det = find_ball(img, s, radius_px=r, predicted_xy=(float(pred[0]), float(pred[1])),
-                            gate_px=gate, beam_segment=seg, beam_margin_px=margin, params=P.detector)
+                            gate_px=gate, beam_segment=seg, beam_margin_px=margin,
+                            radius_at=self.radius_at, shape_at=self.shape_at, params=P.detector)
             if det.status is Status.OK:
                 return det
         m = margin + 2 * r + 2
         x0, y0 = np.floor(seg.min(axis=0) - m).astype(int)
         x1, y1 = np.ceil(seg.max(axis=0) + m).astype(int) + 1
         return find_ball(img, s, radius_px=r, region=(x0, y0, x1, y1), beam_segment=seg,
-                         beam_margin_px=margin, params=P.detector)
+                         beam_margin_px=margin, radius_at=self.radius_at, shape_at=self.shape_at, params=P.detector)
 
     def _update(self, det: Detection) -> None:
         tr = self._track

@@ -1,35 +1,45 @@
-"""Sub-pixel centre of a disc: edge points along rays, then a weighted circle fit.
+"""Sub-pixel centre of a disc: a step model fitted along rays, then a robust circle fit.
 
 Why this estimator: the information about a disc's position is in its edge (the Cramer-Rao
-bound is ``sigma^2 / sum((dI/dx)^2)``, and ``dI/dx`` is non-zero only there). A binary centroid
-throws the grey levels away, and a grey-level centroid adds the noise of every interior and
-background pixel and is biased by a non-uniform background (the beam behind the ball). Here:
+bound is ``sigma^2 / sum((dI/dx)^2)``, and ``dI/dx`` is large only there). A binary centroid
+throws the grey levels away; a grey-level centroid adds the noise of every interior and
+background pixel and is biased by a non-uniform background (the beam behind the ball) and by
+shading; a mid-level crossing is biased when the ball is shaded towards its limb. Here:
 
 1. ``n`` rays leave the current centre estimate at equal angles; each is sampled (bilinear,
-   ``cv2.remap``) at steps of ``step_px`` from ``r - w - 1`` to ``r + w + 1``.
-2. Each ray has its *own* inner and outer level (mean of its first and last pixel of samples,
-   smoothed over a few neighbouring rays), so a background that differs around the ball (beam
-   below, backdrop above) or shading on the ball does not bias the edge; the contrast may even
-   change sign around the ball (a ball lit from above is darker than the wall at its bottom). The edge offset along the ray is the integral of the normalised
-   profile ``clip((p - outer) / (inner - outer), 0, 1)`` across the window: for any symmetric blur
-   it is the position of the edge, and it uses every sample of the ramp.
-3. The edge offsets ``e_k`` are fitted by weighted least squares with the linearised circle
-   ``e_k = dr + dx cos(theta_k) + dy sin(theta_k)`` (weights ``contrast_k^2``, since the noise of
-   an edge position is ``sigma / contrast``). Rays with little contrast (occluded by the beam,
-   ball against a background of its own brightness) and outliers (a reflection or the beam's edge
-   inside the window) are dropped, then the fit is refitted.
-4. Steps 1-3 are repeated around the new centre with a narrower window.
+   ``cv2.remap``) every ``step_px`` across the expected edge.
+2. Along each ray, a blurred step with a *linear* trend on each side,
 
-The covariance of the centre comes from the fit residuals, so it grows with noise, blur and
-occlusion. Input is a *ball-up* image (see ``vision.threshold.ball_up``).
+       p(d) = (a + b (d - e)) (1 - S(d - e)) + (c + g (d - e)) S(d - e),
+       S(u) = Phi(u / sigma_e)   (Gaussian blur of width sigma_e),
+
+   is fitted by least squares: for each trial edge position ``e`` on a grid the four levels are
+   linear (precomputed orthonormal bases), the residual is minimised over the grid and refined
+   by a parabola. Each ray has its own levels and slopes, so a background that differs around
+   the ball (beam below, wall above), shading across and towards the limb of a lit sphere, and
+   a contrast that changes sign around the ball (a ball darker than the wall at its bottom) do
+   not bias the edge. The edge width ``sigma_e`` is chosen from a few values by the residual.
+   Under Gaussian noise this is the maximum-likelihood edge of that model.
+3. The edge offsets ``e_k`` are fitted with the linearised circle
+   ``e_k = dr + dx cos(theta_k) + dy sin(theta_k)``, weighted by the squared step height,
+   with Tukey reweighting and then rejection of outliers (rays crossing the beam's edge, a
+   reflection, an occluder). With a radius prior (the rig knows how big the ball looks) the
+   first iterations hold the radius and the last one fits it with the prior as a pseudo-
+   observation, so a partly hidden disc keeps its centre.
+4. Steps 1-3 are repeated around the new centre with a narrower search.
+
+The covariance of the centre comes from the fit residuals. Input is a *ball-up* image
+(``vision.threshold.ball_up``), though step 2 does not care about the polarity.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
+from scipy.special import ndtr
 
 
 @dataclass(frozen=True)
@@ -44,9 +54,11 @@ class DiscFit:
         Covariance of (x, y), pixels^2, from the fit residuals.
     rays_used, rays_total : int
     contrast : float
-        Median edge step of the rays (grey levels across 1 px).
+        Median step height of the rays used, grey levels.
     rms_px : float
         RMS residual of the edge points, pixels.
+    edge_sigma_px : float
+        Edge width chosen (Gaussian sigma, pixels).
     """
 
     x_px: float
@@ -57,6 +69,7 @@ class DiscFit:
     rays_total: int
     contrast: float
     rms_px: float
+    edge_sigma_px: float = math.nan
 
     @property
     def ok(self) -> bool:
@@ -64,31 +77,85 @@ class DiscFit:
 
 
 _FAIL = DiscFit(math.nan, math.nan, math.nan, np.full((2, 2), math.nan), 0, 0, 0.0, math.nan)
+_SIGMAS = (0.55, 0.8, 1.15, 1.65, 2.4)
+
+
+@lru_cache(maxsize=256)
+def _bases(m: int, step: float, d0: float, sigma: float, e_lo: float, e_n: int
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Orthonormal bases of the 4-level step model for each trial edge.
+
+    Returns
+    -------
+    Q : (E, M, 4) float32, Rinv : (E, 4, 4) float64, e : (E,) float64
+    """
+    d = d0 + step * np.arange(m)
+    e = e_lo + step * np.arange(e_n)
+    u = d[None, :] - e[:, None]
+    S = ndtr(u / sigma)
+    X = np.stack([1 - S, (1 - S) * u, S, S * u], axis=-1)      # (E, M, 4)
+    Q, R = np.linalg.qr(X)
+    return Q.astype(np.float32), np.linalg.inv(R), e
+
+
+def _edges(P: np.ndarray, step: float, d0: float, sigma: float, e_lo: float, e_n: int
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Best edge offset, step height (inside minus outside level) and residual per ray."""
+    n, m = P.shape
+    Q, Rinv, e = _bases(m, step, round(d0, 6), sigma, round(e_lo, 6), e_n)
+    proj = np.einsum("km,emc->ekc", P, Q, optimize=True)    # (E, n, 4)
+    res = (P * P).sum(axis=1)[None, :] - (proj * proj).sum(axis=2)
+    i = np.argmin(res, axis=0)
+    ic = np.clip(i, 1, e_n - 2)
+    k = np.arange(n)
+    r0, r1, r2 = res[ic - 1, k], res[ic, k], res[ic + 1, k]
+    den = r0 - 2 * r1 + r2
+    sh = np.where(den > 0, 0.5 * (r0 - r2) / np.where(den > 0, den, 1.0), 0.0)
+    sh = np.clip(sh, -1.0, 1.0)
+    best = e[ic] + step * sh
+    # levels at the best grid point: coefficients = Rinv @ (Q^T p)
+    coef = np.einsum("kij,kj->ki", Rinv[ic], proj[ic, k].astype(np.float64))
+    height = coef[:, 0] - coef[:, 2]
+    # an optimum on the grid's border is another edge or none: flag with NaN
+    best = np.where((i == 0) | (i == e_n - 1), np.nan, best)
+    return best, height, res[i, k]
 
 
 def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *,
-                half_width_px: float = 2.5, first_extra_px: float = 1.5, iterations: int = 2,
+                half_width_px: float = 1.5, first_extra_px: float = 3.0, iterations: int = 3,
                 step_px: float = 0.5, min_contrast: float = 4.0,
-                min_ray_fraction: float = 0.35) -> DiscFit:
-    """Refine a disc's centre in a ball-up image.
+                min_ray_fraction: float = 0.35, radius_prior_px: float | None = None,
+                radius_prior_sigma: float = 0.03, edge_sigma_px: float | None = None,
+                shape_px2: np.ndarray | None = None) -> DiscFit:
+    """Refine a disc's centre.
 
     Parameters
     ----------
     image : (H, W) uint8 array
-        Ball-up image (the ball brighter than its surroundings).
     x_px, y_px, radius_px : float
         Starting estimate (within about ``half_width_px + first_extra_px`` of the truth).
     half_width_px : float
-        Half-width of the edge window of the last iteration (cover the blur: about 2 sigma + 1).
+        Half-range searched for each ray's edge in the last iterations, pixels.
     first_extra_px : float
-        Extra half-width of the first iteration, for a rough start.
+        Extra half-range of the first iteration, for a rough start.
     iterations : int
     step_px : float
-        Sample spacing along the rays.
+        Sample spacing along the rays (and of the edge grid).
     min_contrast : float
-        Rays whose edge step (grey levels over 1 px) is smaller are not used.
+        Rays whose step is smaller (grey levels) are not used.
     min_ray_fraction : float
         Fewer usable rays than this fraction of all rays: the fit fails (not a disc).
+    radius_prior_px : float, optional
+        Expected radius (see the module docstring, step 3).
+    radius_prior_sigma : float
+        Relative standard deviation of the prior.
+    edge_sigma_px : float, optional
+        Edge width; default: chosen in the first iteration from a few values.
+    shape_px2 : (2, 2) array, optional
+        Expected silhouette as an ellipse ``{p: (p - c)^T S^-1 (p - c) = 1}`` (a sphere seen off
+        the optical axis is elongated radially by ``1 / cos(theta)``, 8 % at 0.4 rad, and the lens
+        squeezes it). The rays then start on this ellipse and ``dr`` scales it; the radius prior is
+        its mean radius. Without it the silhouette is a circle.
 
     Returns
     -------
@@ -96,70 +163,91 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
     """
     H, W = image.shape
     x, y, r = float(x_px), float(y_px), max(float(radius_px), 1.5)
-    n = int(min(128, max(16, round(2 * math.pi * r))))
+    if radius_prior_px is not None and radius_prior_px > 0:
+        r = float(radius_prior_px)
+    n = int(min(96, max(16, round(2 * math.pi * r))))
     th = np.arange(n) * (2 * math.pi / n)
     c, s = np.cos(th), np.sin(th)
     A = np.column_stack([np.ones(n), c, s])
+    # relative radius of the expected silhouette along each ray (1 for a circle)
+    if shape_px2 is not None:
+        Si = np.linalg.inv(np.asarray(shape_px2, dtype=np.float64))
+        rk = 1.0 / np.sqrt(Si[0, 0] * c * c + 2 * Si[0, 1] * c * s + Si[1, 1] * s * s)
+        rel = rk / rk.mean()
+        if not (radius_prior_px and radius_prior_px > 0):
+            r = float(rk.mean()) if not radius_px else r
+    else:
+        rel = np.ones(n)
     cov = np.full((2, 2), math.nan)
     used, con_med, rms = 0, 0.0, math.nan
-    edge_sd = 1.0  # edge width (sigma of the derivative), pixels; measured below
+    sig_e = edge_sigma_px
     for it in range(iterations):
-        w = max(half_width_px, 2.5 * edge_sd + 0.5) + (first_extra_px if it == 0 and iterations > 1 else 0.0)
-        d = np.arange(-w - 1.0, w + 1.0 + 1e-9, step_px)
-        reach = r + w + 2.0
+        rng_e = half_width_px + (first_extra_px if it == 0 and iterations > 1 else 0.0)
+        rng_e = min(rng_e, 0.6 * r)
+        sig_max = max(_SIGMAS) if sig_e is None else sig_e
+        hw = rng_e + 2.5 * sig_max + 1.0
+        e_n = int(round(2 * rng_e / step_px)) + 1
+        e_lo = -step_px * (e_n // 2)
+        m = int(round(2 * hw / step_px)) + 1
+        d0 = -step_px * (m // 2)
+        d = d0 + step_px * np.arange(m)
+        reach = r + hw + 2.0
         xa, xb = max(0, int(x - reach)), min(W, int(math.ceil(x + reach)) + 1)
         ya, yb = max(0, int(y - reach)), min(H, int(math.ceil(y + reach)) + 1)
         if xb - xa < 3 or yb - ya < 3:
             return _FAIL
         crop = image[ya:yb, xa:xb]
-        rad = r + d
-        mapx = (x - xa + np.outer(c, rad)).astype(np.float32)
-        mapy = (y - ya + np.outer(s, rad)).astype(np.float32)
+        rad = np.maximum(r * rel[:, None] + d[None, :], 0.0)
+        mapx = (x - xa + c[:, None] * rad).astype(np.float32)
+        mapy = (y - ya + s[:, None] * rad).astype(np.float32)
         P = cv2.remap(crop, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         P = P.astype(np.float32)
-        # derivative across 1 px (central difference of the half-pixel samples), at d[h:-h]
-        h = max(1, int(round(0.5 / step_px)))
-        G = P[:, :-2 * h] - P[:, 2 * h:]          # > 0 where the profile falls outward
-        dg = d[h:len(d) - h]
-        # the ball's edge is the strongest step along the ray, of either sign (a shaded ball
-        # can be darker than its background on one side)
-        jp = np.argmax(np.abs(G), axis=1)
-        sign = np.sign(G[np.arange(n), jp])
-        Gs = G * sign[:, None]
-        peak = Gs[np.arange(n), jp]
-        k = max(2, int(math.ceil((2.0 * edge_sd + 0.5) / step_px)))
-        idx = np.clip(jp[:, None] + np.arange(-k, k + 1)[None, :], 0, len(dg) - 1)
-        win = np.take_along_axis(Gs, idx, axis=1)
-        # derivative centroid around the peak; the 15 % floor keeps the tails' noise out
-        wgt = np.maximum(win - 0.15 * peak[:, None], 0.0)
-        sw = wgt.sum(axis=1)
-        e = (wgt * dg[idx]).sum(axis=1) / np.maximum(sw, 1e-6)
-        con_med = float(np.median(peak))
-        good = (peak > max(min_contrast, min_ray_fraction * con_med)) & (sw > 0)
-        # a peak on the window's border is another edge, not this one
-        good &= (jp >= k // 2) & (jp <= len(dg) - 1 - k // 2)
+        if sig_e is None:
+            best = None
+            for sg in _SIGMAS:
+                out = _edges(P, step_px, d0, sg, e_lo, e_n)
+                tot = float(np.sum(np.sort(out[2])[: max(1, n // 2)]))  # the better half of the rays
+                if best is None or tot < best[0]:
+                    best = (tot, sg, out)
+            _, sig_e, (e, height, _) = best
+        else:
+            e, height, _ = _edges(P, step_px, d0, sig_e, e_lo, e_n)
+        ah = np.abs(height)
+        ok = np.isfinite(e)
+        if ok.sum() < max(6, min_ray_fraction * n):
+            return _FAIL
+        con_med = float(np.median(ah[ok]))
+        good = ok & (ah > max(min_contrast, min_ray_fraction * con_med))
         if good.sum() < max(6, min_ray_fraction * n):
             return _FAIL
-        wts = np.where(good, peak * peak, 0.0)
-        sol, res = _wls(A, e, wts)
-        # drop outliers (beam edge or a reflection inside the window) and refit
-        sig = 1.4826 * np.median(np.abs(res[good])) + 0.02
-        good &= np.abs(res) < max(3.0 * sig, 0.3)
+        e = np.where(good, e, 0.0)
+        wts = np.where(good, ah * ah, 0.0)
+        centre_only = bool(radius_prior_px) and it < iterations - 1
+        Ait = A[:, 1:] if centre_only else A
+        sol, res = _wls(Ait, e, wts)
+        # outliers: a few Tukey-reweighted passes, then rays beyond 3 robust sigmas are dropped
+        for _ in range(3):
+            sig = max(1.4826 * float(np.median(np.abs(res[good]))), 0.05)
+            u = res / (4.685 * sig)
+            tw = np.where(np.abs(u) < 1, (1 - u * u) ** 2, 0.0)
+            sol, res = _wls(Ait, e, wts * tw)
+        sig = 1.4826 * np.median(np.abs(res[good])) + 0.01
+        good &= np.abs(res) < max(3.0 * sig, 0.15)
         if good.sum() < max(6, min_ray_fraction * n):
             return _FAIL
-        wts = np.where(good, peak * peak, 0.0)
-        sol, res = _wls(A, e, wts)
+        wts = np.where(good, ah * ah, 0.0)
+        prior = None
+        if radius_prior_px and not centre_only:
+            kap = float((wts * res * res).sum()) / max(int(good.sum()) - 3, 1)
+            prior = (float(radius_prior_px) - r, kap / (radius_prior_sigma * radius_prior_px) ** 2)
+        sol, res = _wls(Ait, e, wts, prior)
+        if centre_only:
+            sol = np.concatenate([[0.0], sol])
         dr, dx, dy = sol
-        if abs(dx) > w + 1 or abs(dy) > w + 1:
+        if abs(dx) > hw or abs(dy) > hw:
             return _FAIL
         x, y, r = x + dx, y + dy, r + dr
         used = int(good.sum())
-        # edge width: second moment of the rays' derivative around their edges
-        gm = wgt[good]
-        dd = dg[idx[good]] - e[good][:, None]
-        sd = math.sqrt(max(float((gm * dd * dd).sum() / max(gm.sum(), 1e-6)), 0.0))
-        edge_sd = min(max(1.3 * sd, 0.6), 4.0)  # the 15 % floor trims the tails: undo roughly
-        # noise model var(e_k) = kappa / peak_k^2; kappa from the weighted residuals
         kappa = float((wts * res * res).sum()) / max(used - 3, 1)
         Aw = A[good] * np.sqrt(wts[good])[:, None]
         try:
@@ -168,20 +256,17 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
             return _FAIL
         cov = cov3[1:, 1:]
         rms = float(np.sqrt(np.mean(res[good] ** 2)))
-    return DiscFit(x, y, r, cov, used, n, con_med, rms)
+    return DiscFit(x, y, r, cov, used, n, con_med, rms, float(sig_e))
 
 
-def _wls(A: np.ndarray, e: np.ndarray, wts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Weighted least squares solution of ``A p = e`` and the residuals ``e - A p``."""
+def _wls(A: np.ndarray, e: np.ndarray, wts: np.ndarray, prior: tuple[float, float] | None = None
+         ) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted least squares of ``A p = e`` (plus ``p[0] = prior[0]`` with weight ``prior[1]``)."""
     Aw = A * wts[:, None]
-    sol = np.linalg.solve(Aw.T @ A + 1e-9 * np.eye(3), Aw.T @ e)
+    N = Aw.T @ A + 1e-9 * np.eye(A.shape[1])
+    b = Aw.T @ e
+    if prior is not None:
+        N[0, 0] += prior[1]
+        b[0] += prior[1] * prior[0]
+    sol = np.linalg.solve(N, b)
     return sol, e - A @ sol
-
-
-def _smooth_circular(v: np.ndarray, k: int) -> np.ndarray:
-    """Circular moving average of ``v`` over ``2 k + 1`` neighbours."""
-    if k <= 0:
-        return v
-    ext = np.concatenate([v[-k:], v, v[:k]])
-    cs = np.concatenate([[0.0], np.cumsum(ext)])
-    return ((cs[2 * k + 1:] - cs[:-2 * k - 1]) / (2 * k + 1)).astype(v.dtype)
