@@ -92,7 +92,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="hold out every K-th view for the hold-out check (0: none; default %(default)s)")
     cam.add_argument("--name", default="camera", help="camera name in the file (ROS camera_name)")
     cam.add_argument("-o", "--output", default="camera.yaml", help="camera file to write (default %(default)s)")
-    cam.set_defaults(func=run_camera)
+    cam.set_defaults(func=run_camera, _parser=cam)
 
     bm = cs.add_parser("beam", help="the beam in the image: teach-in, end points or plane pose -> rig file",
                        description="Calibrate the rig: where the beam is in the image and how pixels "
@@ -125,7 +125,44 @@ def register(sub: argparse._SubParsersAction) -> None:
     bm.add_argument("--volts-left", type=float, default=0.0, metavar="VOLTS", help="sensor voltage at the left end (V)")
     bm.add_argument("--volts-right", type=float, default=10.0, metavar="VOLTS", help="sensor voltage at the right end (V)")
     bm.add_argument("-o", "--output", default="rig.yaml", help="rig file to write (default %(default)s)")
-    bm.set_defaults(func=run_beam)
+    bm.set_defaults(func=run_beam, _parser=bm)
+
+
+def _command_line(args: argparse.Namespace) -> str:
+    """The command that reproduces this run, every option spelt out (defaults included).
+
+    Rebuilt from the parsed arguments, so it is right also when ``main(argv)`` is called from
+    Python (``sys.argv`` is then someone else's).
+    """
+    import shlex
+
+    parser: argparse.ArgumentParser = args._parser
+    words = parser.prog.split()
+    positional = []
+
+    def fmt(v) -> str:
+        if isinstance(v, tuple):
+            return ",".join(f"{e:g}" if isinstance(e, float) else str(e) for e in v)
+        return f"{v:g}" if isinstance(v, float) else str(v)
+
+    for a in parser._actions:
+        if isinstance(a, argparse._HelpAction) or a.dest in ("func", "_parser"):
+            continue
+        v = getattr(args, a.dest, None)
+        if not a.option_strings:
+            positional += [fmt(e) for e in (v if isinstance(v, list) else [v])]
+            continue
+        flag = a.option_strings[-1]
+        if v is None or v is False or v == []:
+            continue
+        if v is True:
+            words.append(flag)
+        elif isinstance(a, argparse._AppendAction):
+            for item in v:
+                words += [flag, *[fmt(e) for e in (item if isinstance(item, (list, tuple)) else [item])]]
+        else:
+            words += [flag, fmt(v)]
+    return " ".join(shlex.quote(w) for w in words + positional)
 
 
 def _fail(what: str, exc: Exception) -> int:
@@ -147,7 +184,7 @@ def run_camera(args: argparse.Namespace) -> int:
     except (CalibrationError, ValueError) as exc:
         return _fail("camera", exc)
     print(format_intrinsics_report(res))
-    save_camera(res.camera, args.output, extra={"provenance": make_provenance(),
+    save_camera(res.camera, args.output, extra={"provenance": make_provenance(_command_line(args)),
                                                 "calibration_report": intrinsics_report_dict(res)})
     print(f"wrote {args.output}")
     return 0
@@ -182,7 +219,7 @@ def run_beam(args: argparse.Namespace) -> int:
             camera_file=args.camera, plane_image=args.plane, plane_offset_m=args.plane_offset,
             pattern=_pattern(args), voltage=VoltageMap(args.volts_left, args.volts_right),
             projective=projective, embed_camera=args.embed_camera,
-            rig_dir=Path(args.output).resolve().parent)
+            rig_dir=Path(args.output).resolve().parent, command=_command_line(args))
     except (CalibrationError, RigFileError, ValueError) as exc:
         return _fail("beam", exc)
     print(format_teach_in_report(res))
