@@ -69,23 +69,30 @@ def controller_ss(A, B, C, K, M) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     B = np.asarray(B, float).reshape(n, 1)
     C = np.atleast_2d(np.asarray(C, float))
     K = np.atleast_2d(np.asarray(K, float))
-    M = np.asarray(M, float).reshape(n, 1)
+    M = np.asarray(M, float).reshape(n, -1)
     F = A - B @ K
     I_MC = np.eye(n) - M @ C
     return F @ I_MC, F @ M, K @ I_MC, K @ M
 
 
 def _freq(Aa, Bb, Cc, Dd, z):
+    """Frequency response (len(z), rows, cols) of ``Cc (zI - Aa)^-1 Bb + Dd``."""
     n = Aa.shape[0]
-    out = np.empty(z.shape, complex)
+    Cc = np.atleast_2d(Cc)
+    Dd = np.broadcast_to(np.atleast_2d(Dd), (Cc.shape[0], Bb.shape[1]))
+    out = np.empty((len(z), Cc.shape[0], Bb.shape[1]), complex)
     for i, zi in enumerate(z):
-        out[i] = (Cc @ np.linalg.solve(zi * np.eye(n) - Aa, Bb) + Dd)[0, 0]
+        out[i] = Cc @ np.linalg.solve(zi * np.eye(n) - Aa, Bb) + Dd
     return out
 
 
 def loop_frequency_response(A, B, C, K, M, omega_rad_s: np.ndarray, Ts: float
                             ) -> tuple[np.ndarray, np.ndarray]:
-    """``(L, L_T)`` on the grid: achieved loop ``K_c P`` and target ``K (zI-A)^-1 B`` at the input."""
+    """``(L, L_T)`` on the grid: achieved loop ``K_c P`` and target ``K (zI-A)^-1 B`` at the input.
+
+    C may have several rows (position and beam angle): the loop broken at the single input is
+    still scalar, ``L = K_c(z) P(z)`` with ``K_c`` 1 x p and ``P`` p x 1.
+    """
     A = np.asarray(A, float)
     n = A.shape[0]
     B = np.asarray(B, float).reshape(n, 1)
@@ -93,10 +100,10 @@ def loop_frequency_response(A, B, C, K, M, omega_rad_s: np.ndarray, Ts: float
     K = np.atleast_2d(np.asarray(K, float))
     z = np.exp(1j * np.asarray(omega_rad_s) * Ts)
     Ac, Bc, Cc, Dc = controller_ss(A, B, C, K, M)
-    P = _freq(A, B, C, np.zeros((1, 1)), z)
-    Kc = _freq(Ac, Bc, Cc, Dc, z)
-    LT = _freq(A, B, K, np.zeros((1, 1)), z)
-    return Kc * P, LT
+    P = _freq(A, B, C, 0.0, z)                     # (w, p, 1)
+    Kc = _freq(Ac, Bc, Cc, Dc, z)                  # (w, 1, p)
+    LT = _freq(A, B, K, 0.0, z)[:, 0, 0]
+    return (Kc @ P)[:, 0, 0], LT
 
 
 def _loop_ss(A, B, C, K, M):
@@ -272,7 +279,7 @@ def phase_margin_by_eigenvalues(A, B, C, K, M, n: int = 721) -> float:
 
 
 def closed_loop_noise_to_control(A, B, C, K, M) -> float:
-    """RMS force (N) per unit-RMS white sensor noise (m): the H2 norm from noise to u.
+    """RMS force (N) per unit-RMS white noise on the FIRST output (ball position, m): H2 norm.
 
     Multiply by 1e-3 for newtons per millimetre of sensor noise.
     """
@@ -283,9 +290,9 @@ def closed_loop_noise_to_control(A, B, C, K, M) -> float:
     Ac, Bc, Cc, Dc = controller_ss(A, B, C, K, M)
     # u = -(Cc xc + Dc (C x + v)); x+ = A x + B u; xc+ = Ac xc + Bc (C x + v)
     Acl = np.block([[A - B @ Dc @ C, -B @ Cc], [Bc @ C, Ac]])
-    Bcl = np.vstack([-B @ Dc, Bc])
+    Bcl = np.vstack([-B @ Dc, Bc])[:, :1]
     Ccl = np.hstack([-Dc @ C, -Cc])
-    Dcl = -Dc
+    Dcl = -Dc[:, :1]
     if np.max(np.abs(np.linalg.eigvals(Acl))) >= 1:
         return float("inf")
     W = scipy.linalg.solve_discrete_lyapunov(Acl, Bcl @ Bcl.T)
@@ -301,13 +308,16 @@ def rhp_zero_sensitivity_bound(z_rad_s: float, p_rad_s: float) -> float:
 class LtrPoint:
     """One value of q^2 in the sweep (margins at the plant input).
 
-    ``recovery_error`` is ``max_w |L - L_T| / |1 + L_T|``: the loop error relative to the
-    target's return difference (0 = full recovery; it bounds how far the achieved Nyquist
-    curve strays from the target's, in units of the target's distance to -1).
+    ``recovery_error`` is ``max_w |L - L_T| / |1 + L_T|`` over the whole grid (0 to Nyquist):
+    the loop error relative to the target's return difference (0 = full recovery; it bounds
+    how far the achieved Nyquist curve strays from the target's, in units of the target's
+    distance to -1). ``recovery_error_band`` is the same maximum over ``w <= band_radps``
+    (the crossover region), where recovery matters for the margins.
     """
 
     q2: float
     recovery_error: float
+    recovery_error_band: float
     margins: GridMargins
     gain_margin_eig: tuple[float, float]
     phase_margin_eig_deg: float
@@ -320,6 +330,7 @@ class LtrPoint:
         return {
             "q2": self.q2,
             "recovery_error": self.recovery_error,
+            "recovery_error_band": self.recovery_error_band,
             "gm_low": m.gain_margin_low, "gm_high": m.gain_margin_high,
             "gm_low_eig": self.gain_margin_eig[0], "gm_high_eig": self.gain_margin_eig[1],
             "pm_deg": m.phase_margin_deg, "pm_eig_deg": self.phase_margin_eig_deg,
@@ -334,15 +345,25 @@ def default_grid(Ts: float, n: int = 4000) -> np.ndarray:
     return np.concatenate([[0.0], np.geomspace(1e-3, w_ny * (1 - 1e-6), n - 2), [w_ny]])
 
 
-def ltr_point(A, B, C, K, q2: float, R: float, Ts: float, Q0=None,
-              omega_rad_s: np.ndarray | None = None, check_eigen: bool = True) -> LtrPoint:
-    """Design the LTR filter for one q^2 and analyse the loop at the plant input."""
+def ltr_point(A, B, C, K, q2: float, R, Ts: float, Q0=None,
+              omega_rad_s: np.ndarray | None = None, check_eigen: bool = True,
+              band_radps: float = 10.0) -> LtrPoint:
+    """Design the LTR filter for one q^2 and analyse the loop at the plant input.
+
+    ``R`` is the sensor variance (scalar for one output, (p, p) for several).
+    """
     omega = default_grid(Ts) if omega_rad_s is None else omega_rad_s
     Q = ltr_process_noise(B, q2, Q0)
-    gain = steady_state_gain(A, C, Q, np.array([[R]]))
+    C = np.atleast_2d(np.asarray(C, float))
+    Rm = np.atleast_2d(np.asarray(R, float))
+    if Rm.shape != (C.shape[0], C.shape[0]):
+        Rm = np.eye(C.shape[0]) * float(np.ravel(R)[0])
+    gain = steady_state_gain(A, C, Q, Rm)
     M = gain.M
     L, LT = loop_frequency_response(A, B, C, K, M, omega, Ts)
-    err = float(np.max(np.abs(L - LT) / np.abs(1 + LT)))
+    rel = np.abs(L - LT) / np.abs(1 + LT)
+    err = float(np.max(rel))
+    err_band = float(np.max(rel[np.asarray(omega) <= band_radps]))
     margins = grid_margins(L)
     AL, BL, CL = _loop_ss(A, B, C, K, M)
     stable = _stable(_closed_loop_A(AL, BL, CL, 1.0))
@@ -352,7 +373,8 @@ def ltr_point(A, B, C, K, q2: float, R: float, Ts: float, Q0=None,
     else:
         gm_eig, pm_eig = (float("nan"), float("nan")), float("nan")
     noise = closed_loop_noise_to_control(A, B, C, K, M) * 1e-3
-    return LtrPoint(q2=float(q2), recovery_error=err, margins=margins, gain_margin_eig=gm_eig,
+    return LtrPoint(q2=float(q2), recovery_error=err, recovery_error_band=err_band,
+                    margins=margins, gain_margin_eig=gm_eig,
                     phase_margin_eig_deg=pm_eig, noise_to_control_N_per_mm=noise,
                     stable=stable, M=M)
 
@@ -363,12 +385,14 @@ def target_margins(A, B, K, Ts: float, omega_rad_s: np.ndarray | None = None) ->
     A = np.asarray(A, float)
     n = A.shape[0]
     z = np.exp(1j * omega * Ts)
-    LT = _freq(A, np.asarray(B, float).reshape(n, 1), np.atleast_2d(K), np.zeros((1, 1)), z)
+    LT = _freq(A, np.asarray(B, float).reshape(n, 1), np.atleast_2d(K), 0.0, z)[:, 0, 0]
     return grid_margins(LT)
 
 
-def ltr_sweep(A, B, C, K, q2_values, R: float, Ts: float, Q0=None,
-              omega_rad_s: np.ndarray | None = None, check_eigen: bool = True) -> list[LtrPoint]:
+def ltr_sweep(A, B, C, K, q2_values, R, Ts: float, Q0=None,
+              omega_rad_s: np.ndarray | None = None, check_eigen: bool = True,
+              band_radps: float = 10.0) -> list[LtrPoint]:
     """``ltr_point`` for each q^2."""
     omega = default_grid(Ts) if omega_rad_s is None else omega_rad_s
-    return [ltr_point(A, B, C, K, q2, R, Ts, Q0, omega, check_eigen) for q2 in q2_values]
+    return [ltr_point(A, B, C, K, q2, R, Ts, Q0, omega, check_eigen, band_radps)
+            for q2 in q2_values]

@@ -108,3 +108,31 @@ def test_noise_to_control_matches_simulated_rms(model):
     rms = np.sqrt(np.mean(np.square(us[1000:])))
     # H2 norm vs sample RMS of 39000 correlated samples: a few percent.
     assert rms == pytest.approx(p.noise_to_control_N_per_mm, rel=0.05)
+
+
+def test_full_recovery_with_the_encoder():
+    from control_loop.controllers import LqgLtrAngleDesign, physical_design_model
+
+    d = LqgLtrAngleDesign()
+    pm = physical_design_model()
+    K = lqr_gain(pm.A, pm.B, np.diag(d.Q_diag), d.R_lqr)
+    R = np.diag([d.sigma_m ** 2, d.encoder_sigma_rad ** 2])
+    w = ltr.default_grid(TS, 600)
+    errs = [ltr.ltr_point(pm.A, pm.B, pm.C, K, q2, R, TS, omega_rad_s=w, check_eigen=False)
+            .recovery_error for q2 in (1.0, 1e4, 1e8)]
+    # Two outputs, no common zero outside the unit circle: the error goes to 0 (rounding).
+    assert errs[0] > errs[1] > errs[2]
+    assert errs[2] < 1e-4
+
+
+def test_report_runs_and_marks_choice():
+    from control_loop.ltr_report import ltr_report
+
+    rep = ltr_report(q2_values=(1e-2, 1e2, 1e6))
+    text = rep.to_text()
+    assert "<- used" in text and "19.07" in text
+    assert rep.ms_bound == pytest.approx(1.37, abs=0.01)
+    # Position only: in-band recovery error stays O(1) at every q^2.
+    assert min(r["recovery_error_band"] for r in rep.rows) > 0.5
+    d = rep.to_dict()
+    assert d["with_encoder"]["sweep"][-1]["recovery_error"] < 1e-3
