@@ -1,6 +1,12 @@
 """Calibration: the lens (intrinsics), the beam in the image, pixels to metres to volts.
 
-``camera_model`` (pinhole + OpenCV distortion, ROS camera_info files), ``rig`` (the rig file:
-schema, loading with validation, saving), ``beam_map`` (image point -> beam plane -> position
-from the left end -> volts). Fitting lives in ``intrinsics`` and ``teach_in``.
+Data and files: ``camera_model`` (pinhole + OpenCV distortion, ROS camera_info layout),
+``rig`` (the rig file: schema, loading with validation, saving), ``validate`` (key-naming
+checks), ``beam_map`` (image point -> beam plane -> position from the left end -> volts).
+
+Fitting: ``patterns`` (chessboard, ChArUco, circle grids: model points and detection),
+``intrinsics`` (lens calibration with view rejection, hold-out and coverage checks),
+``plane_pose`` (a pattern on the beam's front face -> the plane of the ball's centre),
+``teach_in`` (ball at known distances and/or end points -> the rig's plane map), ``report``
+(text and YAML reports), ``cli`` (``ballbeam calibrate camera|beam``).
 """

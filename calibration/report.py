@@ -87,7 +87,7 @@ def teach_in_report_dict(res: "TeachInResult") -> dict:
         "model": res.model,
         "assumptions": list(res.assumptions),
         "points": [
-            {"label": _short(p.label), "on": p.on, "position_m": _r(p.position_m, 6),
+            {"label": _short(p.label), "kind": p.on, "position_m": _r(p.position_m, 6),
              "x_px": _r(p.x_px, 3), "y_px": _r(p.y_px, 3),
              "residual_mm": _r(r * 1e3, 3), "off_line_mm": _r(o * 1e3, 3),
              **({"leave_one_out_mm": _r(l * 1e3, 3)} if l == l else {})}
