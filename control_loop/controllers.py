@@ -356,21 +356,19 @@ def build_controller(kind: str, model: DesignModel | None = None, u_limit_N: flo
         K = pole_placement_gain(m.A, m.B, np.exp(m.Ts_s * np.asarray(d.poles_c_radps)))
         Qn = ltr_process_noise(m.B, d.latency_q2)
         if latency_samples == 0:
-            M = observer_gain_placement(m.A, m.C, np.exp(m.Ts_s * np.asarray(d.observer_poles_c_radps)))
+            M = observer_gain_placement(m.A, m.C,
+                                        np.exp(m.Ts_s * np.asarray(d.observer_poles_c_radps)))
         else:
-            # With delay states the dual pair is not observable (the oldest output feeds nothing),
-            # so the current gain cannot be placed; use the steady-state Kalman gain of the
-            # augmented model instead (still a constant gain).
-            M = None
-        Qn = ltr_process_noise(m.B, d.latency_q2)
+            # With delay states the dual pair is not observable (the oldest output feeds
+            # nothing), so the current gain cannot be placed; use the steady-state Kalman gain
+            # of the augmented model instead (still a constant gain).
+            from control_loop.kalman import augment_latency, steady_state_gain
+
+            aug = augment_latency(m.A, m.B, m.C, Qn, latency_samples)
+            M = steady_state_gain(aug.F, aug.H, aug.Q + 1e-12 * np.eye(aug.F.shape[0]),
+                                  np.array([[d.sigma_m ** 2]])).M
         est = BallKalman(m.A, m.B, m.C, Qn, d.sigma_m, latency_samples=latency_samples,
                          gate_probability=gate_probability, fixed_gain=M)
-        if M is None:
-            est = BallKalman(m.A, m.B, m.C, Qn, d.sigma_m, latency_samples=latency_samples,
-                             gate_probability=gate_probability,
-                             fixed_gain=None)
-            est = BallKalman(m.A, m.B, m.C, Qn, d.sigma_m, latency_samples=latency_samples,
-                             gate_probability=gate_probability, fixed_gain=est.steady.M)
         return ObserverController("pole-placement", K, est, m.A, m.B, m.C, u_limit_N, form,
                                   Ts=m.Ts_s)
     if kind == "lqg-ltr":
