@@ -135,25 +135,20 @@ def _none(reason: str) -> PatternDetection:
 
 
 def _blob_detector(image_shape: tuple[int, int], dark: bool) -> "cv2.SimpleBlobDetector":
-    """A blob detector for circle grids from close up to far away, and in perspective.
+    """A blob detector for circle grids seen close up or obliquely.
 
-    OpenCV's default caps blob area at 5000 px^2 and asks for near-round blobs; close or tilted
-    views of a printed grid break both.
+    OpenCV's defaults cap a blob's area at 5000 px^2 and ask for near-round blobs; close or
+    tilted views of a printed grid break both. Everything else stays at OpenCV's defaults:
+    a smaller minimum area or a looser convexity let noise blobs in, and on the real
+    circle-grid images they cost detections (24 or 13 of 25 instead of 25).
     """
     p = cv2.SimpleBlobDetector_Params()
-    p.minThreshold, p.maxThreshold, p.thresholdStep = 10, 240, 10
-    p.minRepeatability = 2
-    p.minDistBetweenBlobs = 2.0
     p.filterByColor = True
     p.blobColor = 0 if dark else 255
-    p.filterByArea = True
-    p.minArea = 6.0
     p.maxArea = 0.02 * image_shape[0] * image_shape[1]
     p.filterByCircularity = False
     p.filterByInertia = True
-    p.minInertiaRatio = 0.05      # circles seen at up to ~80 degrees of tilt
-    p.filterByConvexity = True
-    p.minConvexity = 0.85
+    p.minInertiaRatio = 0.1       # an ellipse 10:1, a circle seen at ~84 degrees
     return cv2.SimpleBlobDetector_create(p)
 
 

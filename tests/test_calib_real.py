@@ -69,3 +69,18 @@ def test_real_coverage_warning(result):
     # the 25 views leave three image corners empty: the report must say so
     assert result.coverage.empty_corners
     assert any("corner" in w for w in result.warnings)
+
+
+def test_fallback_blob_detector_also_finds_every_real_grid(files):
+    """The tuned detector used when OpenCV's default misses (close-up, oblique views) must not
+    lose the ordinary views: all 25, the same centres as the default."""
+    from calibration.patterns import _blob_detector
+
+    for f in files:
+        im = cv2.imread(str(f), cv2.IMREAD_GRAYSCALE)
+        ok, c = cv2.findCirclesGrid(im, (4, 11), flags=cv2.CALIB_CB_ASYMMETRIC_GRID,
+                                    blobDetector=_blob_detector(im.shape, dark=True))
+        ok0, c0 = cv2.findCirclesGrid(im, (4, 11), flags=cv2.CALIB_CB_ASYMMETRIC_GRID)
+        assert ok and ok0, f.name
+        # same blobs, same centres: only the area and roundness gates differ
+        assert np.abs(c - c0).max() < 0.01, f.name
