@@ -83,3 +83,16 @@ def test_saturation_feeds_observer_and_freezes_integrator(model):
 def test_unknown_controller_raises(model):
     with pytest.raises(ValueError, match="unknown controller"):
         ctl.build_controller("pid", model)
+
+
+def test_predictor_form_tracks_too(model):
+    # u(k) from x(k|k-1): one sample more lag, same steady state on the design model.
+    c = ctl.build_controller("lqg-ltr", model, u_limit_N=None, gate_probability=None,
+                             form="predictor")
+    x = np.zeros(4)
+    for _ in range(300):
+        out = c.step((model.C @ x).item(), None, 0.1)
+        x = model.A @ x + model.B.ravel() * out.u_N
+    assert x[0] == pytest.approx(0.1, abs=1e-6)
+    with pytest.raises(ValueError, match="form"):
+        ctl.build_controller("lqg-ltr", model, form="filtered")
