@@ -426,12 +426,14 @@ def moving_blob_regions(images: Sequence[np.ndarray], polarity: str, min_diff: f
     return out
 
 
-def find_ball_centres(images: Sequence[tuple[str, np.ndarray]], settings: DetectionSettings
-                      ) -> tuple[list, DetectionSettings, list[str]]:
+def find_ball_centres(images: Sequence[tuple[str, np.ndarray]], settings: DetectionSettings,
+                      beam_segment: np.ndarray | None = None) -> tuple[list, DetectionSettings, list[str]]:
     """Find the ball in each teach-in image, trying both polarities; propose the polarity.
 
     With two or more images the search is limited to where the image differs from the others
     (:func:`moving_blob_regions`), so a bright lamp or a marking elsewhere is not taken for the ball.
+    ``beam_segment`` ((2, 2) pixels, e.g. the ``--left``/``--right`` end points) limits it to the
+    beam's neighbourhood (``settings.search_margin_px``).
 
     Returns
     -------
@@ -452,6 +454,8 @@ def find_ball_centres(images: Sequence[tuple[str, np.ndarray]], settings: Detect
                 dets.append(None)
                 continue
             kw = {} if reg is None else {"region": reg[0], "radius_px": settings.ball_radius_px or reg[1]}
+            if beam_segment is not None:
+                kw["beam_segment"] = np.asarray(beam_segment, np.float64)
             dets.append(find_ball(im, s, **kw))
         ok = [d is not None and d.status == Status.OK for d in dets]
         contrast = [ball_contrast(im, d.x_px, d.y_px, d.radius_px) if o else 0.0
@@ -497,7 +501,8 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
     points: list[TeachPoint] = []
     notes: list[str] = []
     if images:
-        dets, settings, notes = find_ball_centres(images, settings)
+        dets, settings, notes = find_ball_centres(images, settings,
+                                                  None if ends_px is None else np.asarray(ends_px, np.float64))
         radii = [d.radius_px for d in dets]
         notes.append(f"ball radius in the teach-in images: {min(radii):.1f}-{max(radii):.1f} px")
         points += [TeachPoint(float(pos), d.x_px, d.y_px, "ball", name)

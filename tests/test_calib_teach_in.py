@@ -133,3 +133,17 @@ def test_dark_ball_polarity_proposed(scene, tmp_path):
     assert rig.detection.polarity == "dark"
     assert any("dark" in n for n in notes)
     assert np.max(np.abs(res.residual_m)) < 1e-9   # 3 points, 3 parameters: exact by construction
+
+
+def test_single_teach_in_image_with_end_points(scene, tmp_path):
+    """One ball image cannot be compared with others (no motion cue): the end points keep the
+    search near the beam, and together with the ball they fix the map."""
+    truth = scene["truth"]
+    ends = beam_points_px(truth)[[0, 2]]
+    rig, res, _ = calibrate_beam(beam=truth.beam, ball_at=[scene["teach"][2]],
+                                 ends_px=(tuple(ends[0]), tuple(ends[1])),
+                                 camera_file=scene["camera_file"], rig_dir=tmp_path, command="test")
+    ball = [p for p in res.points if p.on == "ball"][0]
+    # found on the beam, within a pixel of the truth (the detector's bias is ~0.2 px)
+    gt = plane_to_image(truth, position_to_plane(truth, np.array([TEACH_POS[2]]), 0.0))[0]
+    assert np.hypot(ball.x_px - gt[0], ball.y_px - gt[1]) < 1.0
