@@ -26,7 +26,10 @@ shading; a mid-level crossing is biased when the ball is shaded towards its limb
    reflection, an occluder). With a radius prior (the rig knows how big the ball looks) the
    first iterations hold the radius and the last one fits it with the prior as a pseudo-
    observation, so a partly hidden disc keeps its centre.
-4. Steps 1-3 are repeated around the new centre with a narrower search.
+4. Steps 1-3 are repeated around the new centre with a narrower search. Optionally
+   (``final_flat``) a last pass fits flat levels only on the rays kept so far: the slopes make
+   each edge about twice as noisy (on a uniform disc: 1.5x the CRB flat, 3x with slopes), but a
+   shaded sphere biases the flat model by tenths of a pixel, so it is off by default.
 
 The covariance of the centre comes from the fit residuals. Input is a *ball-up* image
 (``vision.threshold.ball_up``), though step 2 does not care about the polarity.
@@ -78,10 +81,12 @@ class DiscFit:
 
 _FAIL = DiscFit(math.nan, math.nan, math.nan, np.full((2, 2), math.nan), 0, 0, 0.0, math.nan)
 _SIGMAS = (0.55, 0.8, 1.15, 1.65, 2.4)
+_ROBUST = (0, 1, 2, 3)   # levels and slopes on both sides
+_FLAT = (0, 2)           # levels only: more efficient, for the final pass on rays known good
 
 
 @lru_cache(maxsize=256)
-def _bases(m: int, step: float, d0: float, sigma: float, e_lo: float, e_n: int
+def _bases(m: int, step: float, d0: float, sigma: float, e_lo: float, e_n: int, model: tuple
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Orthonormal bases of the 4-level step model for each trial edge.
 
@@ -93,16 +98,17 @@ def _bases(m: int, step: float, d0: float, sigma: float, e_lo: float, e_n: int
     e = e_lo + step * np.arange(e_n)
     u = d[None, :] - e[:, None]
     S = ndtr(u / sigma)
-    X = np.stack([1 - S, (1 - S) * u, S, S * u], axis=-1)      # (E, M, 4)
+    cols = [1 - S, (1 - S) * u, S, S * u]
+    X = np.stack([cols[i] for i in model], axis=-1)            # (E, M, k)
     Q, R = np.linalg.qr(X)
     return Q.astype(np.float32), np.linalg.inv(R), e
 
 
-def _edges(P: np.ndarray, step: float, d0: float, sigma: float, e_lo: float, e_n: int
-           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _edges(P: np.ndarray, step: float, d0: float, sigma: float, e_lo: float, e_n: int,
+           model: tuple = _ROBUST) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Best edge offset, step height (inside minus outside level) and residual per ray."""
     n, m = P.shape
-    Q, Rinv, e = _bases(m, step, round(d0, 6), sigma, round(e_lo, 6), e_n)
+    Q, Rinv, e = _bases(m, step, round(d0, 6), sigma, round(e_lo, 6), e_n, model)
     proj = np.einsum("km,emc->ekc", P, Q, optimize=True)    # (E, n, 4)
     res = (P * P).sum(axis=1)[None, :] - (proj * proj).sum(axis=2)
     i = np.argmin(res, axis=0)
@@ -115,7 +121,7 @@ def _edges(P: np.ndarray, step: float, d0: float, sigma: float, e_lo: float, e_n
     best = e[ic] + step * sh
     # levels at the best grid point: coefficients = Rinv @ (Q^T p)
     coef = np.einsum("kij,kj->ki", Rinv[ic], proj[ic, k].astype(np.float64))
-    height = coef[:, 0] - coef[:, 2]
+    height = coef[:, 0] - coef[:, model.index(2)]
     # an optimum on the grid's border is another edge or none: flag with NaN
     best = np.where((i == 0) | (i == e_n - 1), np.nan, best)
     return best, height, res[i, k]
@@ -126,7 +132,8 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
                 step_px: float = 0.5, min_contrast: float = 4.0,
                 min_ray_fraction: float = 0.35, radius_prior_px: float | None = None,
                 radius_prior_sigma: float = 0.03, edge_sigma_px: float | None = None,
-                shape_px2: np.ndarray | None = None) -> DiscFit:
+                shape_px2: np.ndarray | None = None, final_flat: bool = False,
+                flat_half_width_px: float = 1.0) -> DiscFit:
     """Refine a disc's centre.
 
     Parameters
@@ -156,6 +163,12 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         the optical axis is elongated radially by ``1 / cos(theta)``, 8 % at 0.4 rad, and the lens
         squeezes it). The rays then start on this ellipse and ``dr`` scales it; the radius prior is
         its mean radius. Without it the silhouette is a circle.
+    final_flat : bool
+        After the robust iterations, one more pass on the rays they kept, with flat levels
+        (no slopes) and a narrow window: less noise for uniformly bright discs, biased on
+        shaded balls (see step 4 of the module docstring).
+    flat_half_width_px : float
+        Half-range of the edge search in that pass.
 
     Returns
     -------
@@ -181,11 +194,18 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
     cov = np.full((2, 2), math.nan)
     used, con_med, rms = 0, 0.0, math.nan
     sig_e = edge_sigma_px
-    for it in range(iterations):
+    prev_good = None
+    for it in range(iterations + (1 if final_flat else 0)):
+        flat = final_flat and it == iterations
         rng_e = half_width_px + (first_extra_px if it == 0 and iterations > 1 else 0.0)
-        rng_e = min(rng_e, 0.6 * r)
-        sig_max = max(_SIGMAS) if sig_e is None else sig_e
-        hw = rng_e + 2.5 * sig_max + 1.0
+        if flat:
+            rng_e = flat_half_width_px
+        rng_e = min(rng_e, 0.45 * r)
+        # the edge width is chosen in the first two iterations (the first with a rough centre,
+        # from the narrower widths only, so that the data window stays local)
+        choose = edge_sigma_px is None and it < 2
+        sigmas = (_SIGMAS[:4] if it == 0 else _SIGMAS) if choose else (sig_e,)
+        hw = rng_e + (1.5 if flat else 2.0) * max(sigmas) + 0.5
         e_n = int(round(2 * rng_e / step_px)) + 1
         e_lo = -step_px * (e_n // 2)
         m = int(round(2 * hw / step_px)) + 1
@@ -202,18 +222,20 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         mapy = (y - ya + s[:, None] * rad).astype(np.float32)
         P = cv2.remap(crop, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         P = P.astype(np.float32)
-        if sig_e is None:
+        if choose:
             best = None
-            for sg in _SIGMAS:
+            for sg in sigmas:
                 out = _edges(P, step_px, d0, sg, e_lo, e_n)
                 tot = float(np.sum(np.sort(out[2])[: max(1, n // 2)]))  # the better half of the rays
                 if best is None or tot < best[0]:
                     best = (tot, sg, out)
             _, sig_e, (e, height, _) = best
         else:
-            e, height, _ = _edges(P, step_px, d0, sig_e, e_lo, e_n)
+            e, height, _ = _edges(P, step_px, d0, sig_e, e_lo, e_n, _FLAT if flat else _ROBUST)
         ah = np.abs(height)
         ok = np.isfinite(e)
+        if flat:
+            ok &= prev_good
         if ok.sum() < max(6, min_ray_fraction * n):
             return _FAIL
         con_med = float(np.median(ah[ok]))
@@ -222,7 +244,7 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
             return _FAIL
         e = np.where(good, e, 0.0)
         wts = np.where(good, ah * ah, 0.0)
-        centre_only = bool(radius_prior_px) and it < iterations - 1
+        centre_only = bool(radius_prior_px) and it < iterations - 1 and not flat
         Ait = A[:, 1:] if centre_only else A
         sol, res = _wls(Ait, e, wts)
         # outliers: a few Tukey-reweighted passes, then rays beyond 3 robust sigmas are dropped
@@ -248,6 +270,7 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
             return _FAIL
         x, y, r = x + dx, y + dy, r + dr
         used = int(good.sum())
+        prev_good = good.copy()
         kappa = float((wts * res * res).sum()) / max(used - 3, 1)
         Aw = A[good] * np.sqrt(wts[good])[:, None]
         try:
