@@ -269,6 +269,8 @@ class BallSensor:
         self.radius_px = float(expected_radius_px(rig))
         self._has_pose = rig.plane.rvec_cam_rig is not None and rig.plane.t_cam_rig_m is not None
         self._shape_cache: dict = {}
+        self._track = _Track()
+        self._seg_cache: dict[float, np.ndarray] = {}
 
     def radius_at(self, x_px: float, y_px: float) -> float:
         """Expected apparent (mean) radius at an image point: from the pose when the rig has one
@@ -291,8 +293,6 @@ class BallSensor:
                 self._shape_cache.clear()
             self._shape_cache[key] = S
         return S
-        self._track = _Track()
-        self._seg_cache: dict[float, np.ndarray] = {}
 
     def reset(self) -> None:
         """Forget the track (the next frame is searched in full)."""
