@@ -73,3 +73,25 @@ def test_cli_json(tmp_path, capsys):
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
     assert d["overshoot_pct"] < 10 and d["realtime_factor"] > 1
+
+
+def test_camera_in_the_loop_short_run():
+    from control_loop.camera_sensor import CameraSensor
+    from control_loop.controllers import build_controller
+    from control_loop.metrics import log_metrics
+    from control_loop.params import PAPER
+    from control_loop.scenarios import square_wave
+    from control_loop.simulate import simulate
+
+    sensor = CameraSensor(rng=np.random.default_rng(0))
+    assert sensor.rig.camera.width_px != sensor.rig.camera.height_px     # VGA, non-square
+    log = simulate(build_controller("lqg-ltr"), square_wave(duration_s=4.0), sensor,
+                   np.random.default_rng(1), params=PAPER)
+    m = log_metrics(log)
+    # Every frame measured, vision error well under a millimetre (the vision's own tests pin
+    # its accuracy; here: the camera path is wired right - pivot offset, units, sign).
+    assert np.all(np.isfinite(log.z_m))
+    assert m.sensor_rms_error_m < 1e-3
+    assert log.timings_s["render"] > 0 and log.timings_s["detect"] > 0
+    # Moving towards +0.1 m after 4 s (sign of the position path).
+    assert log.position_m[-1] > 0.05
