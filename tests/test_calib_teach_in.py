@@ -147,3 +147,29 @@ def test_single_teach_in_image_with_end_points(scene, tmp_path):
     # found on the beam, within a pixel of the truth (the detector's bias is ~0.2 px)
     gt = plane_to_image(truth, position_to_plane(truth, np.array([TEACH_POS[2]]), 0.0))[0]
     assert np.hypot(ball.x_px - gt[0], ball.y_px - gt[1]) < 1.0
+
+
+def test_strongly_yawed_camera(tmp_path):
+    """A camera 10 degrees off square: a similarity bends by centimetres, the projective map
+    along the beam stays within half a millimetre."""
+    import dataclasses
+
+    from calibration.rig import PlaneMap
+    from calibration.teach_in import find_ball_centres, fit_without_plane, TeachPoint
+    from vision.synthetic.scene import look_at_pose
+
+    base = render.default_rig()
+    rvec, tvec = look_at_pose((0.22, 0.18, 1.2), (0.0, -0.03, 0.0), np.deg2rad(-1.5))
+    truth = dataclasses.replace(base, plane=PlaneMap.from_pose(base.camera, rvec, tvec, source="synthetic"))
+    ren = render.Renderer(truth, rng=np.random.default_rng(11))
+    images = [(f"{p}", ren.render(render.SceneState(0.0, p, 0.0))[0]) for p in TEACH_POS]
+    dets, _, _ = find_ball_centres(images, truth.detection)
+    pts = [TeachPoint(p, d.x_px, d.y_px) for p, d in zip(TEACH_POS, dets)]
+    xy = np.array([[g.x_px, g.y_px] for g in (ren.render(render.SceneState(0.0, p, 0.0))[1] for p in TEST_POS)])
+
+    def max_error_mm(res):
+        rig = Rig(camera=truth.camera, plane=res.plane, beam=truth.beam)
+        return float(np.max(np.abs(plane_to_position(rig, image_to_plane(rig, xy), 0.0) - TEST_POS)) * 1e3)
+
+    assert max_error_mm(fit_without_plane(pts, truth.camera, truth.beam)) < 0.5
+    assert max_error_mm(fit_without_plane(pts[::4], truth.camera, truth.beam)) > 10.0
