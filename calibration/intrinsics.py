@@ -6,7 +6,7 @@ views, and judge how well the views cover the image. Not for the rig (see ``teac
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -302,7 +302,10 @@ def calibrate_images(images: Sequence[tuple[str, np.ndarray]], spec: PatternSpec
                                                   f"the first image's {w}x{h}"))
             continue
         dets.append((nm, detect_pattern(im, spec)))
-    return calibrate_views(dets, (w, h), pattern=spec, pre_rejected=rejected, **kwargs)
+    res = calibrate_views(dets, (w, h), pattern=spec, pre_rejected=rejected, **kwargs)
+    # the report lists the views in the order given
+    rank = {nm: k for k, (nm, _) in enumerate(images)}
+    return replace(res, views=tuple(sorted(res.views, key=lambda v: rank.get(v.name, -1))))
 
 
 def read_grey(path: str | Path) -> np.ndarray:
