@@ -83,7 +83,16 @@ def plot_compare(logs, title: str = ""):
     for i, log in enumerate(logs):
         plot_position(log, axes[0], label=log.controller, reference=(i == 0))
         plot_beam_angle(log, axes[1], label=log.controller)
-        plot_force(log, axes[2], label=log.controller)
+    # Force: noisy traces hide each other; draw the last run first so the first stays visible.
+    colors = [f"C{i}" for i in range(len(logs))]
+    for log, c in reversed(list(zip(logs, colors))):
+        axes[2].step(log.t_s, log.u_N, where="post", lw=0.6, alpha=0.8, color=c,
+                     label=log.controller)
+    axes[2].set_ylabel("motor force (N)")
+    axes[2].set_xlabel("time (s)")
+    axes[2].grid(True, alpha=0.3)
+    handles, labels = axes[2].get_legend_handles_labels()
+    axes[2].legend(handles[::-1], labels[::-1], loc="upper right", fontsize=8)
     for ax in axes[:-1]:
         ax.set_xlabel("")
     fig.suptitle(title or "comparison")
