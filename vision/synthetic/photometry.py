@@ -112,6 +112,7 @@ class ToneTable:
         E = np.linspace(0.0, self.e_max, n)
         self.level = tone(p, E).astype(np.float32)
         self.sigma = noise_sigma_dn(p, E).astype(np.float32)
+        self.sigma_bank = self.sigma / NoiseBank.SCALE   # times a bank value (normal * SCALE)
         self.n = n
 
     def index(self, E: np.ndarray) -> np.ndarray:
@@ -124,31 +125,31 @@ class ToneTable:
 class NoiseBank:
     """Pre-drawn unit normals read at a random offset and sign each frame (see module docstring).
 
+    The bank is one flat run of ``H * W + pad`` normals stored as int16 in units of 1/64
+    (quantisation step 0.016 sigma, clipped at +-511 sigma: invisible after 8-bit output); a
+    frame's noise field is the contiguous window starting at a random offset in ``[0, pad]``,
+    times a random sign: ``2 (pad + 1)`` distinct fields (524 290 by default).
+
     Parameters
     ----------
     height, width : int
         Frame size.
     rng : numpy.random.Generator
     pad : int
-        Extra rows and columns: the number of distinct offsets is ``2 * (pad + 1) ** 2``... with the
-        sign, ``2 * (pad_rows + 1) * (pad_cols + 1)``.
+        Number of extra normals (distinct offsets minus one).
     """
 
-    def __init__(self, height: int, width: int, rng: np.random.Generator, pad: int = 255):
+    SCALE = 64
+
+    def __init__(self, height: int, width: int, rng: np.random.Generator, pad: int = 262144):
         self.h, self.w, self.pad = height, width, pad
-        self.field = rng.standard_normal((height + pad, width + pad), dtype=np.float32)
-        self.flat = self.field.ravel()
-        self.stride = width + pad
+        z = rng.standard_normal(height * width + pad, dtype=np.float32)
+        self.flat = np.clip(np.rint(z * self.SCALE), -32767, 32767).astype(np.int16)
 
-    def draw(self, rng: np.random.Generator) -> tuple[int, int, float]:
-        """A random (row offset, column offset, sign) for one frame."""
-        oy, ox = (int(v) for v in rng.integers(0, self.pad + 1, size=2))
-        return oy, ox, float(rng.choice((-1.0, 1.0)))
+    def draw(self, rng: np.random.Generator) -> tuple[int, float]:
+        """A random (offset, sign) for one frame."""
+        return int(rng.integers(0, self.pad + 1)), float(rng.choice((-1.0, 1.0)))
 
-    def window(self, oy: int, ox: int) -> np.ndarray:
-        """(H, W) float32 view of the field at an offset."""
-        return self.field[oy:oy + self.h, ox:ox + self.w]
-
-    def at(self, oy: int, ox: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        """Values of the offset window at pixel indices (any shape, int arrays)."""
-        return np.take(self.flat, (rows + oy) * self.stride + (cols + ox))
+    def window(self, offset: int) -> np.ndarray:
+        """(H, W) int16 view of the field at an offset (normals times ``SCALE``)."""
+        return self.flat[offset:offset + self.h * self.w].reshape(self.h, self.w)

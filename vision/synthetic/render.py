@@ -135,9 +135,10 @@ class GroundTruth:
 
 @dataclass
 class _Static:
-    E: np.ndarray       # (H, W) float32 radiance after falloff and fixed pattern
-    level: np.ndarray   # (H, W) float32 noise-free output level, DN
-    sigma: np.ndarray   # (H, W) float32 noise std, DN
+    E: np.ndarray         # (H, W) float32 radiance after falloff and fixed pattern
+    level16: np.ndarray   # (H, W) int16 noise-free output level, 1/64 DN
+    sigma16: np.ndarray   # (H, W) int16 noise std, 1/64 DN
+    clamp: bool           # noise can push the level below 0 (needs a clamp before rounding)
 
 
 class Renderer:
@@ -194,7 +195,7 @@ class Renderer:
         self._u1 = b.length_m - b.pivot_from_left_m
         self._u_line = np.linspace(self._u0 - 0.08, self._u1 + 0.08, 33)
         self._u_rad = np.linspace(self._u0, self._u1, 16)
-        self._arange = np.arange(max(self.H, self.W), dtype=np.int32)
+        self._arange = np.arange(max(self.H, self.W), dtype=np.intp)
         self._lamps = np.asarray(scene.lamps_rig_m, dtype=np.float64)
         self._lamp_w = np.asarray(scene.lamp_power, dtype=np.float64)
         self._lamp_norm = float(sum(w * max(L[2], 0.0) / np.linalg.norm(L) / float(L @ L)
@@ -208,6 +209,7 @@ class Renderer:
         self._V = V.astype(np.float32)
         self._Vflat = self._V.ravel()
         self._tone = ToneTable(photometry)
+        self._low_black = bool(self._tone.level[0] < 8 * max(float(self._tone.sigma[0]), 1.0))
         self._static_cache: OrderedDict[float, _Static] = OrderedDict()
 
     def with_photometry(self, photometry: Photometry) -> "Renderer":
@@ -226,8 +228,11 @@ class Renderer:
         if st is None:
             E = (self._E_amb + key * self._E_lamp) * self._V
             p = self.photometry
-            st = _Static(E=E.astype(np.float32), level=tone(p, E).astype(np.float32),
-                         sigma=noise_sigma_dn(p, E).astype(np.float32))
+            level, sigma = tone(p, E), noise_sigma_dn(p, E)
+            k = NoiseBank.SCALE
+            st = _Static(E=E.astype(np.float32), level16=np.rint(level * k).astype(np.int16),
+                         sigma16=np.rint(sigma * k).astype(np.int16),
+                         clamp=bool((level - 6 * sigma).min() < 0.5))
             self._static_cache[key] = st
             if len(self._static_cache) > 4:
                 self._static_cache.popitem(last=False)
@@ -402,15 +407,16 @@ class Renderer:
             if sp.draw_beam else None
 
         # full frame: static level + noise
+        # (fixed point, 1/64 DN: sigma * z * 64 is exact to 1 % of sigma; rounding by cvRound)
+        k = 1.0 / NoiseBank.SCALE
         if p.noise:
-            oy, ox, sgn = self._bank.draw(rng)
-            img = cv2.add(st.level, cv2.multiply(st.sigma, self._bank.window(oy, ox), scale=sgn),
-                          dtype=cv2.CV_8U)
+            off, sgn = self._bank.draw(rng)
+            acc = cv2.multiply(st.sigma16, self._bank.window(off), scale=sgn * k)
+            img = cv2.addWeighted(st.level16, k, acc, k, 0.0, dtype=cv2.CV_8U)  # rounds, saturates
         else:
-            oy = ox = 0
-            sgn = 0.0
-            img = cv2.convertScaleAbs(st.level)
-        noise = (oy, ox, sgn)
+            off, sgn = 0, 0.0
+            img = cv2.convertScaleAbs(st.level16, alpha=k)
+        noise = (off, sgn)
 
         # the rectangle that needs everything: ball (+ occluder) (+ distractor)
         ball_present = not fl.no_ball
@@ -497,49 +503,45 @@ class Renderer:
         return float(np.hypot(*(XY - S_mid[:2]))) / h * self.f_px / dist
 
     # --- drawing dynamic pixels -----------------------------------------------------------
-    def _write(self, img: np.ndarray, E: np.ndarray, lin: np.ndarray, lin_bank: np.ndarray | None,
-               noise) -> None:
+    def _write(self, img: np.ndarray, E: np.ndarray, lin: np.ndarray, noise, clip_high: bool = True
+               ) -> None:
         """Tone-map radiance ``E`` at flat pixel indices ``lin``, add the frame's noise, store."""
         tt = self._tone
         idx = (E * np.float32(tt.scale) + np.float32(0.5)).astype(np.int32)
-        np.clip(idx, 0, tt.n - 1, out=idx)
+        if clip_high:
+            np.minimum(idx, tt.n - 1, out=idx)
         val = np.take(tt.level, idx)
-        oy, ox, sgn = noise
+        off, sgn = noise
         if sgn != 0.0:
-            z = np.take(self._bank.flat, lin_bank + (oy * self._bank.stride + ox))
-            z *= np.take(tt.sigma, idx)
+            z = np.take(tt.sigma_bank, idx) * np.take(self._bank.flat, lin + off)
             if sgn > 0:
                 val += z
             else:
                 val -= z
-        val += np.float32(0.5)
-        np.clip(val, 0.0, 255.0, out=val)
-        np.put(img, lin, val.astype(np.uint8))
+        # level >= the black level (~55 DN) so |val| = val: convertScaleAbs rounds and saturates
+        img.reshape(-1)[lin] = cv2.convertScaleAbs(np.maximum(val, 0.0) if self._low_black else val)
 
     def _draw_strip(self, img, st: _Static, edges: dict, cols: np.ndarray, lo, hi, lamp, noise):
         """The beam over the static scene in a strip of rows around its edges, per column."""
         cols = cols[np.isfinite(lo[cols]) & np.isfinite(hi[cols])]
         if cols.size == 0:
             return
-        lo_c = lo[cols].astype(np.int32)
+        lo_c = lo[cols].astype(np.intp)
         K = int(np.max(hi[cols] - lo[cols])) + 1
         rows = lo_c[None, :] + self._arange[:K, None]
         np.clip(rows, 0, self.H - 1, out=rows)
-        cols_i = cols.astype(np.int32)
-        lin = rows * self.W + cols_i
-        lin_bank = rows * self._bank.stride + cols_i
-        r = rows.astype(np.float32)
+        lin = rows * self.W + cols
         L = edges["left"][:, :, 0]
         R = edges["right"][:, :, 0]
         near = np.flatnonzero((cols < L.max() + 2) | (cols > R.min() - 2))
-        cf, ct = self._beam_coverage(edges, cols, r, near)
+        cf, ct = self._beam_coverage(edges, cols, rows.astype(np.float32), near)
         Ef, Et = self._beam_radiance(edges, lamp)
         bg = np.take(st.E, lin)
         V = np.take(self._Vflat, lin)
         E = bg * (1.0 - cf - ct)
-        E += cf * Ef[cols] * V
-        E += ct * Et[cols] * V
-        self._write(img, E, lin, lin_bank, noise)
+        E += cf * (Ef[cols] * V)
+        E += ct * (Et[cols] * V)
+        self._write(img, E, lin, noise, clip_high=False)
 
     def _draw_rect(self, img, st: _Static, edges, rect, centres, lamp, noise, occ, distractor,
                    ball_present):
@@ -574,10 +576,9 @@ class Renderer:
             d = np.sqrt((j - dx) ** 2 + (r - dy) ** 2)
             glint = level * (np.clip(dr + 0.5 - d, 0.0, 1.0) + 0.25 * np.exp(-((d / (dr + 1e-9)) ** 2)))
             E = E + glint * V
-        rows_i = np.arange(y0, y1 + 1, dtype=np.int32)[:, None]
-        cols_i = cols.astype(np.int32)[None, :]
-        self._write(img, np.ascontiguousarray(E, dtype=np.float32), rows_i * self.W + cols_i,
-                    rows_i * self._bank.stride + cols_i, noise)
+        rows_i = np.arange(y0, y1 + 1, dtype=np.intp)[:, None]
+        cols_i = cols.astype(np.intp)[None, :]
+        self._write(img, np.ascontiguousarray(E, dtype=np.float32), rows_i * self.W + cols_i, noise)
 
     @staticmethod
     def _occluder(r, j, cx, cy, rad, frac, side):
@@ -588,50 +589,63 @@ class Renderer:
         return cov_edge * np.clip(1.3 * rad + 0.5 - lateral, 0.0, 1.0)
 
     def _ball_layer(self, sl, centres: np.ndarray, lamp: float) -> tuple[np.ndarray, np.ndarray]:
-        """Time-averaged ball coverage and coverage-weighted radiance in a rectangle."""
+        """Time-averaged ball coverage and coverage-weighted radiance in a rectangle.
+
+        Every pixel's ray (unit, rig frame) is cast against the sphere at each sub-instant's
+        centre: closest approach ``b = D . oc``, squared miss distance ``q = |oc|^2 - b^2``;
+        coverage ``clip(1/2 - (sqrt(q) - R) f / b, 0, 1)`` (signed distance to the limb in pixels);
+        the normal where the ray meets the sphere gives Lambert and Blinn-Phong terms. All dot
+        products with the ray come from one matrix product.
+        """
         sp, p = self.scene, self.photometry
-        Dx, Dy, Dz = self._Dx[sl][None], self._Dy[sl][None], self._Dz[sl][None]
+        h, w = self._Dx[sl].shape
+        D = np.stack([self._Dx[sl].ravel(), self._Dy[sl].ravel(), self._Dz[sl].ravel()])   # (3, N)
         rad = self.rig.beam.ball_radius_m
-        oc = (centres - self.eye).astype(np.float32)          # (n, 3) eye -> centre
-        ocx, ocy, ocz = (oc[:, i][:, None, None] for i in range(3))
-        b = Dx * ocx + Dy * ocy + Dz * ocz                     # along-ray distance of closest approach
-        oc2 = np.sum(oc * oc, axis=1)[:, None, None]
-        q = np.maximum(oc2 - b * b, 0.0)                       # squared ray-centre distance
-        dist = np.sqrt(q)
-        cov = np.clip(0.5 - (dist - rad) * (self.f_px / b), 0.0, 1.0)
-        # surface normal where the ray meets the sphere (at the limb for the anti-aliased rim)
-        tt = b - np.sqrt(np.maximum(rad * rad - q, 0.0))
-        nx = (tt * Dx - ocx) / rad
-        ny = (tt * Dy - ocy) / rad
-        nz = (tt * Dz - ocz) / rad
-        s = p.ball_shading
-        if s > 0 or p.highlight:
-            diff = np.zeros_like(cov)
-            spec = np.zeros_like(cov)
-            lamps = np.asarray(sp.lamps_rig_m, dtype=np.float64)
-            view = -(oc / np.linalg.norm(oc, axis=1, keepdims=True))   # (n, 3) centre -> camera
-            norm = 0.0
-            for L, pw in zip(lamps, sp.lamp_power):
-                norm += pw * max(L[2], 0.0) / np.linalg.norm(L) / float(L @ L)
-            for L, pw in zip(lamps, sp.lamp_power):
-                d = L[None, :] - centres                          # (n, 3)
+        oc = centres - self.eye                                   # (n, 3) eye -> centre
+        n = len(oc)
+        shaded = p.ball_shading > 0 or p.highlight
+        vecs = [oc]
+        if shaded:
+            view = -oc / np.linalg.norm(oc, axis=1, keepdims=True)
+            lw, ls, lh = [], [], []
+            for L, pw in zip(self._lamps, self._lamp_w):
+                d = L[None, :] - centres
                 r2 = np.sum(d * d, axis=1)
                 l = d / np.sqrt(r2)[:, None]
-                wgt = (pw / r2 / norm).astype(np.float32)[:, None, None]
-                lx, ly, lz = (l[:, i].astype(np.float32)[:, None, None] for i in range(3))
-                ndl = nx * lx + ny * ly + nz * lz
-                diff += wgt * np.clip(ndl, 0.0, 1.0)
-                if p.highlight:
-                    h = l + view
-                    h /= np.linalg.norm(h, axis=1, keepdims=True)
-                    hx, hy, hz = (h[:, i].astype(np.float32)[:, None, None] for i in range(3))
-                    ndh = np.clip(nx * hx + ny * hy + nz * hz, 0.0, 1.0)
-                    spec += wgt * ndh ** sp.specular_exponent
-            shade = (1 - s) + s * (sp.ambient + lamp * diff)
-            Eb = sp.ball_albedo * shade + sp.specular * lamp * spec
+                hv = l + view
+                hv /= np.linalg.norm(hv, axis=1, keepdims=True)
+                lw.append(pw / r2 / self._lamp_norm)
+                ls.append(l)
+                lh.append(hv)
+            vecs += ls + lh
+        V = np.concatenate(vecs).astype(np.float32)               # (n * (1 + 2 lamps), 3)
+        DV = V @ D                                                # (rows, N)
+        b = DV[:n]
+        q = np.maximum(np.sum(oc * oc, axis=1, dtype=np.float64).astype(np.float32)[:, None] - b * b, 0.0)
+        cov = np.sqrt(q)
+        cov -= rad
+        cov *= np.float32(self.f_px) / b
+        np.subtract(0.5, cov, out=cov)
+        np.clip(cov, 0.0, 1.0, out=cov)
+        if shaded:
+            # n . v = (t (D . v) - oc . v) / R at the ray's hit (or the limb, for the rim pixels)
+            tt = b - np.sqrt(np.maximum(rad * rad - q, 0.0))       # (n, N)
+            m = len(self._lamps)
+            ocv = np.einsum("kj,rkj->rk", oc, np.stack(ls + lh)).astype(np.float32)   # (2m, n)
+            nv = (DV[n:].reshape(2 * m, n, -1) * tt[None] - ocv[:, :, None]) * np.float32(1.0 / rad)
+            np.clip(nv, 0.0, 1.0, out=nv)
+            wgt = np.stack(lw).astype(np.float32)[:, :, None]      # (m, n, 1)
+            diff = (wgt * nv[:m]).sum(axis=0)
+            s = p.ball_shading
+            Eb = sp.ball_albedo * ((1 - s) + s * (sp.ambient + lamp * diff))
+            if p.highlight:
+                Eb += (sp.specular * lamp) * (wgt * nv[m:] ** sp.specular_exponent).sum(axis=0)
         else:
-            Eb = np.full_like(cov, sp.ball_albedo)
-        n = len(centres)
-        cb = cov.sum(axis=0) / n
-        cbE = (cov * Eb).sum(axis=0) / n
-        return cb, cbE
+            Eb = np.float32(sp.ball_albedo)
+        cbE = cov * Eb
+        if n > 1:
+            cb = cov.mean(axis=0)
+            cbE = cbE.mean(axis=0)
+        else:
+            cb, cbE = cov[0], cbE[0]
+        return cb.reshape(h, w), cbE.reshape(h, w)
