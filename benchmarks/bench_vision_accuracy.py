@@ -170,19 +170,22 @@ def run_case(rig, case: Case, n: int, rng: np.random.Generator, renderers: dict)
             "bias_mm": 1e3 * float(np.mean(res["ours"])) if res["ours"] else math.nan, "miss": miss}
 
 
-def safety(rig, n: int, rng: np.random.Generator) -> tuple[int, int, int]:
-    """(false ok without the ball, captured by a reflection, frames) on noisy frames (sigma 3)."""
+def safety(rig, n: int, rng: np.random.Generator) -> dict:
+    """Counts on noisy frames (sigma 3): false ok without the ball; with a bright round glint on
+    the beam 60-150 mm from the ball, from a cold start (ok on the ball / ambiguous / captured:
+    ok on the glint / other) and while tracking (the ball tracked for 3 frames, then the glint
+    appears: captured or lost)."""
     ren = Renderer(rig, Photometry(noise=False), rng=np.random.default_rng(3))
     sensor = BallSensor(rig)
-    false_ok = captured = 0
+    out = {"frames": n, "false_ok": 0, "cold_ok": 0, "cold_ambiguous": 0, "cold_captured": 0,
+           "cold_other": 0, "track_captured": 0, "track_lost": 0}
     for i in range(n):
         p = float(rng.uniform(0.08, 0.90))
         a = float(rng.uniform(-0.2, 0.2))
         img, _ = ren.render(SceneState(0.0, p, a), Faults(no_ball=True))
         sensor.reset()
         _, m = sensor.measure(Frame(_noisy(img.astype(np.float32), 3.0, rng), 0.0, i))
-        false_ok += m.status is Status.OK
-        # a bright round glint on the beam, 60-150 mm from the ball
+        out["false_ok"] += m.status is Status.OK
         q = p + float(rng.choice([-1, 1])) * float(rng.uniform(0.06, 0.15))
         q = min(max(q, 0.02), 0.96)
         xy = plane_to_image(rig, position_to_plane(rig, np.array([q]), a))[0]
@@ -190,8 +193,20 @@ def safety(rig, n: int, rng: np.random.Generator) -> tuple[int, int, int]:
         img, _ = ren.render(SceneState(0.0, p, a), fl)
         sensor.reset()
         _, m = sensor.measure(Frame(_noisy(img.astype(np.float32), 3.0, rng), 0.0, i))
-        captured += not (m.status is Status.OK and abs(m.position_m - p) < 0.005)
-    return false_ok, captured, n
+        if m.status is Status.OK:
+            out["cold_ok" if abs(m.position_m - p) < 0.005 else "cold_captured"] += 1
+        else:
+            out["cold_ambiguous" if m.status is Status.AMBIGUOUS else "cold_other"] += 1
+        sensor.reset()
+        for k in range(3):
+            im0, _ = ren.render(SceneState(0.05 * k, p - 0.002 * (3 - k), a))
+            sensor.measure(Frame(_noisy(im0.astype(np.float32), 3.0, rng), 0.05 * k, k))
+        _, m = sensor.measure(Frame(_noisy(img.astype(np.float32), 3.0, rng), 0.15, 3))
+        if m.status is Status.OK and abs(m.position_m - p) >= 0.005:
+            out["track_captured"] += 1
+        elif m.status is not Status.OK:
+            out["track_lost"] += 1
+    return out
 
 
 def main(argv=None) -> int:
@@ -227,9 +242,12 @@ def main(argv=None) -> int:
               f"{r['rms_mm']['blob']:8.4f} {m['blob']:>4} {r['rms_mm']['hough']:8.4f} {m['hough']:>4} "
               f"{r['rms_mm']['moments']:8.4f} {m['moments']:>4}")
         sys.stdout.flush()
-    fo, cap, n = safety(rig, a.frames, rng)
+    sf = safety(rig, a.frames, rng)
     print()
-    print(f"no ball: {fo} false ok in {n} frames; bright reflection on the beam: {cap} of {n} frames lost the ball")
+    print(f"no ball: {sf['false_ok']} false ok in {sf['frames']} frames")
+    print(f"bright round glint on the beam, cold start: ok on the ball {sf['cold_ok']}, ambiguous "
+          f"{sf['cold_ambiguous']}, captured (ok on the glint) {sf['cold_captured']}, other {sf['cold_other']}; "
+          f"while tracking: captured {sf['track_captured']}, lost {sf['track_lost']} (of {sf['frames']})")
     print(f"worst RMS / CRB: noise 3 nominal cases {worst['nominal']:.2f} (goal 1.5), "
           f"other and stress cases {worst['stress']:.2f} (goal 3); misses where visible: {misses}")
     print(f"({time.perf_counter() - t0:.0f} s)")

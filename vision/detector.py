@@ -25,7 +25,7 @@ import numpy as np
 
 from calibration.rig import DetectionSettings
 from vision.blobs import Blob, find_blobs
-from vision.subpixel import DiscFit, refine_disc
+from vision.subpixel import DiscFit, profile_radius, refine_disc
 from vision.threshold import ball_up, binarize, region_levels
 from vision.types import Detection, Status
 
@@ -159,6 +159,14 @@ def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: floa
         if math.hypot(fit.x_px - x, fit.y_px - y) > max(3.0, 0.6 * max(r, r_here)):
             continue
         q = score * min(1.0, fit.rays_used / (0.6 * fit.rays_total))
+        if r_here > 0:
+            # size from the edge itself (the blob of a shaded ball is only its bright cap, and the
+            # fit leans on the radius prior): a smaller glint or a bigger blob is not the ball
+            rp = profile_radius(up, fit.x_px, fit.y_px, 0.5 * r_here, 1.5 * r_here)
+            if not math.isfinite(rp) or abs(rp / r_here - 1.0) > params.radius_tolerance / 2:
+                continue
+            q *= math.exp(-0.5 * ((rp / r_here - 1.0) / 0.1) ** 2)
+            q /= math.exp(-0.5 * ((r / r_here - 1.0) / 0.25) ** 2)
         refined.append((q, fit))
     if not refined:
         why = "no blob passed the gates" if not scored else "no candidate had a circular edge"

@@ -62,6 +62,8 @@ class DiscFit:
         RMS residual of the edge points, pixels.
     edge_sigma_px : float
         Edge width chosen (Gaussian sigma, pixels).
+    radius_free_px : float
+        The radius fitted without the prior (tells a ball from a smaller round object).
     """
 
     x_px: float
@@ -73,6 +75,7 @@ class DiscFit:
     contrast: float
     rms_px: float
     edge_sigma_px: float = math.nan
+    radius_free_px: float = math.nan
 
     @property
     def ok(self) -> bool:
@@ -263,6 +266,7 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
             kap = float((wts * res * res).sum()) / max(int(good.sum()) - 3, 1)
             prior = (float(radius_prior_px) - r, kap / (radius_prior_sigma * radius_prior_px) ** 2)
         sol, res = _wls(Ait, e, wts, prior)
+        r_free = r + (_wls(A, e, wts)[0][0] if not centre_only else 0.0)
         if centre_only:
             sol = np.concatenate([[0.0], sol])
         dr, dx, dy = sol
@@ -279,7 +283,7 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
             return _FAIL
         cov = cov3[1:, 1:]
         rms = float(np.sqrt(np.mean(res[good] ** 2)))
-    return DiscFit(x, y, r, cov, used, n, con_med, rms, float(sig_e))
+    return DiscFit(x, y, r, cov, used, n, con_med, rms, float(sig_e), float(r_free))
 
 
 def _wls(A: np.ndarray, e: np.ndarray, wts: np.ndarray, prior: tuple[float, float] | None = None
@@ -293,3 +297,29 @@ def _wls(A: np.ndarray, e: np.ndarray, wts: np.ndarray, prior: tuple[float, floa
         b[0] += prior[1] * prior[0]
     sol = np.linalg.solve(N, b)
     return sol, e - A @ sol
+
+
+def profile_radius(image: np.ndarray, x_px: float, y_px: float, r_lo: float, r_hi: float,
+                   step_px: float = 0.5, n_rays: int = 32) -> float:
+    """Radius of the strongest edge around (x, y) between ``r_lo`` and ``r_hi``, pixels.
+
+    The mean over ``n_rays`` rays of the absolute radial derivative (either sign, so shading
+    that reverses the contrast does not cancel out) peaks at the disc's edge; the peak is refined
+    by a parabola. A size check that does not lean on a radius prior: a smaller glint or a
+    larger blob shows its own radius here. NaN when the peak is at the range's ends.
+    """
+    H, W = image.shape
+    th = np.arange(n_rays) * (2 * math.pi / n_rays)
+    rad = np.arange(max(r_lo, 0.5), r_hi + 1e-9, step_px)
+    if len(rad) < 5:
+        return math.nan
+    mapx = (x_px + np.outer(np.cos(th), rad)).astype(np.float32)
+    mapy = (y_px + np.outer(np.sin(th), rad)).astype(np.float32)
+    P = cv2.remap(image, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
+    g = np.abs(P[:, 2:] - P[:, :-2]).mean(axis=0)
+    j = int(np.argmax(g))
+    if j == 0 or j == len(g) - 1:
+        return math.nan
+    den = g[j - 1] - 2 * g[j] + g[j + 1]
+    sh = 0.5 * (g[j - 1] - g[j + 1]) / den if den < 0 else 0.0
+    return float(rad[1 + j] + step_px * float(np.clip(sh, -1, 1)))
