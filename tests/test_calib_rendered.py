@@ -19,7 +19,7 @@ CAMERA = default_rig().camera
 
 SPECS = {
     "chessboard": (PatternSpec("chessboard", 9, 6, 0.025), 10),
-    "charuco": (PatternSpec("charuco", 7, 5, 0.035, 0.026), 8),
+    "charuco": (PatternSpec("charuco", 7, 5, 0.035, 0.026), 10),  # 8 views: cx 1-sigma ~0.8 px, too close to 0.5 %
     "acircles": (PatternSpec("acircles", 4, 11, 0.015), 8),
 }
 
