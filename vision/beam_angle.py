@@ -77,6 +77,12 @@ class BeamAngleParams:
         Step of the trial angles when there is no prior.
     min_rows : int
         Fewer usable rows: no angle.
+    min_row_fraction : float
+        A fit from fewer rows than this fraction of the stations is not trusted.
+    max_sigma_rad : float
+        A fit less certain than this is not trusted.
+    max_step_rad : float
+        Largest believable change from the prior in one frame; beyond it, all angles are searched.
     """
 
     stations: int = 24
@@ -85,6 +91,9 @@ class BeamAngleParams:
     max_angle_rad: float = 0.35
     scan_step_rad: float = 0.025
     min_rows: int = 6
+    min_row_fraction: float = 0.5
+    max_sigma_rad: float = 3e-3
+    max_step_rad: float = 0.04
 
 
 def _geometry(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -143,6 +152,21 @@ def measure_beam_angle(image: np.ndarray, rig: Rig, prior_rad: float | None = No
     -------
     BeamAngle
     """
+    if prior_rad is not None and math.isfinite(prior_rad):
+        res = _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_px, params)
+        if _good(res, params) and abs(res.angle_rad - prior_rad) <= params.max_step_rad:
+            return res
+        # the beam moved more than a frame's worth, or the edge was lost: search all angles
+    res = _measure(image, rig, None, exclude_xy, exclude_radius_px, None, params)
+    return res if _good(res, params) else NO_ANGLE
+
+
+def _good(res: BeamAngle, params: BeamAngleParams) -> bool:
+    return (res.ok and res.rows_used >= params.min_row_fraction * params.stations
+            and res.sigma_rad <= params.max_sigma_rad)
+
+
+def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_px, params) -> BeamAngle:
     L = rig.beam.length_m
     positions = L * (0.5 + params.span * (np.arange(params.stations) + 0.5) / params.stations - 0.5 * params.span)
     band = params.band_px or rig.detection.search_margin_px

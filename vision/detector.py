@@ -50,6 +50,10 @@ class DetectorParams:
         How many of the best-scoring blobs are refined.
     threshold_levels : tuple of float
         Thresholds tried, as fractions of the way from the background level to the ball level.
+    relaxed_circularity, relaxed_min_rays : float
+        When nothing passes, a second look with the blob circularity gate times
+        ``relaxed_circularity`` (a partly occluded ball), accepting only edge fits that use at
+        least ``relaxed_min_rays`` of the rays.
     radius_prior_sigma : float
         Relative standard deviation of the expected radius in the sub-pixel fit (small when the
         radius comes from a calibrated pose: the fit then relies on it where the edge is weak).
@@ -63,6 +67,8 @@ class DetectorParams:
     max_candidates: int = 3
     radius_prior_sigma: float = 0.02
     threshold_levels: tuple[float, ...] = (0.5, 0.75)
+    relaxed_circularity: float = 0.5
+    relaxed_min_rays: float = 0.45
 
 
 def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: float | None = None,
@@ -124,7 +130,15 @@ def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: floa
     if x1 - x0 < 4 or y1 - y0 < 4:
         return Detection(Status.NO_BALL, note="search region outside the image")
 
-    cands = _candidates(up, (x0, y0, x1, y1), r_exp, settings, params)
+    return _select(up, (x0, y0, x1, y1), r_exp, settings, params, predicted_xy, gate, beam_segment,
+                   beam_margin_px, radius_at, shape_at, relaxed=False)
+
+
+def _select(up, region, r_exp, settings, params, predicted_xy, gate, beam_segment, beam_margin_px,
+            radius_at, shape_at, relaxed: bool) -> Detection:
+    """Score, refine and choose among the region's candidates (see the module docstring)."""
+    cands = _candidates(up, region, r_exp, settings, params,
+                        min_circularity=settings.min_circularity * (params.relaxed_circularity if relaxed else 1.0))
     margin = beam_margin_px if beam_margin_px else settings.search_margin_px
     scored = []
     for b, x, y, r in cands:
@@ -158,6 +172,8 @@ def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: floa
         # the blob of a shaded ball is its bright cap: its centroid can sit half a radius off
         if math.hypot(fit.x_px - x, fit.y_px - y) > max(3.0, 0.6 * max(r, r_here)):
             continue
+        if relaxed and fit.rays_used < params.relaxed_min_rays * fit.rays_total:
+            continue
         q = score * min(1.0, fit.rays_used / (0.6 * fit.rays_total))
         if r_here > 0:
             # size from the edge itself (the blob of a shaded ball is only its bright cap, and the
@@ -169,6 +185,13 @@ def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: floa
             q /= math.exp(-0.5 * ((r / r_here - 1.0) / 0.25) ** 2)
         refined.append((q, fit))
     if not refined:
+        if not relaxed and params.relaxed_circularity < 1.0:
+            # a partly hidden ball (a finger, a cable) is not round as a blob: look again with a
+            # looser blob gate, and let the edge fit (which drops the hidden rays) decide
+            det = _select(up, region, r_exp, settings, params, predicted_xy, gate, beam_segment,
+                          beam_margin_px, radius_at, shape_at, relaxed=True)
+            if det.status is not Status.NO_BALL:
+                return det
         why = "no blob passed the gates" if not scored else "no candidate had a circular edge"
         return Detection(Status.NO_BALL, note=why)
     refined.sort(key=lambda t: -t[0])
@@ -191,7 +214,8 @@ def detection_from_fit(fit: DiscFit, status: Status, score: float, note: str = "
 
 
 def _candidates(up: np.ndarray, region: tuple[int, int, int, int], r_exp: float,
-                settings: DetectionSettings, params: DetectorParams) -> list[tuple[Blob, float, float, float]]:
+                settings: DetectionSettings, params: DetectorParams,
+                min_circularity: float | None = None) -> list[tuple[Blob, float, float, float]]:
     """Blobs of the region's coarse copy passing the area and circularity gates, full-res coords."""
     x0, y0, x1, y1 = region
     sub = up[y0:y1, x0:x1]
@@ -216,7 +240,7 @@ def _candidates(up: np.ndarray, region: tuple[int, int, int, int], r_exp: float,
         thr = int(lev.background + frac * lev.contrast)
         mask = binarize(sub, thr)
         for b in find_blobs(mask, lo, hi):
-            if b.circularity < settings.min_circularity:
+            if b.circularity < (settings.min_circularity if min_circularity is None else min_circularity):
                 continue
             x = x0 + (b.x_px + 0.5) * s - 0.5
             y = y0 + (b.y_px + 0.5) * s - 0.5

@@ -50,6 +50,10 @@ class SensorParams:
         on rendered frames against the truth, the scatter is about 1.4x the fit's own figure).
     overshoot_m : float
         The band searched extends this far beyond the ends (so that ``out_of_range`` is seen).
+    reject_repeated_frames : bool
+        A frame identical to the previous one is ``bad_frame`` (a grabber that drops a frame
+        delivers the last buffer again; a real sensor's noise never repeats). Turn off for
+        noise-free synthetic frames of a still scene.
     """
 
     detector: DetectorParams = DetectorParams()
@@ -58,6 +62,7 @@ class SensorParams:
     gate_px: float = 0.0
     sigma_inflation: float = 1.4
     overshoot_m: float = 0.05
+    reject_repeated_frames: bool = True
 
 
 def expected_radius_px(rig: Rig, position_m: float | None = None, beam_angle_rad: float = 0.0) -> float:
@@ -269,6 +274,7 @@ class BallSensor:
         self.radius_px = float(expected_radius_px(rig))
         self._has_pose = rig.plane.rvec_cam_rig is not None and rig.plane.t_cam_rig_m is not None
         self._shape_cache: dict = {}
+        self._previous: np.ndarray | None = None
         self._track = _Track()
         self._seg_cache: dict[float, np.ndarray] = {}
 
@@ -295,8 +301,9 @@ class BallSensor:
         return S
 
     def reset(self) -> None:
-        """Forget the track (the next frame is searched in full)."""
+        """Forget the track (the next frame is searched in full) and the previous frame."""
         self._track = _Track()
+        self._previous = None
 
     @property
     def tracking(self) -> bool:
@@ -335,6 +342,12 @@ class BallSensor:
             det = Detection(Status.BAD_FRAME, note=f"unsupported pixel type {img.dtype}")
             return det, Measurement(t_s, math.nan, math.nan, math.nan, Status.BAD_FRAME)
 
+        if self.params.reject_repeated_frames:
+            prev, self._previous = self._previous, img
+            if prev is not None and prev.shape == img.shape and np.array_equal(img[::8, ::8], prev[::8, ::8]) \
+                    and np.array_equal(img, prev):
+                det = Detection(Status.BAD_FRAME, note="same image as the previous frame (dropped by the grabber?)")
+                return det, Measurement(t_s, math.nan, math.nan, math.nan, Status.BAD_FRAME)
         tr = self._track
         pred = None if tr.xy is None else tr.xy + tr.v * (1 + tr.coast)
         angle, sig_a = self._angle(img, encoder_angle_rad, pred)
