@@ -193,13 +193,17 @@ class Renderer:
         b = self.rig.beam
         self._u0 = -b.pivot_from_left_m
         self._u1 = b.length_m - b.pivot_from_left_m
-        self._u_line = np.linspace(self._u0 - 0.08, self._u1 + 0.08, 33)
+        self._u_line = np.linspace(self._u0 - 0.04, self._u1 + 0.04, 33)
         self._u_rad = np.linspace(self._u0, self._u1, 16)
         self._arange = np.arange(max(self.H, self.W), dtype=np.intp)
         self._lamps = np.asarray(scene.lamps_rig_m, dtype=np.float64)
         self._lamp_w = np.asarray(scene.lamp_power, dtype=np.float64)
         self._lamp_norm = float(sum(w * max(L[2], 0.0) / np.linalg.norm(L) / float(L @ L)
                                     for L, w in zip(self._lamps, self._lamp_w)))
+        self._rad_a0, self._rad_da = -0.6, 0.002
+        tab = [self._beam_irradiance(a) for a in np.arange(601) * self._rad_da + self._rad_a0]
+        self._rad_front = np.array([t[0] for t in tab])
+        self._rad_top = np.array([t[1] for t in tab])
 
     def _set_photometry(self, photometry: Photometry) -> None:
         self.photometry = photometry
@@ -286,43 +290,63 @@ class Renderer:
         cut *= np.clip((xa + (r - ya) * sr) - j + 0.5, 0.0, 1.0)
         return cut
 
-    def _beam_radiance(self, edges: dict, lamp: float) -> tuple[np.ndarray, np.ndarray]:
-        """Front-face and top-face radiance for every column (before the lens falloff).
-
-        The lamps' light varies slowly along the beam: it is evaluated at 16 points along the
-        axis (inverse square, cosine, as ``scene.lamp_irradiance``) and interpolated to the columns.
-        """
-        if "Ef" in edges:
-            return edges["Ef"], edges["Et"]
+    def _beam_irradiance(self, angle: float) -> tuple[np.ndarray, np.ndarray]:
+        """Lamp light on the front and top faces at 16 points along the axis, for one angle."""
         sp = self.scene
-        a = edges["angle"]
-        c, s_ = np.cos(a), np.sin(a)
+        c, s_ = np.cos(angle), np.sin(angle)
         u = self._u_rad
         hb = -sp.beam_height_m / 2
         Pf = np.column_stack([u * c + hb * s_, -u * s_ + hb * c, np.full(len(u), sp.beam_depth_m / 2)])
         Pt = np.column_stack([u * c, -u * s_, np.zeros(len(u))])
         out = []
-        for P, nrm, alb in ((Pf, (0.0, 0.0, 1.0), sp.beam_front_albedo),
-                            (Pt, (s_, c, 0.0), sp.beam_top_albedo)):
+        for P, nrm in ((Pf, (0.0, 0.0, 1.0)), (Pt, (s_, c, 0.0))):
             d = self._lamps[:, None, :] - P[None, :, :]               # (lamps, 16, 3)
             r2 = np.einsum("lki,lki->lk", d, d)
             cosang = (d @ np.asarray(nrm)) / np.sqrt(r2)
-            irr = (self._lamp_w[:, None] * np.maximum(cosang, 0.0) / r2).sum(axis=0) / self._lamp_norm
-            out.append(np.interp(edges["u"], u, alb * (sp.ambient + lamp * irr)).astype(np.float32))
-        edges["Ef"], edges["Et"] = out
+            out.append((self._lamp_w[:, None] * np.maximum(cosang, 0.0) / r2).sum(axis=0) / self._lamp_norm)
+        return out[0], out[1]
+
+    def _beam_radiance(self, edges: dict, lamp: float) -> tuple[np.ndarray, np.ndarray]:
+        """Front-face and top-face radiance for every column (before the lens falloff).
+
+        The lamps' light varies slowly along the beam and with its angle: it is tabulated at
+        16 points along the axis for angles -0.6..0.6 rad in 2 mrad steps (linear interpolation
+        in angle: relative error < 1e-6) and interpolated to the columns.
+        """
+        if "Ef" in edges:
+            return edges["Ef"], edges["Et"]
+        sp = self.scene
+        a = edges["angle"]
+        x = (a - self._rad_a0) / self._rad_da
+        i = int(np.floor(x))
+        if 0 <= i < len(self._rad_front) - 1:
+            f = x - i
+            irr_f = (1 - f) * self._rad_front[i] + f * self._rad_front[i + 1]
+            irr_t = (1 - f) * self._rad_top[i] + f * self._rad_top[i + 1]
+        else:
+            irr_f, irr_t = self._beam_irradiance(a)
+        uc = edges["u"]
+        edges["Ef"] = np.interp(uc, self._u_rad, sp.beam_front_albedo * (sp.ambient + lamp * irr_f)).astype(np.float32)
+        edges["Et"] = np.interp(uc, self._u_rad, sp.beam_top_albedo * (sp.ambient + lamp * irr_t)).astype(np.float32)
         return edges["Ef"], edges["Et"]
 
     def _beam_extent(self, edges: dict) -> tuple[int, int, np.ndarray, np.ndarray]:
         """Columns the beam touches and per-column first/last row it may cover (all sub-instants)."""
-        valid = edges["valid"].any(axis=0)
-        yk, yt, yb = edges["yk"], edges["yt"], edges["yb"]
-        big = np.float32(1e9)
-        lo = np.where(edges["valid"], np.minimum(yk, yt), big).min(axis=0)
-        hi = np.where(edges["valid"], yb, -big).max(axis=0)
-        # a pixel row r is touched by an edge at y when r + 0.5 > y and r - 0.5 < y
+        yk, yt, yb = edges["yk"], edges["yt"], edges["yb"]      # -1e6 where a column misses
+        if yk.shape[0] == 1:
+            lo, hi = np.minimum(yk[0], yt[0]), yb[0]
+        else:
+            lo = np.minimum(yk, yt).min(axis=0)
+            hi = yb.max(axis=0)
+        # a pixel row r is touched by an edge at y when |r - y| < 1/2
         lo = np.floor(lo - 0.5)
         hi = np.ceil(hi + 0.5)
-        ok = valid & (hi >= 0) & (lo <= self.H - 1)
+        x0 = max(0, int(np.floor(min(edges["left"][:, :, 0].min(), edges["right"][:, :, 0].min()))) - 2)
+        x1 = min(self.W - 1, int(np.ceil(max(edges["left"][:, :, 0].max(), edges["right"][:, :, 0].max()))) + 2)
+        lo[:x0] = np.nan
+        lo[x1 + 1:] = np.nan
+        ok = edges["valid"].all(axis=0) & (hi >= 0) & (lo <= self.H - 1)
+        lo[~ok] = np.nan
         if not ok.any():
             return 0, -1, lo, hi
         idx = np.flatnonzero(ok)
@@ -461,9 +485,10 @@ class Renderer:
                     if v.any():
                         rect[1] = int(max(0, min(rect[1], lo[rect[0]:rect[2] + 1][v].min())))
                         rect[3] = int(min(self.H - 1, max(rect[3], hi[rect[0]:rect[2] + 1][v].max())))
-                    cols = np.r_[c0:min(c1 + 1, rect[0]), max(c0, rect[2] + 1):c1 + 1]
+                    cols = np.concatenate([self._arange[c0:min(c1 + 1, rect[0])],
+                                           self._arange[max(c0, rect[2] + 1):c1 + 1]])
                 else:
-                    cols = np.arange(c0, c1 + 1)
+                    cols = self._arange[c0:c1 + 1]
                 if cols.size:
                     self._draw_strip(img, st, edges, cols, lo, hi, lamp, noise)
         if rect is not None:
@@ -523,7 +548,7 @@ class Renderer:
 
     def _draw_strip(self, img, st: _Static, edges: dict, cols: np.ndarray, lo, hi, lamp, noise):
         """The beam over the static scene in a strip of rows around its edges, per column."""
-        cols = cols[np.isfinite(lo[cols]) & np.isfinite(hi[cols])]
+        cols = cols[np.isfinite(lo[cols])]
         if cols.size == 0:
             return
         lo_c = lo[cols].astype(np.intp)
