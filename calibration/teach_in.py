@@ -151,20 +151,74 @@ def _points_in_plane(camera: CameraModel, ball_plane: ScenePlane, face_plane: Sc
     return q
 
 
-def _scale_planes(ball_plane: ScenePlane, face_plane: ScenePlane | None, k: float):
-    """The ball plane k times as far from the camera (in-plane coordinates scale by k too); the
-    face plane moved by the same distance."""
-    o = np.asarray(ball_plane.origin_cam_m)
-    dist = abs(float(o @ np.asarray(ball_plane.normal_cam)))
-    bp = ScenePlane(tuple(map(float, k * o)), ball_plane.normal_cam, ball_plane.e1_cam, ball_plane.e2_cam)
-    fp = None if face_plane is None else face_plane.shifted((k - 1.0) * dist)
-    return bp, fp, (k - 1.0) * dist
+def _plane_variant(ball_plane: ScenePlane, face_offset_m: float | None, pivot_cam_m: np.ndarray,
+                   axis_cam: np.ndarray, yaw_rad: float, k: float):
+    """The ball plane turned by ``yaw_rad`` about ``axis_cam`` through ``pivot_cam_m`` (a point of
+    the plane), then ``k`` times as far from the camera; the face plane ``face_offset_m`` before it."""
+    R, _ = cv2.Rodrigues(np.asarray(axis_cam, np.float64).reshape(3) * yaw_rad)
+    bp = ScenePlane(tuple(map(float, k * np.asarray(pivot_cam_m))),
+                    tuple(map(float, R @ np.asarray(ball_plane.normal_cam))),
+                    tuple(map(float, R @ np.asarray(ball_plane.e1_cam))),
+                    tuple(map(float, R @ np.asarray(ball_plane.e2_cam))))
+    fp = None if face_offset_m is None else bp.shifted(-face_offset_m)
+    return bp, fp
+
+
+def _line_residuals(q: np.ndarray, pos: np.ndarray, hgt: np.ndarray, pivot: float):
+    """Rigid (unit-scale) beam line through in-plane points; (N, 2) residuals, metres."""
+    O, u, scale = _fit_in_plane(q, pos, hgt, pivot)
+    J_u = np.array([-u[1], u[0]])
+    model = O + (pos - pivot)[:, None] * u + hgt[:, None] * J_u
+    return O, u, scale, q - model
+
+
+def _fit_plane_and_line(camera, points, pos, hgt, beam, ball_plane, face_plane, fit_distance, refine_yaw,
+                        max_distance_change):
+    """Beam line in the plane, with the plane's distance (and yaw) adjusted to the teach-in.
+
+    Returns (ball plane, O, u, scale before adjustment, notes).
+    """
+    face_offset = None if face_plane is None else float(
+        np.asarray(ball_plane.normal_cam) @ (np.asarray(face_plane.origin_cam_m) - np.asarray(ball_plane.origin_cam_m)))
+    q = _points_in_plane(camera, ball_plane, face_plane, points)
+    O, u, scale = _fit_in_plane(q, pos, hgt, beam.pivot_from_left_m)
+    notes: list[str] = []
+    if not fit_distance or abs(1 / scale - 1) > max_distance_change:
+        return ball_plane, O, u, scale, notes
+    P0 = ball_plane.from_plane_coords(O[None, :])[0]
+    X = u[0] * np.asarray(ball_plane.e1_cam) + u[1] * np.asarray(ball_plane.e2_cam)
+    axis = np.cross(np.asarray(ball_plane.normal_cam), X)      # in the plane, across the beam
+
+    def planes(yaw, k):
+        return _plane_variant(ball_plane, face_offset, P0, axis, yaw, k)
+
+    def resid(params):
+        bp, fp = planes(params[0], params[1])
+        return _line_residuals(_points_in_plane(camera, bp, fp, points), pos, hgt, beam.pivot_from_left_m)[3].ravel()
+
+    yaw, k = 0.0, 1.0 / scale
+    if refine_yaw:
+        from scipy.optimize import least_squares
+
+        lim = np.deg2rad(5.0)
+        sol = least_squares(resid, x0=[0.0, 1.0 / scale], bounds=([-lim, 1 - max_distance_change],
+                                                                   [lim, 1 + max_distance_change]),
+                            x_scale=[1e-3, 1e-3], xtol=1e-12, ftol=1e-12)
+        yaw, k = float(sol.x[0]), float(sol.x[1])
+    bp, fp = planes(yaw, k)
+    O, u, _ = _fit_in_plane(_points_in_plane(camera, bp, fp, points), pos, hgt, beam.pivot_from_left_m)
+    dist = abs(float(np.asarray(ball_plane.origin_cam_m) @ np.asarray(ball_plane.normal_cam)))
+    notes.append(f"plane distance corrected by {(k - 1) * dist * 1e3:+.2f} mm from the teach-in distances")
+    if refine_yaw:
+        notes.append(f"plane turned by {np.degrees(yaw):+.3f} deg about the axis across the beam "
+                     "(from the teach-in; the tilt about the beam's axis stays the pattern's)")
+    return bp, O, u, scale, notes
 
 
 def fit_with_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGeometry,
                    ball_plane: ScenePlane, face_plane: ScenePlane | None = None,
                    plane_rms_px: float = float("nan"), fit_distance: bool = True,
-                   max_distance_change: float = 0.02) -> TeachInResult:
+                   refine_yaw: bool | None = None, max_distance_change: float = 0.02) -> TeachInResult:
     """Teach-in within a known ball-centre plane: rigid beam line, exact plane map.
 
     Parameters
@@ -181,47 +235,51 @@ def fit_with_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: Beam
         Correct the plane's distance from the camera so that the teach-in points are as far
         apart as their positions say. A single pattern view fixes the plane's orientation well
         but its distance only to ~0.1 % (which is 0.5 mm at the ends of a 1 m beam); known
-        distances along the beam fix it better. The orientation is kept.
+        distances along the beam fix it better.
+    refine_yaw : bool, optional
+        Also turn the plane about the in-plane axis across the beam to fit the teach-in
+        (default: with 3 or more distinct positions). The points along the beam see that
+        rotation (as perspective along the beam) better than a small pattern does (a 0.1 deg
+        error of a 20 cm plate is 0.3 mm at the beam's ends); the rotation about the beam's
+        own axis, which they cannot see, stays the pattern's.
     max_distance_change : float
-        Larger relative corrections are refused (warning, no correction): something else is
-        wrong (offset, spacing, camera file).
+        Larger relative distance corrections are refused (warning, no correction): something
+        else is wrong (offset, spacing, camera file).
     """
     pos = _check_positions(points, beam)
     hgt = _heights(points, beam)
+    n_distinct = len(np.unique(np.round(pos, 6)))
+    if refine_yaw is None:
+        refine_yaw = n_distinct >= 3
 
-    def fit(idx, bp, fp):
-        q = _points_in_plane(camera, bp, fp, [points[i] for i in idx])
-        return _fit_in_plane(q, pos[idx], hgt[idx], beam.pivot_from_left_m)
+    def fit(idx):
+        sub = [points[i] for i in idx]
+        ok_yaw = refine_yaw and len(np.unique(np.round(pos[idx], 6))) >= 3
+        return _fit_plane_and_line(camera, sub, pos[idx], hgt[idx], beam, ball_plane, face_plane,
+                                   fit_distance, ok_yaw, max_distance_change)
 
     everything = list(range(len(points)))
-    O, u, scale = fit(everything, ball_plane, face_plane)
-    warnings, notes = [], []
-    bp, fp = ball_plane, face_plane
-    if fit_distance and abs(1 / scale - 1) <= max_distance_change:
-        bp, fp, moved = _scale_planes(ball_plane, face_plane, 1.0 / scale)
-        O, u, _ = fit(everything, bp, fp)
-        notes.append(f"plane distance corrected by {moved * 1e3:+.2f} mm from the teach-in distances")
-    elif abs(scale - 1) > 0.005:
+    bp, O, u, scale, notes = fit(everything)
+    warnings = []
+    if bp is ball_plane and abs(scale - 1) > 0.005:
         warnings.append(f"the teach-in points are {scale:.4f} times as far apart in the plane as their "
                         "positions say: check --plane-offset, the pattern --spacing and the camera file")
     pm = _plane_map_from_line(camera, bp, O, u)
     loo = []
-    for i in range(len(points)):
+    for i in everything:
         rest = [k for k in everything if k != i]
         if len(points) < 3 or np.ptp(pos[rest]) < 0.05 * beam.length_m:
             loo.append(float("nan"))
             continue
-        Oi, ui, si = fit(rest, ball_plane, face_plane)
-        bpi = ball_plane
-        if fit_distance and abs(1 / si - 1) <= max_distance_change:
-            bpi, fpi, _ = _scale_planes(ball_plane, face_plane, 1.0 / si)
-            Oi, ui, _ = fit(rest, bpi, fpi)
+        bpi, Oi, ui, _, _ = fit(rest)
         r, _ = _residuals(camera, _plane_map_from_line(camera, bpi, Oi, ui), beam, [points[i]], hgt[[i]])
         loo.append(float(r[0]))
     assumptions = ["beam level in the teach-in images",
                    "pattern flat on the beam's front face, the ball-centre plane parallel to it at --plane-offset"]
     if fit_distance:
-        assumptions.append("the plane's distance is scaled to the teach-in distances (orientation from the pattern)")
+        assumptions.append("the plane's distance is scaled to the teach-in distances")
+    if refine_yaw:
+        assumptions.append("the plane's rotation across the beam is refined from the teach-in points")
     res = _result(camera, pm, beam, points, hgt, "plane pose + rigid beam line", assumptions,
                   warnings, loo, plane_rms_px, scale)
     return replace(res, notes=tuple(notes))

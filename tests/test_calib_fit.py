@@ -114,3 +114,23 @@ def test_plane_distance_corrected_from_teach_in():
 def test_too_few_or_too_close_points_refused(positions):
     with pytest.raises(CalibrationError, match="at least 2 points"):
         fit_without_plane(_ball_points(positions), CAM, BEAM)
+
+
+def test_plane_yaw_refined_from_teach_in_keeps_tilt_exact():
+    """A pattern pose turned 0.3 deg across the beam and 0.2 % too far: three or more teach-in
+    points recover both, and the map stays exact for a tilted beam (the pattern's rotation
+    about the beam's axis is right here, so nothing is left)."""
+    true = _truth_plane()
+    X = np.asarray(true.e1_cam)                       # the beam's direction (rig X)
+    axis = np.cross(np.asarray(true.normal_cam), X)
+    R, _ = cv2.Rodrigues(axis * np.deg2rad(0.3))
+    o = np.asarray(true.origin_cam_m)
+    wrong = ScenePlane(tuple(1.002 * o), tuple(R @ np.asarray(true.normal_cam)), tuple(R @ X),
+                       tuple(R @ np.asarray(true.e2_cam)))
+    pts = _ball_points([0.1, 0.3, 0.5, 0.7, 0.9])
+    stiff = fit_with_plane(pts, CAM, BEAM, wrong, refine_yaw=False)
+    fixed = fit_with_plane(pts, CAM, BEAM, wrong)
+    assert _max_error_mm(stiff.plane) > 0.3             # 0.3 deg across 1.2 m: ~0.5 mm at the ends
+    for angle in (-0.12, 0.0, 0.1):
+        assert _max_error_mm(fixed.plane, angle) < 1e-3
+    assert any("turned by" in n for n in fixed.notes)

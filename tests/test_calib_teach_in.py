@@ -22,7 +22,7 @@ from vision.types import Status  # noqa: E402
 TEACH_POS = (0.05, 0.27, 0.49, 0.71, 0.93)
 TEST_POS = np.linspace(0.03, 0.95, 24)
 FACE_Z_M = 0.02        # SceneParams.beam_depth_m / 2: the front face is 20 mm before the ball's plane
-PLATE = PatternSpec("chessboard", 9, 6, 0.02)
+PLATE = PatternSpec("chessboard", 9, 6, 0.025)
 
 
 @pytest.fixture(scope="module")
@@ -173,3 +173,23 @@ def test_strongly_yawed_camera(tmp_path):
 
     assert max_error_mm(fit_without_plane(pts, truth.camera, truth.beam)) < 0.5
     assert max_error_mm(fit_without_plane(pts[::4], truth.camera, truth.beam)) > 10.0
+
+
+def test_plane_pose_with_five_points_and_a_tilted_beam(scene):
+    """Five teach-in points refine the plane's distance and its rotation across the beam; the
+    pattern keeps the rotation about the beam's axis, so a tilted beam still maps right."""
+    truth = scene["truth"]
+    plate = scene["dir"] / "plate5.png"
+    _plate_image(truth, plate)
+    rig, res, _ = calibrate_beam(beam=truth.beam, ball_at=scene["teach"], camera_file=scene["camera_file"],
+                                 plane_image=plate, plane_offset_m=FACE_Z_M, pattern=PLATE,
+                                 rig_dir=scene["dir"], command="test")
+    assert any("turned by" in n for n in res.notes)
+    e_truth, e_det = _errors_mm(rig, scene)
+    assert np.max(np.abs(e_truth)) < 0.5 and np.max(np.abs(e_det)) < 0.5, (e_truth, e_det)
+    ren = scene["renderer"]
+    for angle in (-0.12, 0.1):
+        gts = [ren.render(render.SceneState(0.0, p, angle))[1] for p in (0.08, 0.49, 0.9)]
+        xy = np.array([[g.x_px, g.y_px] for g in gts])
+        err = plane_to_position(rig, image_to_plane(rig, xy), angle) - np.array([0.08, 0.49, 0.9])
+        assert np.max(np.abs(err)) < 0.5e-3, (angle, err)
