@@ -166,8 +166,13 @@ def _command_line(args: argparse.Namespace) -> str:
 
 
 def _fail(what: str, exc: Exception) -> int:
+    """Report an error; exit code 1 when the calibration itself failed (too few views, no
+    ball found...), 2 for bad input (arguments, a rig or camera file that does not validate),
+    as the dispatcher does for a missing file."""
+    from calibration.validate import CalibrationError
+
     print(f"ballbeam calibrate {what}: error: {exc}", file=sys.stderr)
-    return 1
+    return 1 if isinstance(exc, CalibrationError) else 2
 
 
 def run_camera(args: argparse.Namespace) -> int:
@@ -201,6 +206,8 @@ def run_beam(args: argparse.Namespace) -> int:
 
     if (args.left is None) != (args.right is None):
         return _fail("beam", ValueError("--left and --right go together"))
+    if not args.ball_at and args.left is None:
+        return _fail("beam", ValueError("give teach-in images (--ball-at) and/or the end points (--left/--right)"))
     try:
         ball_at = [(float(m), img) for m, img in args.ball_at]
     except ValueError:

@@ -85,3 +85,14 @@ def test_registration_imports_nothing_heavy():
             "m.register(p.add_subparsers()); print(sorted({'cv2', 'numpy', 'yaml'} & set(sys.modules)))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_bad_camera_file_is_exit_code_2(tmp_path, capsys):
+    ref = tmp_path / "ref.png"
+    cv2.imwrite(str(ref), np.full((48, 64), 90, np.uint8))
+    (tmp_path / "camera.yaml").write_text("image_width: 64\nimage_height: 48\n")
+    rc = main(["calibrate", "beam", "--length", "0.98", "--left", "1,20", "--right", "60,20",
+               "--camera", str(tmp_path / "camera.yaml"), "-o", str(tmp_path / "r.yaml")])
+    assert rc == 2 and "camera.camera_matrix: missing" in capsys.readouterr().err
+    rc = main(["calibrate", "beam", "--length", "0.98", "-o", str(tmp_path / "r.yaml")])
+    assert rc == 2 and "--ball-at" in capsys.readouterr().err
