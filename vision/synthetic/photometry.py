@@ -148,7 +148,8 @@ class NoiseBank:
 
     def draw(self, rng: np.random.Generator) -> tuple[int, float]:
         """A random (offset, sign) for one frame."""
-        return int(rng.integers(0, self.pad + 1)), float(rng.choice((-1.0, 1.0)))
+        v = int(rng.integers(0, 2 * (self.pad + 1)))
+        return v >> 1, (1.0 if v & 1 else -1.0)
 
     def window(self, offset: int) -> np.ndarray:
         """(H, W) int16 view of the field at an offset (normals times ``SCALE``)."""

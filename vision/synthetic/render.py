@@ -31,7 +31,9 @@ How a frame is made (and why it is fast)
   Blinn-Phong highlight.
 * Motion blur: the exposure is sampled at ``n`` sub-instants centred on the mid-exposure time
   stamp (state extrapolated with its velocities), ``n`` chosen so that successive sub-positions
-  are <= 0.35 px apart; coverages and radiances are averaged over them. Where a moving ball
+  are <= 0.35 px apart (ball) or <= 0.5 px at the beam's ends; coverages and radiances are
+  averaged over them. Streaks shorter than 0.3 px (ball) / 0.4 px (beam ends) are drawn at the
+  mid-exposure instant: they would widen the one-pixel edge ramp by < 10 % of its variance. Where a moving ball
   meets a moving front face the product of time averages stands for the average of products.
 * The beam's end faces are cut by straight image lines through their projected corners.
 
@@ -407,26 +409,39 @@ class Renderer:
         lamp = fl.lamp_level * _faults.flicker_factor(state.t_s, p.exposure_s, fl.flicker_depth, fl.mains_hz)
         st = self._static(lamp)
 
-        # ball centre at mid-exposure, truth
-        XY = position_to_plane(rig, np.array([state.position_m]), state.beam_angle_rad)[0]
-        S_mid = np.array([XY[0], XY[1], 0.0])
-        C_cam = self._R @ S_mid + self._t
-        rad = rig.beam.ball_radius_m
-        proj = rig.camera.project(C_cam[None, :])
+        # sub-instants of the exposure (state extrapolated linearly from mid-exposure)
+        b = rig.beam
+        h, rad = b.ball_centre_height_m, b.ball_radius_m
+        x_mid = state.position_m - b.pivot_from_left_m
+        moving = T > 0 and (state.velocity_mps != 0.0 or state.beam_rate_radps != 0.0)
+        if moving:
+            # image speed of the ball centre and of the beam's far end, px/s (depth ~ constant)
+            depth = float(np.linalg.norm(self._R[:, 0] * x_mid + self._R[:, 1] * h + self._t))
+            w = state.beam_rate_radps
+            # centre velocity in the plane: (v + w h) along the axis, -w x' along the normal
+            speed = np.hypot(state.velocity_mps + w * h, w * x_mid) * self.f_px / depth
+            blur_px = speed * T
+            # below ~0.3 px of travel one instant is enough: the streak would widen the
+            # one-pixel edge profile by < 10 % of its variance and cannot move its centre
+            n_ball = int(min(np.ceil(blur_px / 0.35) + 1, 24)) if blur_px > 0.3 else 1
+            beam_blur = abs(w) * T * max(-self._u0, self._u1) * self.f_px / depth
+            n_beam = int(min(np.ceil(beam_blur / 0.5) + 1, 12)) if beam_blur > 0.4 else 1
+        else:
+            blur_px, n_ball, n_beam = 0.0, 1, 1
+        tau_b = (self._arange[:n_ball] + 0.5) * (T / n_ball) - T / 2
+        tau_m = (self._arange[:n_beam] + 0.5) * (T / n_beam) - T / 2
+        # ball centres: index 0 is mid-exposure (the truth), then the sub-instants
+        xs = np.concatenate([[x_mid], x_mid + state.velocity_mps * tau_b])
+        an = np.concatenate([[state.beam_angle_rad], state.beam_angle_rad + state.beam_rate_radps * tau_b])
+        ca, sa = np.cos(an), np.sin(an)
+        centres_all = np.column_stack([xs * ca + h * sa, -xs * sa + h * ca, np.zeros(len(xs))])
+        proj = project_rig(rig, centres_all)
         x_px, y_px = float(proj[0, 0]), float(proj[0, 1])
+        C_cam = self._R @ centres_all[0] + self._t
+        dist = float(np.sqrt(C_cam @ C_cam))
+        radius_px = self.f_px * rad / np.sqrt(dist * dist - rad * rad)
         ell = silhouette_centroid_px(rig.camera, C_cam, rad) if self.silhouette_truth \
             else (float("nan"), float("nan"))
-        dist = float(np.linalg.norm(C_cam))
-        radius_px = self.f_px * rad / np.sqrt(dist ** 2 - rad ** 2)
-
-        # sub-instants of the exposure
-        v_img = self._ball_speed_px(state, S_mid, dist)
-        blur_px = v_img * T
-        n_ball = int(np.clip(np.ceil(blur_px / 0.35) + 1, 1, 24)) if blur_px > 0.05 else 1
-        beam_blur = abs(state.beam_rate_radps) * T * max(-self._u0, self._u1) * self.f_px / dist
-        n_beam = int(np.clip(np.ceil(beam_blur / 0.5) + 1, 1, 12)) if beam_blur > 0.1 else 1
-        tau_b = (np.arange(n_ball) + 0.5) / n_ball * T - T / 2
-        tau_m = (np.arange(n_beam) + 0.5) / n_beam * T - T / 2
         edges = self._beam_edges(state.beam_angle_rad + state.beam_rate_radps * tau_m) \
             if sp.draw_beam else None
 
@@ -447,12 +462,9 @@ class Renderer:
         rects = []
         occ = None
         if ball_present:
-            pos = state.position_m + state.velocity_mps * tau_b
-            ang = state.beam_angle_rad + state.beam_rate_radps * tau_b
-            XYk = position_to_plane(rig, pos, ang)
-            centres = np.column_stack([XYk, np.zeros(n_ball)])
-            ck = project_rig(rig, centres)
-            m = radius_px + 2.5
+            centres = centres_all[1:]
+            ck = proj[1:]
+            m = radius_px + 1.5
             rects.append([ck[:, 0].min() - m, ck[:, 1].min() - m, ck[:, 0].max() + m, ck[:, 1].max() + m])
             if fl.occlusion > 0:
                 ux, uy = {"top": (0, -1), "left": (-1, 0), "right": (1, 0)}[fl.occluder_from]
@@ -468,11 +480,10 @@ class Renderer:
             rects.append([dx - dr - 2, dy - dr - 2, dx + dr + 2, dy + dr + 2])
         rect = None
         if rects:
-            r_ = np.array(rects)
-            x0, y0 = np.floor(r_[:, :2].min(axis=0))
-            x1, y1 = np.ceil(r_[:, 2:].max(axis=0))
-            x0, x1 = int(max(x0, 0)), int(min(x1, self.W - 1))
-            y0, y1 = int(max(y0, 0)), int(min(y1, self.H - 1))
+            x0 = int(max(np.floor(min(r[0] for r in rects)), 0))
+            y0 = int(max(np.floor(min(r[1] for r in rects)), 0))
+            x1 = int(min(np.ceil(max(r[2] for r in rects)), self.W - 1))
+            y1 = int(min(np.ceil(max(r[3] for r in rects)), self.H - 1))
             if x1 >= x0 and y1 >= y0:
                 rect = [x0, y0, x1, y1]
 
@@ -517,15 +528,6 @@ class Renderer:
             lamp_factor=float(lamp),
         )
         return img, truth
-
-    def _ball_speed_px(self, state: SceneState, S_mid: np.ndarray, dist: float) -> float:
-        """Image speed of the ball centre, px/s (finite difference through the projection)."""
-        if state.velocity_mps == 0.0 and state.beam_rate_radps == 0.0:
-            return 0.0
-        h = 1e-3
-        XY = position_to_plane(self.rig, np.array([state.position_m + state.velocity_mps * h]),
-                               state.beam_angle_rad + state.beam_rate_radps * h)[0]
-        return float(np.hypot(*(XY - S_mid[:2]))) / h * self.f_px / dist
 
     # --- drawing dynamic pixels -----------------------------------------------------------
     def _write(self, img: np.ndarray, E: np.ndarray, lin: np.ndarray, noise, clip_high: bool = True
