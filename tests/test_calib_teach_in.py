@@ -193,3 +193,27 @@ def test_plane_pose_with_five_points_and_a_tilted_beam(scene):
         xy = np.array([[g.x_px, g.y_px] for g in gts])
         err = plane_to_position(rig, image_to_plane(rig, xy), angle) - np.array([0.08, 0.49, 0.9])
         assert np.max(np.abs(err)) < 0.5e-3, (angle, err)
+
+
+def test_sensor_with_the_calibrated_rig(scene):
+    """End to end: the rig written by the teach-in (plane pose + 5 points), used by the run-time
+    sensor on fresh frames, level and tilted: positions within 0.5 mm."""
+    sensor_mod = pytest.importorskip("vision.sensor")
+    from vision.types import Frame
+
+    truth = scene["truth"]
+    plate = scene["dir"] / "plate_sensor.png"
+    _plate_image(truth, plate)
+    rig, _, _ = calibrate_beam(beam=truth.beam, ball_at=scene["teach"], camera_file=scene["camera_file"],
+                               plane_image=plate, plane_offset_m=FACE_Z_M, pattern=PLATE,
+                               rig_dir=scene["dir"], command="test")
+    ren = render.Renderer(truth, rng=np.random.default_rng(99))
+    for angle in (0.0, 0.08):
+        sensor = sensor_mod.BallSensor(rig)
+        errors = []
+        for k, p in enumerate(np.linspace(0.05, 0.93, 12)):
+            img, _gt = ren.render(render.SceneState(0.05 * k, p, angle))
+            _det, m = sensor.measure(Frame(img, 0.05 * k, k))
+            assert m.valid
+            errors.append(m.position_m - p)
+        assert np.max(np.abs(errors)) < 0.5e-3, (angle, np.round(np.array(errors) * 1e3, 3))
