@@ -173,6 +173,9 @@ class Renderer:
         R, t = rig_pose(self.rig)
         self._R, self._t = R, t
         self.eye = -R.T @ t
+        self._rvec = np.asarray(self.rig.plane.rvec_cam_rig, dtype=np.float64)
+        self._tvec = np.asarray(self.rig.plane.t_cam_rig_m, dtype=np.float64)
+        self._K, self._dist = cam.matrix, cam.dist_coeffs
         rays_cam = pixel_rays(cam)
         rays_rig = rays_cam @ R                      # D_rig = R^T D_cam for row vectors
         rays_rig /= np.linalg.norm(rays_rig, axis=-1, keepdims=True)
@@ -198,6 +201,7 @@ class Renderer:
         self._u_line = np.linspace(self._u0 - 0.04, self._u1 + 0.04, 33)
         self._u_rad = np.linspace(self._u0, self._u1, 16)
         self._arange = np.arange(max(self.H, self.W), dtype=np.intp)
+        self._no_cols = np.zeros(0, dtype=np.intp)
         self._lamps = np.asarray(scene.lamps_rig_m, dtype=np.float64)
         self._lamp_w = np.asarray(scene.lamp_power, dtype=np.float64)
         self._lamp_norm = float(sum(w * max(L[2], 0.0) / np.linalg.norm(L) / float(L @ L)
@@ -206,6 +210,10 @@ class Renderer:
         tab = [self._beam_irradiance(a) for a in np.arange(601) * self._rad_da + self._rad_a0]
         self._rad_front = np.array([t[0] for t in tab])
         self._rad_top = np.array([t[1] for t in tab])
+
+    def _project(self, pts: np.ndarray) -> np.ndarray:
+        """cv2.projectPoints through the rig's pose and lens, (N, 1, 3) metres -> (N, 1, 2) px."""
+        return cv2.projectPoints(pts, self._rvec, self._tvec, self._K, self._dist)[0]
 
     def _set_photometry(self, photometry: Photometry) -> None:
         self.photometry = photometry
@@ -259,14 +267,20 @@ class Renderer:
         n = len(angles)
         u = self._u_line
         m = len(u)
-        zf, zb, hb = sp.beam_depth_m / 2, -sp.beam_depth_m / 2, -sp.beam_height_m
-        # beam coordinates (u, w, z) of all points of one instant: 3 edges, then 4 end corners
-        U = np.concatenate([u, u, u, [self._u0, self._u0, self._u1, self._u1]])
-        Wc = np.concatenate([np.zeros(m), np.zeros(m), np.full(m, hb), [0.0, hb, 0.0, hb]])
-        Z = np.concatenate([np.full(m, zb), np.full(m, zf), np.full(m, zf), np.full(4, zf)])
+        if not hasattr(self, "_beam_pts"):
+            zf, zb, hb = sp.beam_depth_m / 2, -sp.beam_depth_m / 2, -sp.beam_height_m
+            # beam coordinates (u, w, z) of one instant: 3 edges, then the 4 end corners
+            self._beam_pts = (
+                np.concatenate([u, u, u, [self._u0, self._u0, self._u1, self._u1]]),
+                np.concatenate([np.zeros(m), np.zeros(m), np.full(m, hb), [0.0, hb, 0.0, hb]]),
+                np.concatenate([np.full(m, zb), np.full(m, zf), np.full(m, zf), np.full(4, zf)]))
+        U, Wc, Z = self._beam_pts
         c, s_ = np.cos(angles)[:, None], np.sin(angles)[:, None]
-        pts = np.stack([U * c + Wc * s_, -U * s_ + Wc * c, np.broadcast_to(Z, (n, len(U)))], axis=-1)
-        img = project_rig(self.rig, pts.reshape(-1, 3)).reshape(n, len(U), 2)
+        pts = np.empty((n, len(U), 3))
+        pts[..., 0] = U * c + Wc * s_
+        pts[..., 1] = -U * s_ + Wc * c
+        pts[..., 2] = Z
+        img = self._project(pts.reshape(-1, 1, 3)).reshape(n, len(U), 2)
         cols = self._cols
         ys = np.empty((3, n, self.W), np.float32)
         for k in range(n):
@@ -435,7 +449,7 @@ class Renderer:
         an = np.concatenate([[state.beam_angle_rad], state.beam_angle_rad + state.beam_rate_radps * tau_b])
         ca, sa = np.cos(an), np.sin(an)
         centres_all = np.column_stack([xs * ca + h * sa, -xs * sa + h * ca, np.zeros(len(xs))])
-        proj = project_rig(rig, centres_all)
+        proj = self._project(centres_all.reshape(-1, 1, 3)).reshape(-1, 2)
         x_px, y_px = float(proj[0, 0]), float(proj[0, 1])
         C_cam = self._R @ centres_all[0] + self._t
         dist = float(np.sqrt(C_cam @ C_cam))
@@ -582,7 +596,10 @@ class Renderer:
         j = np.arange(x0, x1 + 1, dtype=np.float32)[None, :]
         cols = np.arange(x0, x1 + 1)
         if edges is not None:
-            cf, ct = self._beam_coverage(edges, cols, r, None)
+            L = edges["left"][:, :, 0]
+            R = edges["right"][:, :, 0]
+            near_end = x0 < L.max() + 2 or x1 > R.min() - 2
+            cf, ct = self._beam_coverage(edges, cols, r, None if near_end else self._no_cols)
             Ef, Et = self._beam_radiance(edges, lamp)
             base = bg * (1 - cf - ct) + ct * Et[cols][None, :] * V
             front = cf * Ef[cols][None, :] * V
@@ -631,20 +648,20 @@ class Renderer:
         oc = centres - self.eye                                   # (n, 3) eye -> centre
         n = len(oc)
         shaded = p.ball_shading > 0 or p.highlight
-        vecs = [oc]
+        m = len(self._lamps)
         if shaded:
-            view = -oc / np.linalg.norm(oc, axis=1, keepdims=True)
-            lw, ls, lh = [], [], []
-            for L, pw in zip(self._lamps, self._lamp_w):
-                d = L[None, :] - centres
-                r2 = np.sum(d * d, axis=1)
-                l = d / np.sqrt(r2)[:, None]
-                hv = l + view
-                hv /= np.linalg.norm(hv, axis=1, keepdims=True)
-                lw.append(pw / r2 / self._lamp_norm)
-                ls.append(l)
-                lh.append(hv)
-            vecs += ls + lh
+            # per lamp and sub-instant: unit vector to the lamp, half-way vector, weight
+            view = -oc / np.sqrt((oc * oc).sum(axis=1))[:, None]
+            d = self._lamps[:, None, :] - centres[None, :, :]          # (m, n, 3)
+            r2 = (d * d).sum(axis=2)
+            l = d / np.sqrt(r2)[:, :, None]
+            hv = l + view[None]
+            hv /= np.sqrt((hv * hv).sum(axis=2))[:, :, None]
+            lh = np.concatenate([l, hv])                              # (2m, n, 3)
+            wgt = (self._lamp_w[:, None] / r2 / self._lamp_norm).astype(np.float32)[:, :, None]
+            vecs = [oc, lh.reshape(-1, 3)]
+        else:
+            vecs = [oc]
         V = np.concatenate(vecs).astype(np.float32)               # (n * (1 + 2 lamps), 3)
         DV = V @ D                                                # (rows, N)
         b = DV[:n]
@@ -657,11 +674,9 @@ class Renderer:
         if shaded:
             # n . v = (t (D . v) - oc . v) / R at the ray's hit (or the limb, for the rim pixels)
             tt = b - np.sqrt(np.maximum(rad * rad - q, 0.0))       # (n, N)
-            m = len(self._lamps)
-            ocv = np.einsum("kj,rkj->rk", oc, np.stack(ls + lh)).astype(np.float32)   # (2m, n)
+            ocv = (lh * oc[None]).sum(axis=2).astype(np.float32)       # (2m, n)
             nv = (DV[n:].reshape(2 * m, n, -1) * tt[None] - ocv[:, :, None]) * np.float32(1.0 / rad)
             np.clip(nv, 0.0, 1.0, out=nv)
-            wgt = np.stack(lw).astype(np.float32)[:, :, None]      # (m, n, 1)
             diff = (wgt * nv[:m]).sum(axis=0)
             s = p.ball_shading
             Eb = sp.ball_albedo * ((1 - s) + s * (sp.ambient + lamp * diff))
