@@ -201,7 +201,7 @@ def run_beam(args: argparse.Namespace) -> int:
 
     from calibration.report import format_teach_in_report
     from calibration.rig import BeamGeometry, VoltageMap, save_rig
-    from calibration.teach_in import calibrate_beam
+    from calibration.beam_calibration import calibrate_beam
     from calibration.validate import CalibrationError, RigFileError
 
     if (args.left is None) != (args.right is None):

@@ -14,8 +14,8 @@ import pytest
 render = pytest.importorskip("vision.synthetic.render", reason="the renderer (issue 3) is not in the tree")
 from calibration.beam_map import image_to_plane, plane_to_image, plane_to_position, position_to_plane  # noqa: E402
 from calibration.patterns import PatternSpec  # noqa: E402
-from calibration.rig import BeamGeometry, DetectionSettings, Rig, beam_points_px, load_rig, save_camera, save_rig  # noqa: E402
-from calibration.teach_in import calibrate_beam  # noqa: E402
+from calibration.rig import Rig, beam_points_px, load_rig, save_camera, save_rig  # noqa: E402
+from calibration.beam_calibration import calibrate_beam  # noqa: E402
 from vision.detector import find_ball  # noqa: E402
 from vision.types import Status  # noqa: E402
 
@@ -155,7 +155,8 @@ def test_strongly_yawed_camera(tmp_path):
     import dataclasses
 
     from calibration.rig import PlaneMap
-    from calibration.teach_in import find_ball_centres, fit_without_plane, TeachPoint
+    from calibration.beam_calibration import find_ball_centres
+    from calibration.teach_in import TeachPoint, fit_without_plane
     from vision.synthetic.scene import look_at_pose
 
     base = render.default_rig()
