@@ -8,6 +8,6 @@ Fitting: ``patterns`` (chessboard, ChArUco, circle grids: model points and detec
 ``intrinsics`` (lens calibration with view rejection, hold-out and coverage checks),
 ``plane_pose`` (a pattern on the beam's front face -> the plane of the ball's centre),
 ``teach_in`` (ball at known distances and/or end points -> the rig's plane map; pure fits),
-``beam_calibration`` (finding the ball and the pattern in image files, the whole rig calibration), ``report``
-(text and YAML reports), ``cli`` (``ballbeam calibrate camera|beam``).
+``beam_calibration`` (the ball and the pattern found in image files; the whole rig
+calibration), ``report`` (text and YAML reports), ``cli`` (``ballbeam calibrate camera|beam``).
 """
