@@ -8,7 +8,7 @@ DESCRIPTION = """\
 Write synthetic camera frames with exact ground truth: numbered PNG frames (frame_000000.png,
 ...), truth.csv (one row per frame: file, t_s, position_m, beam_angle_rad, x_px, y_px,
 ball_visible, and more), and rig.yaml describing the simulated camera and beam.
-Scenarios: square (the paper's closed-loop square-wave run), stress (lighting, noise, blur,
+Scenarios: square (the paper's closed-loop square-wave run), step (one 0.1 m step), stress (lighting, noise, blur,
 occlusion, no ball, distractor, dropped/corrupt frames, JPEG), calibration (chessboard target
 views; also camera.yaml, targets.yaml with the true poses and points.csv with the true corners).
 x_px, y_px: projection of the ball's centre, pixel origin at the centre of pixel (0, 0).
@@ -30,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("outdir", metavar="OUTDIR", help="output folder (created if missing)")
     p.add_argument("--frames", type=int, default=100, metavar="N", help="number of frames (default 100)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
-    p.add_argument("--scenario", default="square", choices=("square", "stress", "calibration"),
+    p.add_argument("--scenario", default="square", choices=("square", "step", "stress", "calibration"),
                    help="what to render (default square)")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=run)

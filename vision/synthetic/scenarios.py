@@ -8,6 +8,7 @@ seed:
   friction, Ts = 0.05 s, one frame per sample at the sample instant). When that simulation is
   unavailable, a smooth analytic stand-in: second-order step responses (zeta 0.6, 1.6 rad/s)
   plus a 4 mm limit cycle, beam angle from the linear model ``alpha = x'' / 6.592``.
+* ``"step"``: the same loop answering one 0.1 m step of the reference (no return).
 * ``"stress"``: random states over the beam; every frame one condition from ``STRESS_CASES``
   (dim/off lamps, flicker, high gain noise, long-exposure blur, occlusion, no ball, a bright
   distractor near the beam, dropped/corrupt frame, JPEG). ``truth.frame_fault`` and the
@@ -29,7 +30,7 @@ from vision.synthetic.faults import Faults
 from vision.synthetic.photometry import Photometry
 from vision.synthetic.render import Renderer, SceneState, default_rig
 
-NAMES = ("square", "stress", "calibration")
+NAMES = ("square", "step", "stress", "calibration")
 FRAME_PERIOD_S = 0.05
 
 STRESS_CASES = ("nominal", "dim", "lamps_off", "flicker", "noisy", "blur", "occluded", "no_ball",
@@ -58,8 +59,8 @@ def iter_scenario(name: str, n_frames: int, seed: int, rig: Rig | None = None) -
         raise ValueError(f"unknown scenario {name!r}; expected one of {', '.join(NAMES)}")
     rig = rig if rig is not None else default_rig()
     rng = np.random.default_rng(seed)
-    if name == "square":
-        yield from _square(rig, n_frames, rng)
+    if name in ("square", "step"):
+        yield from _square(rig, n_frames, rng, period_s=20.0 if name == "square" else 1e9)
     elif name == "stress":
         yield from _stress(rig, n_frames, rng)
     else:
@@ -67,7 +68,8 @@ def iter_scenario(name: str, n_frames: int, seed: int, rig: Rig | None = None) -
 
 
 # --- square wave ------------------------------------------------------------------------------
-def square_states(n_frames: int, rng: np.random.Generator, pivot_m: float) -> tuple[np.ndarray, str]:
+def square_states(n_frames: int, rng: np.random.Generator, pivot_m: float, period_s: float = 20.0
+                  ) -> tuple[np.ndarray, str]:
     """(n, 5) array of t_s, position_m, angle, velocity, rate; and where it came from."""
     duration = max(n_frames, 2) * FRAME_PERIOD_S
     try:
@@ -75,7 +77,8 @@ def square_states(n_frames: int, rng: np.random.Generator, pivot_m: float) -> tu
         from control_loop.scenarios import square_wave
         from control_loop.simulate import IdealSensor, simulate
 
-        log = simulate(build_controller("pole-placement"), square_wave(duration_s=duration + 1e-9),
+        log = simulate(build_controller("pole-placement"),
+                       square_wave(duration_s=duration + 1e-9, period_s=period_s),
                        IdealSensor(5e-4, rng), rng)
         st = np.asarray(log.state)[:n_frames]
         t = np.asarray(log.t_s)[:n_frames]
@@ -84,7 +87,7 @@ def square_states(n_frames: int, rng: np.random.Generator, pivot_m: float) -> tu
             return out, "control_loop.simulate (pole placement, ideal sensor)"
     except Exception:  # the closed loop is someone else's module: fall back, say so
         pass
-    return _analytic_square(n_frames, pivot_m), "analytic"
+    return _analytic_square(n_frames, pivot_m, period_s=period_s), "analytic"
 
 
 def _analytic_square(n_frames: int, pivot_m: float, amplitude_m: float = 0.1,
@@ -125,9 +128,9 @@ def _analytic_square(n_frames: int, pivot_m: float, amplitude_m: float = 0.1,
     return np.column_stack([t, x + pivot_m, a, xd, ad])
 
 
-def _square(rig: Rig, n: int, rng: np.random.Generator):
+def _square(rig: Rig, n: int, rng: np.random.Generator, period_s: float = 20.0):
     r = Renderer(rig, Photometry(), rng=rng, silhouette_truth=True)
-    states, _ = square_states(n, rng, rig.beam.pivot_from_left_m)
+    states, _ = square_states(n, rng, rig.beam.pivot_from_left_m, period_s)
     for t, p, a, v, w in states:
         yield r.render(SceneState(float(t), float(p), float(a), float(v), float(w)))
 
