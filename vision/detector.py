@@ -210,7 +210,8 @@ def detection_from_fit(fit: DiscFit, status: Status, score: float, note: str = "
     c = fit.cov_px2
     return Detection(status, fit.x_px, fit.y_px, fit.radius_px,
                      sigma_px=float(math.sqrt(max(c[0, 0], c[1, 1]))), score=float(min(1.0, score)),
-                     note=note, cov_px2=(float(c[0, 0]), float(c[0, 1]), float(c[1, 1])))
+                     note=note, cov_px2=(float(c[0, 0]), float(c[0, 1]), float(c[1, 1])),
+                     contrast=float(fit.contrast))
 
 
 def _candidates(up: np.ndarray, region: tuple[int, int, int, int], r_exp: float,

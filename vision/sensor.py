@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -29,7 +30,7 @@ from calibration.beam_map import plane_to_image, plane_to_position, position_to_
 from calibration.rig import Rig
 from vision.beam_angle import BeamAngle, BeamAngleParams, measure_beam_angle
 from vision.detector import DetectorParams, detection_from_fit, find_ball
-from vision.subpixel import refine_disc
+from vision.subpixel import profile_radius, refine_disc
 from vision.threshold import ball_up
 from vision.types import Detection, Frame, Measurement, Status
 
@@ -89,7 +90,7 @@ def sphere_radius_px(rig: Rig, x_px: float, y_px: float) -> float:
         XY = _ideal_to_plane(pl.H, und[None, :])
         p = plane_to_position(rig, XY, 0.0)[0]
         return float(expected_radius_px(replace(rig, detection=replace(rig.detection, ball_radius_px=0.0)), p))
-    R, _ = cv2.Rodrigues(np.asarray(pl.rvec_cam_rig, dtype=np.float64).reshape(3, 1))
+    R = _rotation(tuple(pl.rvec_cam_rig))
     t = np.asarray(pl.t_cam_rig_m, dtype=np.float64)
     d = np.array([(und[0] - cam.cx_px) / cam.fx_px, (und[1] - cam.cy_px) / cam.fy_px, 1.0])
     d /= np.linalg.norm(d)
@@ -122,7 +123,7 @@ def silhouette_px2(rig: Rig, x_px: float, y_px: float) -> np.ndarray | None:
     if pl.rvec_cam_rig is None or pl.t_cam_rig_m is None:
         return None
     und = cam.undistort_px(np.array([[x_px, y_px]]))[0]
-    R, _ = cv2.Rodrigues(np.asarray(pl.rvec_cam_rig, dtype=np.float64).reshape(3, 1))
+    R = _rotation(tuple(pl.rvec_cam_rig))
     t = np.asarray(pl.t_cam_rig_m, dtype=np.float64)
     un = np.array([(und[0] - cam.cx_px) / cam.fx_px, (und[1] - cam.cy_px) / cam.fy_px])
     d = np.array([un[0], un[1], 1.0])
@@ -158,6 +159,14 @@ def beam_segment_px(rig: Rig, beam_angle_rad: float, overshoot_m: float = 0.0) -
     L = rig.beam.length_m
     XY = position_to_plane(rig, np.array([-overshoot_m, L + overshoot_m]), beam_angle_rad)
     return plane_to_image(rig, XY)
+
+
+@lru_cache(maxsize=16)
+def _rotation(rvec: tuple) -> np.ndarray:
+    """Rotation matrix of an OpenCV rotation vector (cached: the rig's pose does not change)."""
+    R, _ = cv2.Rodrigues(np.asarray(rvec, dtype=np.float64).reshape(3, 1))
+    R.setflags(write=False)
+    return R
 
 
 def _ideal_to_plane(H: np.ndarray, xy: np.ndarray) -> np.ndarray:
@@ -227,7 +236,7 @@ def _angular_radius2(rig: Rig, u: np.ndarray, radius_px: float) -> float:
     """(rho / D)^2 for the ball seen along normalised direction ``u``."""
     pl = rig.plane
     if pl.rvec_cam_rig is not None and pl.t_cam_rig_m is not None:
-        R, _ = cv2.Rodrigues(np.asarray(pl.rvec_cam_rig, dtype=np.float64).reshape(3, 1))
+        R = _rotation(tuple(pl.rvec_cam_rig))
         t = np.asarray(pl.t_cam_rig_m, dtype=np.float64)
         d = np.array([u[0], u[1], 1.0])
         d /= np.linalg.norm(d)
@@ -251,6 +260,8 @@ class _Track:
     angle: float | None = None
     angle_sigma: float = math.nan
     edge_offset: float | None = None
+    edge_sigma: float | None = None
+    contrast: float = 0.0
 
 
 class BallSensor:
@@ -387,16 +398,21 @@ class BallSensor:
         tr = self._track
         if pred is not None:
             # fast path: refine straight at the prediction
-            if tr.coast == 0 and np.hypot(*tr.v) < 2.0:
+            if tr.coast == 0 and np.hypot(*tr.v) < 0.75 * r:
                 up = ball_up(img, s.polarity)
                 r_here = self.radius_at(float(pred[0]), float(pred[1]))
                 fit = refine_disc(up, float(pred[0]), float(pred[1]), r_here,
                                   half_width_px=P.detector.refine_half_width_px, first_extra_px=2.0,
                                   radius_prior_px=r_here, radius_prior_sigma=P.detector.radius_prior_sigma,
-                                  shape_px2=self.shape_at(float(pred[0]), float(pred[1])))
+                                  shape_px2=self.shape_at(float(pred[0]), float(pred[1])),
+                                  iterations=2, edge_sigma_px=tr.edge_sigma)
                 if (fit.ok and abs(fit.radius_px / r_here - 1) < P.detector.radius_tolerance
-                        and fit.rays_used >= 0.75 * fit.rays_total
-                        and math.hypot(fit.x_px - pred[0], fit.y_px - pred[1]) < 2.5):
+                        and fit.rays_used >= 0.5 * fit.rays_total
+                        and math.hypot(fit.x_px - pred[0], fit.y_px - pred[1]) < 2.5
+                        and fit.contrast >= 0.5 * tr.contrast
+                        and abs(profile_radius(up, fit.x_px, fit.y_px, 0.5 * r_here, 1.5 * r_here)
+                                / r_here - 1) < 0.5 * P.detector.radius_tolerance):
+                    tr.edge_sigma = fit.edge_sigma_px
                     return detection_from_fit(fit, Status.OK, fit.rays_used / fit.rays_total)
             gate = (P.gate_px or 1.5 * r + 6) * (1 + tr.coast)
             det = find_ball(img, s, radius_px=r, predicted_xy=(float(pred[0]), float(pred[1])),
@@ -420,6 +436,8 @@ class BallSensor:
             else:
                 tr.v = np.zeros(2)
             tr.xy, tr.radius, tr.coast = xy, det.radius_px, 0
+            if math.isfinite(det.contrast):
+                tr.contrast = det.contrast
         elif tr.xy is not None:
             tr.coast += 1
             if tr.coast > self.params.max_coast_frames or det.status is Status.AMBIGUOUS:

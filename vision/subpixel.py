@@ -45,6 +45,16 @@ import numpy as np
 from scipy.special import ndtr
 
 
+def _median(a) -> float:
+    """Median of a 1-D array (np.partition: a tenth of np.median's overhead on small arrays)."""
+    a = np.asarray(a).ravel()
+    k = len(a) // 2
+    if len(a) % 2:
+        return float(np.partition(a, k)[k])
+    p = np.partition(a, (k - 1, k))
+    return 0.5 * float(p[k - 1] + p[k])
+
+
 @dataclass(frozen=True)
 class DiscFit:
     """Result of :func:`refine_disc`, in image pixels.
@@ -112,7 +122,7 @@ def _edges(P: np.ndarray, step: float, d0: float, sigma: float, e_lo: float, e_n
     """Best edge offset, step height (inside minus outside level) and residual per ray."""
     n, m = P.shape
     Q, Rinv, e = _bases(m, step, round(d0, 6), sigma, round(e_lo, 6), e_n, model)
-    proj = np.einsum("km,emc->ekc", P, Q, optimize=True)    # (E, n, 4)
+    proj = np.matmul(P[None, :, :], Q)                      # (E, n, k)
     res = (P * P).sum(axis=1)[None, :] - (proj * proj).sum(axis=2)
     i = np.argmin(res, axis=0)
     ic = np.clip(i, 1, e_n - 2)
@@ -123,8 +133,11 @@ def _edges(P: np.ndarray, step: float, d0: float, sigma: float, e_lo: float, e_n
     sh = np.clip(sh, -1.0, 1.0)
     best = e[ic] + step * sh
     # levels at the best grid point: coefficients = Rinv @ (Q^T p)
-    coef = np.einsum("kij,kj->ki", Rinv[ic], proj[ic, k].astype(np.float64))
-    height = coef[:, 0] - coef[:, model.index(2)]
+    # only the two levels are needed: rows 0 and index(2) of Rinv @ (Q^T p)
+    pr = proj[ic, k].astype(np.float64)
+    Ri = Rinv[ic]
+    j2 = model.index(2)
+    height = (Ri[:, 0, :] * pr).sum(axis=1) - (Ri[:, j2, :] * pr).sum(axis=1)
     # an optimum on the grid's border is another edge or none: flag with NaN
     best = np.where((i == 0) | (i == e_n - 1), np.nan, best)
     return best, height, res[i, k]
@@ -204,10 +217,9 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         if flat:
             rng_e = flat_half_width_px
         rng_e = min(rng_e, 0.45 * r)
-        # the edge width is chosen in the first two iterations (the first with a rough centre,
-        # from the narrower widths only, so that the data window stays local)
-        choose = edge_sigma_px is None and it < 2
-        sigmas = (_SIGMAS[:4] if it == 0 else _SIGMAS) if choose else (sig_e,)
+        # the edge width is chosen in the first iteration (from the rays' residuals)
+        choose = edge_sigma_px is None and it == 0
+        sigmas = _SIGMAS if choose else (sig_e,)
         hw = rng_e + (1.5 if flat else 2.0) * max(sigmas) + 0.5
         e_n = int(round(2 * rng_e / step_px)) + 1
         e_lo = -step_px * (e_n // 2)
@@ -241,7 +253,7 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
             ok &= prev_good
         if ok.sum() < max(6, min_ray_fraction * n):
             return _FAIL
-        con_med = float(np.median(ah[ok]))
+        con_med = float(_median(ah[ok]))
         good = ok & (ah > max(min_contrast, min_ray_fraction * con_med))
         if good.sum() < max(6, min_ray_fraction * n):
             return _FAIL
@@ -251,12 +263,12 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         Ait = A[:, 1:] if centre_only else A
         sol, res = _wls(Ait, e, wts)
         # outliers: a few Tukey-reweighted passes, then rays beyond 3 robust sigmas are dropped
-        for _ in range(3):
-            sig = max(1.4826 * float(np.median(np.abs(res[good]))), 0.05)
+        for _ in range(2):
+            sig = max(1.4826 * float(_median(np.abs(res[good]))), 0.05)
             u = res / (4.685 * sig)
             tw = np.where(np.abs(u) < 1, (1 - u * u) ** 2, 0.0)
             sol, res = _wls(Ait, e, wts * tw)
-        sig = 1.4826 * np.median(np.abs(res[good])) + 0.01
+        sig = 1.4826 * _median(np.abs(res[good])) + 0.01
         good &= np.abs(res) < max(3.0 * sig, 0.15)
         if good.sum() < max(6, min_ray_fraction * n):
             return _FAIL
@@ -290,13 +302,32 @@ def _wls(A: np.ndarray, e: np.ndarray, wts: np.ndarray, prior: tuple[float, floa
          ) -> tuple[np.ndarray, np.ndarray]:
     """Weighted least squares of ``A p = e`` (plus ``p[0] = prior[0]`` with weight ``prior[1]``)."""
     Aw = A * wts[:, None]
-    N = Aw.T @ A + 1e-9 * np.eye(A.shape[1])
+    N = Aw.T @ A
     b = Aw.T @ e
     if prior is not None:
         N[0, 0] += prior[1]
         b[0] += prior[1] * prior[0]
-    sol = np.linalg.solve(N, b)
+    N.flat[::N.shape[0] + 1] += 1e-9
+    sol = _solve_small(N, b)
     return sol, e - A @ sol
+
+
+def _solve_small(N: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve a 2x2 or 3x3 symmetric system by Cramer's rule (np.linalg.solve's overhead dominates
+    at this size); larger ones go to numpy."""
+    if N.shape == (2, 2):
+        a, c, d = N[0, 0], N[0, 1], N[1, 1]
+        det = a * d - c * c
+        return np.array([(d * b[0] - c * b[1]) / det, (a * b[1] - c * b[0]) / det])
+    if N.shape == (3, 3):
+        (a, bb, c), (_, d, e_), (_, _, f) = N.tolist()
+        x, y, z = b.tolist()
+        A11, A12, A13 = d * f - e_ * e_, c * e_ - bb * f, bb * e_ - c * d
+        A22, A23, A33 = a * f - c * c, bb * c - a * e_, a * d - bb * bb
+        det = a * A11 + bb * A12 + c * A13
+        return np.array([A11 * x + A12 * y + A13 * z, A12 * x + A22 * y + A23 * z,
+                         A13 * x + A23 * y + A33 * z]) / det
+    return np.linalg.solve(N, b)
 
 
 def profile_radius(image: np.ndarray, x_px: float, y_px: float, r_lo: float, r_hi: float,

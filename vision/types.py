@@ -73,6 +73,9 @@ class Detection:
         Why the status is what it is, for people (empty when ok).
     cov_px2 : tuple of 3 float
         Covariance of the centre (xx, xy, yy), pixels^2 (NaN when not found).
+    contrast : float
+        Typical grey-level step at the ball's edge (NaN when not found); lets a tracker tell
+        its ball from a faint look-alike.
     """
 
     status: Status
@@ -84,6 +87,7 @@ class Detection:
     score: float = 0.0
     note: str = ""
     cov_px2: tuple[float, float, float] = (float("nan"), float("nan"), float("nan"))
+    contrast: float = float("nan")
 
 
 @dataclass(frozen=True)
