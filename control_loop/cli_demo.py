@@ -57,6 +57,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="fault: probability of an outlier measurement (default: 0)")
     p.add_argument("--extra-latency", type=int, default=0, metavar="N",
                    help="fault: extra measurement latency in samples (default: 0)")
+    p.add_argument("--latency-unmodelled", action="store_true",
+                   help="do not tell the estimators about --extra-latency (robustness test); "
+                        "by default they model it by state augmentation")
     p.add_argument("--no-figures", action="store_true", help="write only CSV and metrics.json")
     p.set_defaults(func=run)
 
@@ -76,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
                        duration_s=args.duration, seed=args.seed, out_dir=args.out,
                        drop_probability=args.drop, outlier_probability=args.outliers,
                        extra_latency_samples=args.extra_latency,
+                       latency_known=not args.latency_unmodelled,
                        write_figures=not args.no_figures)
     res = run_demo(opts)
     names = [lg.controller for lg in res.logs]

@@ -242,16 +242,14 @@ class PolePlacementDesign:
         Nominal sensor noise used only by the innovation gate, m.
     latency_q2 : float
         With a known latency the current gain cannot be placed (see ``build_controller``); the
-        observer is then the steady-state Kalman filter with ``Q = latency_q2 Bd Bd^T``, fast
-        enough to follow a push. CAUTION: in simulation with faults this latency-aware PP
-        loop saturates and loses the ball after pushes; the latency-unaware PP (placed
-        observer, extra latency unmodelled) survives the same faults.
+        observer is then a (time-varying) Kalman filter on the augmented model with
+        ``Q = latency_q2 Bd Bd^T``; it also sets the gate's covariance without latency.
     """
 
     poles_c_radps: tuple = (-1.0, -5.0, -15.0, -15.0)
     observer_poles_c_radps: tuple = (-10.0, -10.0, -12.0, -12.0)
     sigma_m: float = 0.5e-3
-    latency_q2: float = 10.0
+    latency_q2: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -360,13 +358,11 @@ def build_controller(kind: str, model: DesignModel | None = None, u_limit_N: flo
                                         np.exp(m.Ts_s * np.asarray(d.observer_poles_c_radps)))
         else:
             # With delay states the dual pair is not observable (the oldest output feeds
-            # nothing), so the current gain cannot be placed; use the steady-state Kalman gain
-            # of the augmented model instead (still a constant gain).
-            from control_loop.kalman import augment_latency, steady_state_gain
-
-            aug = augment_latency(m.A, m.B, m.C, Qn, latency_samples)
-            M = steady_state_gain(aug.F, aug.H, aug.Q + 1e-12 * np.eye(aug.F.shape[0]),
-                                  np.array([[d.sigma_m ** 2]])).M
+            # nothing), so the current gain cannot be placed; use a Kalman filter on the
+            # augmented model instead. Time-varying, not its constant steady-state gain: with
+            # dropped frames a constant gain lets the unstable mode's error grow between
+            # frames until the ball is lost.
+            M = None
         est = BallKalman(m.A, m.B, m.C, Qn, d.sigma_m, latency_samples=latency_samples,
                          gate_probability=gate_probability, fixed_gain=M)
         return ObserverController("pole-placement", K, est, m.A, m.B, m.C, u_limit_N, form,

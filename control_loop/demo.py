@@ -45,6 +45,9 @@ class DemoOptions:
         Noise of the ideal sensor, m.
     drop_probability, outlier_probability : float
     extra_latency_samples : int
+    latency_known : bool
+        Tell the estimators about the extra latency (state augmentation), as one would on a
+        rig whose camera latency has been measured; False tests robustness to it instead.
     write_figures : bool
     """
 
@@ -60,6 +63,7 @@ class DemoOptions:
     drop_probability: float = 0.0
     outlier_probability: float = 0.0
     extra_latency_samples: int = 0
+    latency_known: bool = True
     write_figures: bool = True
 
     def __post_init__(self) -> None:
@@ -102,7 +106,8 @@ def run_one(controller: str, opts: DemoOptions):
     # Separate streams so that both controllers of --compare see the same sensor noise draws.
     seeds = np.random.SeedSequence(opts.seed).spawn(2)
     sensor = _make_sensor(opts, np.random.default_rng(seeds[0]))
-    ctrl = build_controller(controller, u_limit_N=params.u_max_N)
+    ctrl = build_controller(controller, u_limit_N=params.u_max_N,
+                            latency_samples=opts.extra_latency_samples if opts.latency_known else 0)
     faults = Faults(drop_probability=opts.drop_probability,
                     outlier_probability=opts.outlier_probability,
                     extra_latency_samples=opts.extra_latency_samples)

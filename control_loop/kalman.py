@@ -265,13 +265,18 @@ class BallKalman:
     latency_samples : int
         Known latency of the measurement, in samples (state augmentation).
     gate_probability : float or None
-        Chi-square gate acceptance probability; None disables gating. The gate has as many
-        degrees of freedom as the frame has valid components.
+        Chi-square gate acceptance probability; None disables gating. Each component is gated
+        on its own (one degree of freedom): the camera and the encoder fail independently.
     max_rejections : int
-        After this many consecutive gated frames the next one is accepted ("reacquired"). An
-        outlier is a single frame; a real push on the ball (a sudden state change the model
-        does not know) keeps the innovation large on consecutive frames, so 1 gates isolated
-        outliers while delaying a real push by one sample only.
+        After this many consecutive gated frames a frame that *agrees* with the last gated one
+        is accepted ("reacquired"). An outlier is a single frame; a real push on the ball (a
+        sudden state change the model does not know) keeps the innovation large and
+        consistent on consecutive frames, so 1 gates isolated outliers while delaying a real
+        push by one sample only.
+    reacquire_tolerance_m : float
+        "Agrees": same sign, and the position innovations of the two frames differ by at most
+        this plus 3 sigma of the innovation. 1 cm covers a hard push (0.15 m/s moves the ball
+        7.5 mm per sample); two independent 10 cm outliers agree by chance about 4% of the time.
     fixed_gain : (N, p) array, optional
         Use this constant current gain M instead of the Kalman gain (a Luenberger observer in
         current form, e.g. from pole placement). The gate then uses the steady-state error
@@ -285,7 +290,7 @@ class BallKalman:
                  sigma_m, latency_samples: int = 0,
                  gate_probability: float | None = 0.999, max_rejections: int = 1,
                  fixed_gain: np.ndarray | None = None, x0: np.ndarray | None = None,
-                 P0: np.ndarray | None = None) -> None:
+                 P0: np.ndarray | None = None, reacquire_tolerance_m: float = 0.01) -> None:
         from filterpy.kalman import KalmanFilter
 
         C = np.atleast_2d(np.asarray(C, float))
@@ -304,7 +309,9 @@ class BallKalman:
             k: chi2_gate_threshold(gate_probability, k) for k in range(1, p + 1)}
         self.gate = self._gates.get(1)
         self.max_rejections = int(max_rejections)
+        self.reacquire_tolerance_m = float(reacquire_tolerance_m)
         self._rejections = 0
+        self._last_gated_y = None
         R = np.diag(sig ** 2)
         # A tiny regulariser keeps the DARE solvable on the exact (noise-free) delay states.
         Qreg = m.Q + 1e-12 * np.eye(N)
@@ -376,27 +383,55 @@ class BallKalman:
             s_in = np.broadcast_to(np.asarray(sigma_m, float), (self.p,))
             good = np.isfinite(s_in) & (s_in > 0)
             sig[good] = s_in[good]
-        H = self.kf.H[ok]
-        R = np.diag(sig[ok] ** 2)
-        zc = z[ok].reshape(-1, 1)
         P_for_gate = self._P_fixed if self.fixed_gain is not None else self.kf.P
-        y, S = innovation(self.kf.x, P_for_gate, zc, H, R)
-        nis = float((y.T @ np.linalg.solve(S, y)).item())
+        y_all, S_all = innovation(self.kf.x, P_for_gate, np.where(ok, z, 0.0), self.kf.H,
+                                  np.diag(sig ** 2))
+        nis_all = y_all[:, 0] ** 2 / np.diag(S_all)
+        use = ok.copy()
         reason = "ok"
-        if self._gates and nis > self._gates[int(ok.sum())]:
-            self._rejections += 1
-            if self._rejections <= self.max_rejections:
-                return CorrectionResult(used=False, reason="gated", nis=nis,
-                                        innovation_m=float(y[0, 0]))
-            reason = "reacquired"
-        self._rejections = 0
+        gate1 = self._gates.get(1)
+        if gate1 is not None:
+            # One chi-square(1) gate per component: the camera and the encoder fail
+            # independently, so an outlier in the position must not discard the angle.
+            for j in np.nonzero(ok)[0]:
+                if nis_all[j] <= gate1:
+                    continue
+                if j != 0:
+                    use[j] = False                 # an encoder glitch: drop that reading only
+                    continue
+                y_pos = float(y_all[0, 0])
+                last = self._last_gated_y
+                agrees = (self._rejections >= self.max_rejections and last is not None
+                          and np.sign(y_pos) == np.sign(last)
+                          and abs(y_pos - last) <= self.reacquire_tolerance_m
+                          + 3.0 * float(np.sqrt(S_all[0, 0])))
+                if agrees:
+                    reason = "reacquired"
+                else:
+                    use[0] = False
+                    self._rejections += 1
+                    self._last_gated_y = y_pos
+        if ok[0] and use[0]:
+            self._rejections = 0
+            self._last_gated_y = None
+        if not np.any(use):
+            return CorrectionResult(used=False, reason="gated", nis=float(np.sum(nis_all[ok])),
+                                    innovation_m=float(y_all[0, 0]))
+        if ok[0] and not use[0]:
+            reason = "gated"                       # position gated, the angle still used
+        H = self.kf.H[use]
+        R = np.diag(sig[use] ** 2)
+        zc = z[use].reshape(-1, 1)
+        y = y_all[use]
+        nis = float(np.sum(nis_all[use]))
         if self.fixed_gain is not None:
-            self.kf.x = self.kf.x + self.fixed_gain[:, ok] @ y
-        elif ok.all():
+            self.kf.x = self.kf.x + self.fixed_gain[:, use] @ y
+        elif use.all():
             self.kf.update(z.reshape(-1, 1), R=R)
         else:
             self.kf.x, self.kf.P, _, _, _ = update(self.kf.x, self.kf.P, zc, H, R)
-        return CorrectionResult(used=True, reason=reason, nis=nis, innovation_m=float(y[0, 0]))
+        return CorrectionResult(used=True, reason=reason, nis=nis,
+                                innovation_m=float(y_all[0, 0]))
 
     def predict(self, u: float) -> None:
         """Time update with the force actually applied over the coming sample (newtons)."""

@@ -130,3 +130,20 @@ def test_latency_augmentation_tracks_delayed_measurement(model):
     # The ball moved several mm per 2 samples by the end; the estimate of now is within 1 mm.
     assert abs(lag) > 3e-3
     assert abs(errs[-1]) < 1e-3
+
+
+def test_two_outputs_gate_each_component(model):
+    from control_loop.controllers import physical_design_model
+
+    pm = physical_design_model()
+    kf = kalman.BallKalman(pm.A, pm.B, pm.C, ltr_process_noise(pm.B, 10.0), (0.5e-3, 0.5e-3))
+    for _ in range(20):
+        kf.correct(np.array([0.0, 0.0]))
+        kf.predict(0.0)
+    # A 5 cm position outlier is dropped, the good angle reading of the same frame is used.
+    r = kf.correct(np.array([0.05, 2e-3]))
+    assert r.reason == "gated" and r.used
+    assert kf.x_plant[2] > 0.5e-3
+    kf.predict(0.0)
+    # Camera frame lost, encoder read: still a correction.
+    assert kf.correct(np.array([np.nan, 2e-3])).used
