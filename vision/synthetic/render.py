@@ -135,6 +135,9 @@ class GroundTruth:
     lamp_factor: float = 1.0
 
 
+_NO_FAULTS = Faults()
+
+
 @dataclass
 class _Static:
     E: np.ndarray         # (H, W) float32 radiance after falloff and fixed pattern
@@ -201,7 +204,7 @@ class Renderer:
         self._u_line = np.linspace(self._u0 - 0.04, self._u1 + 0.04, 33)
         self._u_rad = np.linspace(self._u0, self._u1, 16)
         self._arange = np.arange(max(self.H, self.W), dtype=np.intp)
-        self._no_cols = np.zeros(0, dtype=np.intp)
+        self._npix = self.H * self.W
         self._lamps = np.asarray(scene.lamps_rig_m, dtype=np.float64)
         self._lamp_w = np.asarray(scene.lamp_power, dtype=np.float64)
         self._lamp_norm = float(sum(w * max(L[2], 0.0) / np.linalg.norm(L) / float(L @ L)
@@ -359,47 +362,57 @@ class Renderer:
         hi = np.ceil(hi + 0.5)
         x0 = max(0, int(np.floor(min(edges["left"][:, :, 0].min(), edges["right"][:, :, 0].min()))) - 2)
         x1 = min(self.W - 1, int(np.ceil(max(edges["left"][:, :, 0].max(), edges["right"][:, :, 0].max()))) + 2)
-        lo[:x0] = np.nan
+        lo[:x0] = np.nan     # beyond the ends: not part of the beam
         lo[x1 + 1:] = np.nan
         ok = edges["valid"].all(axis=0) & (hi >= 0) & (lo <= self.H - 1)
-        lo[~ok] = np.nan
+        lo[~ok] = 0.0       # columns without the beam inside c0..c1 (none in practice) are
+        hi[~ok] = 0.0       # recomputed as background: harmless
         if not ok.any():
             return 0, -1, lo, hi
         idx = np.flatnonzero(ok)
         return int(idx[0]), int(idx[-1]), lo, hi
 
-    def _beam_coverage(self, edges: dict, cols: np.ndarray, r: np.ndarray, near: np.ndarray | None
-                       ) -> tuple[np.ndarray, np.ndarray]:
-        """Time-averaged coverage of pixels (rows ``r``, columns ``cols``) by the front and top faces.
+    def _beam_coverage(self, edges: dict, c0: int, c1: int, r: np.ndarray,
+                       blocks: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray]:
+        """Time-averaged coverage of pixels (rows ``r``, columns ``c0..c1-1``) by the front and
+        top faces.
 
         Exact 1-D box coverage across each edge: ``ramp(edge - r + 1/2)`` differences, with
-        ``ramp = clip(., 0, 1)``; the end faces cut the columns in ``near`` (all when None).
+        ``ramp = clip(., 0, 1)``; the end faces cut the column ranges ``blocks`` (indices
+        relative to ``c0``), which must hold every column near or beyond an end.
         """
         n = edges["yk"].shape[0]
         h = np.float32(0.5) - r
         cf = ct = None
         for k in range(n):
-            rk = np.clip(edges["yk"][k][cols] + h, 0.0, 1.0)
-            rt = np.clip(edges["yt"][k][cols] + h, 0.0, 1.0)
-            rb = np.clip(edges["yb"][k][cols] + h, 0.0, 1.0)
-            cfk = rb - rt
-            ctk = np.maximum(rt - rk, 0.0)          # none when the camera is below the top face
-            if near is None:
-                cut = self._end_cut(edges["left"][k], edges["right"][k], r, cols.astype(np.float32))
-                cfk *= cut
-                ctk *= cut
-            elif near.size:
-                rn = r if r.shape[1] == 1 else r[:, near]
-                cut = self._end_cut(edges["left"][k], edges["right"][k], rn,
-                                    cols[near].astype(np.float32)[None, :])
-                cfk[:, near] *= cut
-                ctk[:, near] *= cut
+            rk = np.clip(edges["yk"][k, c0:c1] + h, 0.0, 1.0)
+            rt = np.clip(edges["yt"][k, c0:c1] + h, 0.0, 1.0)
+            cfk = np.clip(edges["yb"][k, c0:c1] + h, 0.0, 1.0)
+            cfk -= rt
+            rt -= rk
+            ctk = np.maximum(rt, 0.0, out=rt)       # none when the camera is below the top face
+            for i0, i1 in blocks:
+                if i1 <= i0:
+                    continue
+                rb = r if r.shape[1] == 1 else r[:, i0:i1]
+                cut = self._end_cut(edges["left"][k], edges["right"][k], rb,
+                                    self._cols[c0 + i0:c0 + i1][None, :])
+                cfk[:, i0:i1] *= cut
+                ctk[:, i0:i1] *= cut
             cf = cfk if cf is None else cf + cfk
             ct = ctk if ct is None else ct + ctk
         if n > 1:
             cf /= n
             ct /= n
         return cf, ct
+
+    def _end_blocks(self, edges: dict, c0: int, c1: int) -> list[tuple[int, int]]:
+        """Column ranges (relative to c0) of ``c0..c1-1`` within 2 px of, or beyond, an end."""
+        lmax = float(edges["left"][:, :, 0].max()) + 2.0
+        rmin = float(edges["right"][:, :, 0].min()) - 2.0
+        nl = int(min(max(np.ceil(lmax) - c0, 0), c1 - c0))
+        nr = int(min(max(np.floor(rmin) + 1 - c0, nl), c1 - c0))
+        return [(0, nl), (nr, c1 - c0)]
 
     # --- the frame ---------------------------------------------------------------------------
     def render(self, state: SceneState, faults: Faults | None = None) -> tuple[np.ndarray, GroundTruth]:
@@ -416,7 +429,7 @@ class Renderer:
         image : (H, W) uint8 array
         truth : GroundTruth
         """
-        fl = faults if faults is not None else Faults()
+        fl = faults if faults is not None else _NO_FAULTS
         p, sp, rig = self.photometry, self.scene, self.rig
         rng = self.rng
         T = p.exposure_s if p.motion_blur else 0.0
@@ -510,12 +523,10 @@ class Renderer:
                     if v.any():
                         rect[1] = int(max(0, min(rect[1], lo[rect[0]:rect[2] + 1][v].min())))
                         rect[3] = int(min(self.H - 1, max(rect[3], hi[rect[0]:rect[2] + 1][v].max())))
-                    cols = np.concatenate([self._arange[c0:min(c1 + 1, rect[0])],
-                                           self._arange[max(c0, rect[2] + 1):c1 + 1]])
+                    self._draw_strip(img, st, edges, c0, min(c1 + 1, rect[0]), lo, hi, lamp, noise)
+                    self._draw_strip(img, st, edges, max(c0, rect[2] + 1), c1 + 1, lo, hi, lamp, noise)
                 else:
-                    cols = self._arange[c0:c1 + 1]
-                if cols.size:
-                    self._draw_strip(img, st, edges, cols, lo, hi, lamp, noise)
+                    self._draw_strip(img, st, edges, c0, c1 + 1, lo, hi, lamp, noise)
         if rect is not None:
             self._draw_rect(img, st, edges, rect, centres, lamp, noise, occ, fl.distractor,
                             ball_present)
@@ -554,7 +565,7 @@ class Renderer:
         val = np.take(tt.level, idx)
         off, sgn = noise
         if sgn != 0.0:
-            z = np.take(tt.sigma_bank, idx) * np.take(self._bank.flat, lin + off)
+            z = np.take(tt.sigma_bank, idx) * np.take(self._bank.flat[off:off + self._npix], lin)
             if sgn > 0:
                 val += z
             else:
@@ -562,26 +573,24 @@ class Renderer:
         # level >= the black level (~55 DN) so |val| = val: convertScaleAbs rounds and saturates
         img.reshape(-1)[lin] = cv2.convertScaleAbs(np.maximum(val, 0.0) if self._low_black else val)
 
-    def _draw_strip(self, img, st: _Static, edges: dict, cols: np.ndarray, lo, hi, lamp, noise):
-        """The beam over the static scene in a strip of rows around its edges, per column."""
-        cols = cols[np.isfinite(lo[cols])]
-        if cols.size == 0:
+    def _draw_strip(self, img, st: _Static, edges: dict, c0: int, c1: int, lo, hi, lamp, noise):
+        """The beam over the static scene in columns ``c0..c1-1``, in a strip of rows around its
+        edges (per column, from the first to the last row an edge touches)."""
+        if c1 <= c0:
             return
-        lo_c = lo[cols].astype(np.intp)
-        K = int(np.max(hi[cols] - lo[cols])) + 1
+        lo_c = lo[c0:c1].astype(np.intp)
+        K = int((hi[c0:c1] - lo[c0:c1]).max()) + 1
         rows = lo_c[None, :] + self._arange[:K, None]
-        np.clip(rows, 0, self.H - 1, out=rows)
-        lin = rows * self.W + cols
-        L = edges["left"][:, :, 0]
-        R = edges["right"][:, :, 0]
-        near = np.flatnonzero((cols < L.max() + 2) | (cols > R.min() - 2))
-        cf, ct = self._beam_coverage(edges, cols, rows.astype(np.float32), near)
+        if lo_c.min() < 0 or lo_c.max() + K > self.H:
+            np.clip(rows, 0, self.H - 1, out=rows)
+        lin = rows * self.W + self._arange[c0:c1]
+        cf, ct = self._beam_coverage(edges, c0, c1, rows.astype(np.float32), self._end_blocks(edges, c0, c1))
         Ef, Et = self._beam_radiance(edges, lamp)
         bg = np.take(st.E, lin)
         V = np.take(self._Vflat, lin)
         E = bg * (1.0 - cf - ct)
-        E += cf * (Ef[cols] * V)
-        E += ct * (Et[cols] * V)
+        E += cf * (Ef[c0:c1] * V)
+        E += ct * (Et[c0:c1] * V)
         self._write(img, E, lin, noise, clip_high=False)
 
     def _draw_rect(self, img, st: _Static, edges, rect, centres, lamp, noise, occ, distractor,
@@ -596,10 +605,7 @@ class Renderer:
         j = np.arange(x0, x1 + 1, dtype=np.float32)[None, :]
         cols = np.arange(x0, x1 + 1)
         if edges is not None:
-            L = edges["left"][:, :, 0]
-            R = edges["right"][:, :, 0]
-            near_end = x0 < L.max() + 2 or x1 > R.min() - 2
-            cf, ct = self._beam_coverage(edges, cols, r, None if near_end else self._no_cols)
+            cf, ct = self._beam_coverage(edges, x0, x1 + 1, r, self._end_blocks(edges, x0, x1 + 1))
             Ef, Et = self._beam_radiance(edges, lamp)
             base = bg * (1 - cf - ct) + ct * Et[cols][None, :] * V
             front = cf * Ef[cols][None, :] * V
