@@ -149,7 +149,7 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
                 min_ray_fraction: float = 0.35, radius_prior_px: float | None = None,
                 radius_prior_sigma: float = 0.03, edge_sigma_px: float | None = None,
                 shape_px2: np.ndarray | None = None, final_flat: bool = False,
-                flat_half_width_px: float = 1.0) -> DiscFit:
+                flat_half_width_px: float = 1.0, robust_start: bool = False) -> DiscFit:
     """Refine a disc's centre.
 
     Parameters
@@ -185,6 +185,12 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         shaded balls (see step 4 of the module docstring).
     flat_half_width_px : float
         Half-range of the edge search in that pass.
+    robust_start : bool
+        With a radius prior, start from the centre most edge points agree with (pairs of edge
+        points 90 and 120 degrees apart each give a centre for the known radius; the one with
+        most points within 0.05 r of the circle wins): up to about half the rays may see an
+        occluder or the beam instead of the ball. Off by default: on rendered frames with a
+        half-hidden ball it also found wrong circles through the occluder's edge (10 px off).
 
     Returns
     -------
@@ -258,6 +264,14 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         if good.sum() < max(6, min_ray_fraction * n):
             return _FAIL
         e = np.where(good, e, 0.0)
+        if it == 0 and radius_prior_px and robust_start:
+            # many rays may see something else (an occluder's straight edge, the beam): find the
+            # centre that most edge points agree with before any least squares
+            shift, inl = _consensus_centre(c, s, r * rel + e, good, r, max(0.6, 0.05 * r))
+            if inl is not None and inl.sum() >= max(6, min_ray_fraction * n):
+                e = np.where(good, e - (shift[0] * c + shift[1] * s), 0.0)
+                x, y = x + shift[0], y + shift[1]
+                good = inl
         wts = np.where(good, ah * ah, 0.0)
         centre_only = bool(radius_prior_px) and it < iterations - 1 and not flat
         Ait = A[:, 1:] if centre_only else A
@@ -296,6 +310,49 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         cov = cov3[1:, 1:]
         rms = float(np.sqrt(np.mean(res[good] ** 2)))
     return DiscFit(x, y, r, cov, used, n, con_med, rms, float(sig_e), float(r_free))
+
+
+def _consensus_centre(c: np.ndarray, s: np.ndarray, dist: np.ndarray, good: np.ndarray, r: float,
+                      tol: float) -> tuple[np.ndarray, np.ndarray | None]:
+    """Centre shift most edge points agree with, for a known radius, and its inliers.
+
+    Edge points are ``dist_k * (c_k, s_k)`` around the current centre. Each pair of points a
+    quarter and a third of a turn apart gives the centre of the radius-``r`` circle through
+    both (the solution nearer the current centre); the candidate with most points within
+    ``tol`` of its circle wins.
+    """
+    n = len(c)
+    px, py = dist * c, dist * s
+    idx = np.nonzero(good)[0]
+    if len(idx) < 6:
+        return np.zeros(2), None
+    i = np.concatenate([idx, idx])
+    j = np.concatenate([(idx + n // 4) % n, (idx + n // 3) % n])
+    keep = good[j]
+    i, j = i[keep], j[keep]
+    if len(i) == 0:
+        return np.zeros(2), None
+    mx, my = 0.5 * (px[i] + px[j]), 0.5 * (py[i] + py[j])
+    dx, dy = px[j] - px[i], py[j] - py[i]
+    half = 0.25 * (dx * dx + dy * dy)
+    h2 = r * r - half
+    ok = (h2 > 0) & (half > 0.25 * r * r * 0.25)
+    if not ok.any():
+        return np.zeros(2), None
+    i, mx, my, dx, dy, half, h2 = i[ok], mx[ok], my[ok], dx[ok], dy[ok], half[ok], h2[ok]
+    k = np.sqrt(h2 / (4 * half))
+    # two solutions m +/- k * perp(d); take the one nearer the current centre (the origin)
+    c1x, c1y = mx - k * dy, my + k * dx
+    c2x, c2y = mx + k * dy, my - k * dx
+    first = c1x * c1x + c1y * c1y <= c2x * c2x + c2y * c2y
+    cx, cy = np.where(first, c1x, c2x), np.where(first, c1y, c2y)
+    gx, gy = px[idx], py[idx]
+    dd = np.abs(np.hypot(gx[None, :] - cx[:, None], gy[None, :] - cy[:, None]) - r)
+    votes = (dd < tol).sum(axis=1)
+    b = int(np.argmax(votes))
+    inl = np.zeros(n, bool)
+    inl[idx[dd[b] < 2 * tol]] = True
+    return np.array([cx[b], cy[b]]), inl
 
 
 def _wls(A: np.ndarray, e: np.ndarray, wts: np.ndarray, prior: tuple[float, float] | None = None
