@@ -21,6 +21,8 @@ beam *without* noise; then:
   round reflection on the beam (ours must still measure the ball).
 
 Pixel errors are along the beam's image direction, against the centre of the sphere's silhouette.
+``sig mm`` is the RMS of the sensor's own ``sigma_m`` (what a Kalman filter would be told), to
+compare with ``ours mm``.
 Run: ``python benchmarks/bench_vision_accuracy.py [--frames 20] [--seed 1]``.
 """
 from __future__ import annotations
@@ -129,7 +131,7 @@ def run_case(rig, case: Case, n: int, rng: np.random.Generator, renderers: dict)
     base = Baselines(sensor.radius_px)
     fl = Faults(lamp_level=case.lamp)
     d_m = 0.25e-3
-    res = {k: [] for k in ("ours", "ours_px", "blob", "hough", "moments")}
+    res = {k: [] for k in ("ours", "ours_px", "blob", "hough", "moments", "sigma")}
     miss = {k: 0 for k in ("ours", "blob", "hough", "moments")}
     crb_m, crb_px = [], []
     for i in range(n):
@@ -151,6 +153,7 @@ def run_case(rig, case: Case, n: int, rng: np.random.Generator, renderers: dict)
         det, meas = sensor.measure(Frame(img, st.t_s, i))
         if meas.status is Status.OK:
             res["ours"].append(meas.position_m - p)
+            res["sigma"].append(meas.sigma_m)
             res["ours_px"].append(float(u @ np.array([det.x_px - gt.ellipse_x_px, det.y_px - gt.ellipse_y_px])))
         else:
             miss["ours"] += 1
@@ -164,9 +167,11 @@ def run_case(rig, case: Case, n: int, rng: np.random.Generator, renderers: dict)
             _, m2 = measurement_from_detection(rig, d, case.angle, 0.0)
             res[name].append(m2.position_m - p)
     rms = {k: (math.sqrt(np.mean(np.square(v))) if v else math.nan) for k, v in res.items()}
+    rms["sigma"] = math.sqrt(np.mean(np.square(res["sigma"]))) if res["sigma"] else math.nan
     crb = math.sqrt(np.mean(np.square(crb_m)))
     return {"case": case, "n": n, "crb_mm": 1e3 * crb, "crb_px": math.sqrt(np.mean(np.square(crb_px))),
             "rms_mm": {k: 1e3 * v for k, v in rms.items() if k != "ours_px"}, "rms_px": rms["ours_px"],
+            "sigma_mm": 1e3 * rms["sigma"],
             "bias_mm": 1e3 * float(np.mean(res["ours"])) if res["ours"] else math.nan, "miss": miss}
 
 
@@ -223,7 +228,7 @@ def main(argv=None) -> int:
         cs = [c for c in cs if c.name in ("n3 b0 a+0.0", "n3 b1 a+0.2", "n3 lamps half", "n6 b2 g0.5 a+0.2")]
     t0 = time.perf_counter()
     hdr = (f"{'case':<20} {'n':>3} {'CRB mm':>8} {'ours mm':>8} {'x CRB':>6} {'bias mm':>8} {'ours px':>8} {'CRB px':>7} "
-           f"{'miss':>4} | {'SBD mm':>8} {'miss':>4} {'Hough mm':>8} {'miss':>4} {'thr+mom':>8} {'miss':>4}")
+           f"{'miss':>4} {'sig mm':>7} | {'SBD mm':>8} {'miss':>4} {'Hough mm':>8} {'miss':>4} {'thr+mom':>8} {'miss':>4}")
     print(hdr)
     print("-" * len(hdr))
     worst = {"nominal": 0.0, "stress": 0.0}
@@ -238,7 +243,7 @@ def main(argv=None) -> int:
         misses += r["miss"]["ours"]
         m = r["miss"]
         print(f"{c.name:<20} {r['n']:>3} {r['crb_mm']:8.4f} {r['rms_mm']['ours']:8.4f} {ratio:6.2f} "
-              f"{r['bias_mm']:8.4f} {r['rms_px']:8.4f} {r['crb_px']:7.4f} {m['ours']:>4} | "
+              f"{r['bias_mm']:8.4f} {r['rms_px']:8.4f} {r['crb_px']:7.4f} {m['ours']:>4} {r['sigma_mm']:7.4f} | "
               f"{r['rms_mm']['blob']:8.4f} {m['blob']:>4} {r['rms_mm']['hough']:8.4f} {m['hough']:>4} "
               f"{r['rms_mm']['moments']:8.4f} {m['moments']:>4}")
         sys.stdout.flush()

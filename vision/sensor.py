@@ -47,8 +47,9 @@ class SensorParams:
     gate_px : float
         Gate radius around the prediction; 0 = ``1.5 * radius + 6`` (grows while coasting).
     sigma_inflation : float
-        Factor on the fit's standard deviation (the fit's rays are not independent: measured
-        on rendered frames against the truth, the scatter is about 1.4x the fit's own figure).
+        Factor on the fit's standard deviation. The fit's own figure (from its residuals, which
+        include model misfit such as shading) is already ~2x the scatter measured on rendered
+        frames at noise 3 (see benchmarks/bench_vision_accuracy.py, column ``sig mm``), so 1.
     overshoot_m : float
         The band searched extends this far beyond the ends (so that ``out_of_range`` is seen).
     reject_repeated_frames : bool
@@ -61,7 +62,7 @@ class SensorParams:
     beam: BeamAngleParams = BeamAngleParams()
     max_coast_frames: int = 3
     gate_px: float = 0.0
-    sigma_inflation: float = 1.4
+    sigma_inflation: float = 1.0
     overshoot_m: float = 0.05
     reject_repeated_frames: bool = True
 
