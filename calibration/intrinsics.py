@@ -114,9 +114,12 @@ _CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-12)
 def _calibrate(obj: list[np.ndarray], img: list[np.ndarray], size_wh: tuple[int, int], model: str):
     o = [np.asarray(v, np.float32).reshape(-1, 1, 3) for v in obj]
     i = [np.asarray(v, np.float32).reshape(-1, 1, 2) for v in img]
-    rms, K, d, rvecs, tvecs, std_i, _std_e, per_view = cv2.calibrateCameraExtended(
-        o, i, size_wh, None, None, flags=_flags(model), criteria=_CRITERIA
-    )
+    try:
+        rms, K, d, rvecs, tvecs, std_i, _std_e, per_view = cv2.calibrateCameraExtended(
+            o, i, size_wh, None, None, flags=_flags(model), criteria=_CRITERIA
+        )
+    except cv2.error as exc:   # degenerate views (all fronto-parallel, collinear points, ...)
+        raise CalibrationError(f"cv2.calibrateCamera failed: {str(exc).strip().splitlines()[-1]}") from None
     d = np.ravel(d)
     n = 8 if model == "rational" else 5
     return float(rms), K, d[:n], rvecs, tvecs, np.ravel(std_i), np.ravel(per_view)
@@ -250,8 +253,8 @@ def calibrate_views(detections: Sequence[tuple[str, PatternDetection]], size_wh:
 
     holdout = None
     warnings: list[str] = []
-    if holdout_every and len(active) >= 5:
-        test_idx = set(range(holdout_every // 2, len(active), holdout_every))
+    test_idx = set(range(holdout_every // 2, len(active), holdout_every)) if holdout_every > 0 else set()
+    if test_idx and len(active) - len(test_idx) >= 3 and len(active) >= 5:
         train = [g for k, g in enumerate(active) if k not in test_idx]
         test = [g for k, g in enumerate(active) if k in test_idx]
         trms, tK, td, *_ = _calibrate([g[1].object_points for g in train],
@@ -266,7 +269,8 @@ def calibrate_views(detections: Sequence[tuple[str, PatternDetection]], size_wh:
             warnings.append(f"hold-out RMS {test_rms:.3f} px is well above the training RMS {trms:.3f} px: "
                             "the model may be over-fitted; take more views or a simpler distortion model")
     elif holdout_every:
-        warnings.append(f"only {len(active)} views: too few for a hold-out check (need 5)")
+        warnings.append(f"{len(active)} views, every {holdout_every}. held out: no hold-out check "
+                        "(needs 5 views and 3 left to train on)")
 
     cov = coverage([g[1].image_points for g in active], size_wh)
     if cov.fraction < 0.75 or cov.empty_corners:
