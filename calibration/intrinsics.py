@@ -269,7 +269,7 @@ def calibrate_views(detections: Sequence[tuple[str, PatternDetection]], size_wh:
             warnings.append(f"hold-out RMS {test_rms:.3f} px is well above the training RMS {trms:.3f} px: "
                             "the model may be over-fitted; take more views or a simpler distortion model")
     elif holdout_every:
-        warnings.append(f"{len(active)} views, every {holdout_every}. held out: no hold-out check "
+        warnings.append(f"{len(active)} views, holding out every {holdout_every}: no hold-out check "
                         "(needs 5 views and 3 left to train on)")
 
     cov = coverage([g[1].image_points for g in active], size_wh)
