@@ -41,6 +41,7 @@ Not for: detection, calibration, or simulating dynamics (``control_loop``).
 """
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 
@@ -185,6 +186,7 @@ class Renderer:
         self._Dx = np.ascontiguousarray(rays_rig[..., 0], dtype=np.float32)
         self._Dy = np.ascontiguousarray(rays_rig[..., 1], dtype=np.float32)
         self._Dz = np.ascontiguousarray(rays_rig[..., 2], dtype=np.float32)
+        self._D3 = np.stack([self._Dx, self._Dy, self._Dz])
         self.f_px = 0.5 * (cam.fx_px + cam.fy_px)
         # one seed for the textures (the ambient and lamp parts must share them), then children
         tex_seed = int(self.rng.integers(0, 2**63 - 1))
@@ -644,50 +646,60 @@ class Renderer:
         Every pixel's ray (unit, rig frame) is cast against the sphere at each sub-instant's
         centre: closest approach ``b = D . oc``, squared miss distance ``q = |oc|^2 - b^2``;
         coverage ``clip(1/2 - (sqrt(q) - R) f / b, 0, 1)`` (signed distance to the limb in pixels);
-        the normal where the ray meets the sphere gives Lambert and Blinn-Phong terms. All dot
-        products with the ray come from one matrix product.
+        the normal where the ray meets the sphere gives Lambert and Blinn-Phong terms
+        (``n . v = (t D . v - oc . v) / R``). All dot products with the rays come from one
+        matrix product; the per-lamp vectors are a few scalars per sub-instant.
         """
         sp, p = self.scene, self.photometry
         h, w = self._Dx[sl].shape
-        D = np.stack([self._Dx[sl].ravel(), self._Dy[sl].ravel(), self._Dz[sl].ravel()])   # (3, N)
+        D = self._D3[:, sl[0], sl[1]].reshape(3, -1)             # (3, N) copy of the rays
         rad = self.rig.beam.ball_radius_m
         oc = centres - self.eye                                   # (n, 3) eye -> centre
         n = len(oc)
-        shaded = p.ball_shading > 0 or p.highlight
         m = len(self._lamps)
+        shaded = p.ball_shading > 0 or p.highlight
+        rows = [oc]
         if shaded:
-            # per lamp and sub-instant: unit vector to the lamp, half-way vector, weight
-            view = -oc / np.sqrt((oc * oc).sum(axis=1))[:, None]
-            d = self._lamps[:, None, :] - centres[None, :, :]          # (m, n, 3)
-            r2 = (d * d).sum(axis=2)
-            l = d / np.sqrt(r2)[:, :, None]
-            hv = l + view[None]
-            hv /= np.sqrt((hv * hv).sum(axis=2))[:, :, None]
-            lh = np.concatenate([l, hv])                              # (2m, n, 3)
-            wgt = (self._lamp_w[:, None] / r2 / self._lamp_norm).astype(np.float32)[:, :, None]
-            vecs = [oc, lh.reshape(-1, 3)]
-        else:
-            vecs = [oc]
-        V = np.concatenate(vecs).astype(np.float32)               # (n * (1 + 2 lamps), 3)
-        DV = V @ D                                                # (rows, N)
+            lv, hvs, wts = [], [], []
+            for c, o in zip(centres, oc):
+                view = -o / math.sqrt(o @ o)
+                for L, pw in zip(self._lamps, self._lamp_w):
+                    d = L - c
+                    r2 = float(d @ d)
+                    l = d / math.sqrt(r2)
+                    hv = l + view
+                    hv /= math.sqrt(hv @ hv)
+                    lv.append(l)
+                    hvs.append(hv)
+                    wts.append(pw / r2 / self._lamp_norm)
+            # order rows as (kind, lamp, sub-instant)
+            lv = np.asarray(lv).reshape(n, m, 3).transpose(1, 0, 2)
+            hvs = np.asarray(hvs).reshape(n, m, 3).transpose(1, 0, 2)
+            lh = np.concatenate([lv, hvs]).reshape(-1, 3)          # (2 m n, 3)
+            rows.append(lh)
+            wgt = np.asarray(wts, dtype=np.float32).reshape(n, m).T[:, :, None]   # (m, n, 1)
+            ocv = (lh.reshape(2 * m, n, 3) * oc[None]).sum(axis=2).astype(np.float32)[:, :, None]
+        DV = np.concatenate(rows).astype(np.float32) @ D           # (rows, N)
         b = DV[:n]
-        q = np.maximum(np.sum(oc * oc, axis=1, dtype=np.float64).astype(np.float32)[:, None] - b * b, 0.0)
+        q = np.float32(1.0) * (oc * oc).sum(axis=1).astype(np.float32)[:, None] - b * b
+        np.maximum(q, 0.0, out=q)
         cov = np.sqrt(q)
         cov -= rad
         cov *= np.float32(self.f_px) / b
         np.subtract(0.5, cov, out=cov)
         np.clip(cov, 0.0, 1.0, out=cov)
         if shaded:
-            # n . v = (t (D . v) - oc . v) / R at the ray's hit (or the limb, for the rim pixels)
-            tt = b - np.sqrt(np.maximum(rad * rad - q, 0.0))       # (n, N)
-            ocv = (lh * oc[None]).sum(axis=2).astype(np.float32)       # (2m, n)
-            nv = (DV[n:].reshape(2 * m, n, -1) * tt[None] - ocv[:, :, None]) * np.float32(1.0 / rad)
+            tt = b - np.sqrt(np.maximum(rad * rad - q, 0.0))       # (n, N) ray length to the hit
+            nv = DV[n:].reshape(2 * m, n, -1) * tt[None]
+            nv -= ocv
+            nv *= np.float32(1.0 / rad)
             np.clip(nv, 0.0, 1.0, out=nv)
-            diff = (wgt * nv[:m]).sum(axis=0)
             s = p.ball_shading
-            Eb = sp.ball_albedo * ((1 - s) + s * (sp.ambient + lamp * diff))
+            diff = (wgt * nv[:m]).sum(axis=0)
+            Eb = diff * np.float32(sp.ball_albedo * s * lamp)
+            Eb += np.float32(sp.ball_albedo * ((1 - s) + s * sp.ambient))
             if p.highlight:
-                Eb += (sp.specular * lamp) * (wgt * nv[m:] ** sp.specular_exponent).sum(axis=0)
+                Eb += (wgt * nv[m:] ** sp.specular_exponent).sum(axis=0) * np.float32(sp.specular * lamp)
         else:
             Eb = np.float32(sp.ball_albedo)
         cbE = cov * Eb
