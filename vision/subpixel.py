@@ -95,6 +95,7 @@ class DiscFit:
 _FAIL = DiscFit(math.nan, math.nan, math.nan, np.full((2, 2), math.nan), 0, 0, 0.0, math.nan)
 _SIGMAS = (0.55, 0.8, 1.15, 1.65, 2.4)
 _ROBUST = (0, 1, 2, 3)   # levels and slopes on both sides
+_HWF = 2.0
 _FLAT = (0, 2)           # levels only: more efficient, for the final pass on rays known good
 
 
@@ -226,7 +227,7 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         # the edge width is chosen in the first iteration (from the rays' residuals)
         choose = edge_sigma_px is None and it == 0
         sigmas = _SIGMAS if choose else (sig_e,)
-        hw = rng_e + (1.5 if flat else 2.0) * max(sigmas) + 0.5
+        hw = rng_e + (1.5 if flat else _HWF) * max(sigmas) + 0.5
         e_n = int(round(2 * rng_e / step_px)) + 1
         e_lo = -step_px * (e_n // 2)
         m = int(round(2 * hw / step_px)) + 1
@@ -301,6 +302,8 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         x, y, r = x + dx, y + dy, r + dr
         used = int(good.sum())
         prev_good = good.copy()
+        if it < iterations - 1 + (1 if final_flat else 0):
+            continue  # the covariance is only needed from the last pass
         kappa = float((wts * res * res).sum()) / max(used - 3, 1)
         Aw = A[good] * np.sqrt(wts[good])[:, None]
         try:
