@@ -277,10 +277,15 @@ class BallKalman:
         "Agrees": same sign, and the position innovations of the two frames differ by at most
         this plus 3 sigma of the innovation. 1 cm covers a hard push (0.15 m/s moves the ball
         7.5 mm per sample); two independent 10 cm outliers agree by chance about 4% of the time.
+    recovery_samples : int
+        After a reacquisition (the model was wrong: the ball was pushed) the position gate is
+        open for this many samples, while the estimate re-converges; otherwise the gate keeps
+        refusing the frames that would correct it.
     fixed_gain : (N, p) array, optional
         Use this constant current gain M instead of the Kalman gain (a Luenberger observer in
-        current form, e.g. from pole placement). The gate then uses the steady-state error
-        covariance of that observer under the given Q and sigma_m.
+        current form, e.g. from pole placement). ``P`` is then the error covariance of that
+        observer under the given Q and sigma_m (propagated, so the gate widens after missed
+        frames), starting from its steady state.
     x0 : (n,) array, optional
     P0 : (N, N) array, optional
         Initial covariance (default: the steady-state prior, so the filter starts in steady state).
@@ -290,7 +295,8 @@ class BallKalman:
                  sigma_m, latency_samples: int = 0,
                  gate_probability: float | None = 0.999, max_rejections: int = 1,
                  fixed_gain: np.ndarray | None = None, x0: np.ndarray | None = None,
-                 P0: np.ndarray | None = None, reacquire_tolerance_m: float = 0.01) -> None:
+                 P0: np.ndarray | None = None, reacquire_tolerance_m: float = 0.01,
+                 recovery_samples: int = 10) -> None:
         from filterpy.kalman import KalmanFilter
 
         C = np.atleast_2d(np.asarray(C, float))
@@ -312,6 +318,8 @@ class BallKalman:
         self.reacquire_tolerance_m = float(reacquire_tolerance_m)
         self._rejections = 0
         self._last_gated_y = None
+        self.recovery_samples = int(recovery_samples)
+        self._open_gate = 0
         R = np.diag(sig ** 2)
         # A tiny regulariser keeps the DARE solvable on the exact (noise-free) delay states.
         Qreg = m.Q + 1e-12 * np.eye(N)
@@ -383,13 +391,17 @@ class BallKalman:
             s_in = np.broadcast_to(np.asarray(sigma_m, float), (self.p,))
             good = np.isfinite(s_in) & (s_in > 0)
             sig[good] = s_in[good]
-        P_for_gate = self._P_fixed if self.fixed_gain is not None else self.kf.P
-        y_all, S_all = innovation(self.kf.x, P_for_gate, np.where(ok, z, 0.0), self.kf.H,
+        # With a fixed gain, kf.P is still the true error covariance of that observer
+        # (propagated below), so the gate stays right after missed frames.
+        y_all, S_all = innovation(self.kf.x, self.kf.P, np.where(ok, z, 0.0), self.kf.H,
                                   np.diag(sig ** 2))
         nis_all = y_all[:, 0] ** 2 / np.diag(S_all)
         use = ok.copy()
         reason = "ok"
         gate1 = self._gates.get(1)
+        recovering = self._open_gate > 0
+        if recovering:
+            self._open_gate -= 1
         if gate1 is not None:
             # One chi-square(1) gate per component: the camera and the encoder fail
             # independently, so an outlier in the position must not discard the angle.
@@ -399,6 +411,8 @@ class BallKalman:
                 if j != 0:
                     use[j] = False                 # an encoder glitch: drop that reading only
                     continue
+                if recovering:
+                    continue
                 y_pos = float(y_all[0, 0])
                 last = self._last_gated_y
                 agrees = (self._rejections >= self.max_rejections and last is not None
@@ -407,6 +421,7 @@ class BallKalman:
                           + 3.0 * float(np.sqrt(S_all[0, 0])))
                 if agrees:
                     reason = "reacquired"
+                    self._open_gate = self.recovery_samples
                 else:
                     use[0] = False
                     self._rejections += 1
@@ -425,7 +440,10 @@ class BallKalman:
         y = y_all[use]
         nis = float(np.sum(nis_all[use]))
         if self.fixed_gain is not None:
-            self.kf.x = self.kf.x + self.fixed_gain[:, use] @ y
+            Mu = self.fixed_gain[:, use]
+            self.kf.x = self.kf.x + Mu @ y
+            I_MH = np.eye(self.kf.P.shape[0]) - Mu @ H
+            self.kf.P = I_MH @ self.kf.P @ I_MH.T + Mu @ R @ Mu.T
         elif use.all():
             self.kf.update(z.reshape(-1, 1), R=R)
         else:
@@ -437,5 +455,6 @@ class BallKalman:
         """Time update with the force actually applied over the coming sample (newtons)."""
         if self.fixed_gain is not None:
             self.kf.x = self.kf.F @ self.kf.x + self.kf.B * float(u)
+            self.kf.P = self.kf.F @ self.kf.P @ self.kf.F.T + self.kf.Q
         else:
             self.kf.predict(u=np.array([[float(u)]]))
