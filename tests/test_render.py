@@ -219,3 +219,30 @@ def test_ground_truth_type():
     img, t = Renderer(default_rig(), rng=np.random.default_rng(0)).render(SceneState(0.0, 0.49, 0.0))
     assert isinstance(t, GroundTruth) and img.dtype == np.uint8 and img.shape == (480, 640)
     assert t.radius_px == pytest.approx(default_rig().detection.ball_radius_px, rel=0.02)
+
+
+@pytest.mark.parametrize("angle", [-0.1, 0.0, 0.08])
+def test_beam_edge_at_its_projection(angle):
+    """The front face's bottom edge lies where its 3D edge projects (anti-aliased, sub-pixel)."""
+    import cv2
+
+    rig = default_rig()
+    scene = SceneParams(flat_background=0.0, draw_stand=False, beam_front_albedo=0.7)
+    r = Renderer(rig, Photometry.ideal(), rng=np.random.default_rng(8), scene=scene)
+    img, _ = r.render(SceneState(0.0, 0.49, angle), Faults(no_ball=True))
+    # the 3D bottom-front edge, densely sampled, through the lens
+    u = np.linspace(-0.48, 0.48, 400)
+    w, z = -scene.beam_height_m, scene.beam_depth_m / 2
+    P = np.column_stack([u * np.cos(angle) + w * np.sin(angle), -u * np.sin(angle) + w * np.cos(angle),
+                         np.full_like(u, z)])
+    xy, _ = cv2.projectPoints(P, np.array(rig.plane.rvec_cam_rig), np.array(rig.plane.t_cam_rig_m),
+                              rig.camera.matrix, rig.camera.dist_coeffs)
+    xy = xy.reshape(-1, 2)
+    for col in (100, 200, 333, 470, 550):
+        y_edge = np.interp(col, xy[:, 0], xy[:, 1])
+        r0 = int(np.floor(y_edge)) - 4                  # rows r0..: inside the face, then across
+        prof = img[r0:r0 + 9, col].astype(float)
+        inside = prof[0]                                 # full coverage a few rows above the edge
+        measured = r0 - 0.5 + prof.sum() / inside
+        # measured within 0.004 px (8-bit quantisation of ~180 DN, slow change of the lamp light)
+        assert measured == pytest.approx(y_edge, abs=0.01)

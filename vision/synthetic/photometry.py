@@ -13,14 +13,14 @@ This is exact to first order; near the black level (v ~ 0.04) the neglected curv
 gamma curve skews the noise by a few percent of sigma. Poisson is approximated by a Gaussian
 (above ~20 electrons the difference is invisible after 8-bit quantisation).
 
-Speed trade-off (documented, see ``NoiseBank``): the unit normals ``z`` come from a bank of
-pre-drawn normals, read at a random 2-D offset with a random sign each frame, instead of
-307 200 fresh normals per frame (about 3 ms alone). Within a frame the noise is i.i.d.; two
-frames share the same noise field (up to sign) only if they draw the same offset (probability
-1 / 131 072 per pair); a pixel's noise in two frames is that of two different bank cells.
-What is lost: frames are spatial translates of one field, so a test that correlated shifted
-frames could find it. Signal dependence (shot noise) is kept exactly in every pixel, moving
-objects included.
+Speed trade-off (see ``NoiseBank``): the unit normals ``z`` come from one bank of pre-drawn
+normals (int16, 1/64 steps), read as the contiguous window at a random offset with a random
+sign each frame, instead of 307 200 fresh normals per frame (about 3 ms alone). Within a frame
+the noise is i.i.d.; a pixel's noise in two frames comes from two different bank cells unless
+the frames drew the same offset (probability ~2e-6 per pair). What is lost: the frames' noise
+fields are translates of one field (by a random number of pixels along the raster), so an
+analysis that correlated frames against shifted frames could find it. Signal dependence (shot
+noise) is kept exactly in every pixel, moving objects included.
 """
 from __future__ import annotations
 
