@@ -11,9 +11,10 @@ what :func:`calibration.beam_map.image_to_plane` inverts, so truth -> plane -> p
 The sphere's *silhouette* is an ellipse whose centre lies radially outward from the projected
 centre: in normalised coordinates by the factor ``Z^2 / (Z^2 - R^2)`` (Z: the centre's depth in
 the camera), i.e. by ``|m| * R^2 / (Z^2 - R^2)`` with ``m`` the projected centre. For the default
-rig (Z ~ 1.3 m, R = 0.02 m) that is 2.4e-4 times the distance from the principal point: at most
-~0.08 px at the beam's ends, 0 on the optical axis. The lens then bends that ellipse a little
-(another <= 0.02 px on the default rig). ``ellipse_x_px, ellipse_y_px`` report the centroid of
+rig (Z ~ 1.3 m, R = 0.02 m) that is 2.4e-4 times the distance from the principal point, 0 on
+the optical axis; the lens then bends the ellipse a little. Together: at most 0.05 px along the
+default rig's beam (``vision.synthetic.scene.perspective_offset_px``: 0.044 px at the left end,
+0.047 px at the right, level beam). ``ellipse_x_px, ellipse_y_px`` report the centroid of
 the distorted silhouette (:func:`vision.synthetic.scene.silhouette_centroid_px`, with
 ``silhouette_truth=True``), so a detector can be scored against either.
 
@@ -43,12 +44,11 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
-from calibration.beam_map import position_to_plane
 from calibration.rig import Rig
 from vision.synthetic import faults as _faults
 from vision.synthetic.background import lens_falloff, static_radiance
@@ -56,11 +56,8 @@ from vision.synthetic.faults import Faults
 from vision.synthetic.photometry import NoiseBank, Photometry, ToneTable, tone, noise_sigma_dn
 from vision.synthetic.scene import (
     SceneParams,
-    beam_to_rig,
     default_rig,
-    lamp_irradiance,
     pixel_rays,
-    project_rig,
     rig_pose,
     silhouette_centroid_px,
 )

@@ -219,5 +219,5 @@ def _calibration(rig: Rig, n: int, rng: np.random.Generator, spec=None):
 
     spec = spec if spec is not None else PatternSpec("chessboard", 9, 6, 0.025)
     for k, (rv, tv) in enumerate(calibration_poses(n, rng, spec)):
-        img, obj, ip = render_target(rig.camera, spec, rv, tv, rng=rng, t_s=k * FRAME_PERIOD_S)
+        img, obj, ip = render_target(rig.camera, spec, rv, tv, rng=rng)
         yield img, target_truth(rig.camera, spec, rv, tv, ip, t_s=k * FRAME_PERIOD_S)

@@ -215,54 +215,19 @@ def lamp_irradiance(params: SceneParams, points_rig_m: np.ndarray, normals_rig: 
     return total / norm
 
 
-def sphere_image(rig: Rig, centre_rig_m: np.ndarray) -> dict:
-    """Exact image of the ball (a sphere) under the pinhole model, then through the lens locally.
-
-    The silhouette of a sphere under perspective is an ellipse whose centre is *not* the
-    projection of the sphere's centre: it lies further from the principal point by about
-    ``r_px * (R / D)^2 * tan(theta) * f``-order terms. For the default rig this offset is below
-    0.05 px over the whole beam (see :func:`perspective_offset_px`); the ground truth reports both.
-
-    Returns
-    -------
-    dict with ``centre_px`` (2,) (distorted projection of the sphere's centre), ``ellipse_px`` (2,)
-    (distorted centre of the silhouette ellipse, via the lens's local Jacobian), ``radius_px``
-    (sqrt of the semi-axes product, ideal pixels), ``depth_m`` (distance camera -> centre).
-    """
-    R, t = rig_pose(rig)
-    cam = rig.camera
-    C = R @ np.asarray(centre_rig_m, dtype=np.float64).reshape(3) + t
-    rad = rig.beam.ball_radius_m
-    # cone of rays tangent to the sphere: (m.C)^2 = |m|^2 (|C|^2 - r^2) for m = (x_n, y_n, 1)
-    Q = np.outer(C, C) - (C @ C - rad * rad) * np.eye(3)
-    Kinv = np.linalg.inv(cam.matrix)
-    A = Kinv.T @ Q @ Kinv                     # conic in ideal pixel coordinates
-    centre_ideal = np.linalg.solve(A[:2, :2], -A[:2, 2])
-    k = -(centre_ideal @ A[:2, :2] @ centre_ideal + 2 * A[:2, 2] @ centre_ideal + A[2, 2])
-    ev = np.linalg.eigvalsh(-A[:2, :2] / k)
-    radius_ideal = float(1.0 / np.sqrt(np.sqrt(np.prod(np.abs(ev)))))
-    proj_ideal = cam.matrix @ (C / C[2])
-    pts = np.vstack([proj_ideal[:2], centre_ideal])
-    dist = cam.distort_px(pts)
-    # local lens scale for the radius: finite difference of the distortion
-    e = 0.5
-    dd = cam.distort_px(np.array([centre_ideal + [e, 0], centre_ideal - [e, 0],
-                                  centre_ideal + [0, e], centre_ideal - [0, e]]))
-    J = np.column_stack([(dd[0] - dd[1]) / (2 * e), (dd[2] - dd[3]) / (2 * e)])
-    return {
-        "centre_px": dist[0], "ellipse_px": dist[1],
-        "radius_px": radius_ideal * float(np.sqrt(abs(np.linalg.det(J)))),
-        "depth_m": float(np.linalg.norm(C)),
-    }
-
-
 def perspective_offset_px(rig: Rig, position_m: float, beam_angle_rad: float = 0.0) -> np.ndarray:
-    """Silhouette-ellipse centre minus projected ball centre, pixels (2,). See :func:`sphere_image`."""
+    """Silhouette centroid minus projected ball centre, pixels (2,), for a ball on the beam.
+
+    Under perspective the sphere's silhouette is an ellipse whose centre lies radially outward
+    from the projected centre (normalised coordinates scaled by ``Z^2 / (Z^2 - R^2)``); the lens
+    bends it a little more. On the default rig this stays below 0.05 px along the whole beam.
+    """
     from calibration.beam_map import position_to_plane
 
+    R, t = rig_pose(rig)
     XY = position_to_plane(rig, np.array([position_m]), beam_angle_rad)[0]
-    s = sphere_image(rig, np.array([XY[0], XY[1], 0.0]))
-    return s["ellipse_px"] - s["centre_px"]
+    C = R @ np.array([XY[0], XY[1], 0.0]) + t
+    return silhouette_centroid_px(rig.camera, C, rig.beam.ball_radius_m) - rig.camera.project(C[None])[0]
 
 
 def _disc_quadrature(n_rings: int = 8, n_angles: int = 24) -> np.ndarray:

@@ -127,7 +127,7 @@ def _pattern_reflectance(spec: PatternSpec, x: np.ndarray, y: np.ndarray,
 def render_target(camera: CameraModel, spec: PatternSpec, rvec, tvec, *,
                   photometry: Photometry = Photometry(), rng: np.random.Generator | None = None,
                   blur_px: float = 0.5, light_gradient: float = 0.35, background: float = 0.25,
-                  white: float = 0.85, black: float = 0.05, t_s: float = 0.0
+                  white: float = 0.85, black: float = 0.05
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Render a calibration target at a pose through ``camera``.
 
