@@ -36,23 +36,32 @@ def main(argv=None) -> int:
         ("camera (VGA)", CameraSensor(rng=np.random.default_rng(args.seed))),
         ("ideal", IdealSensor(0.5e-3, np.random.default_rng(args.seed))),
     ):
+        import time
+
+        cpu0 = time.process_time()
         log = simulate(build_controller(args.controller), sc, sensor,
                        np.random.default_rng(args.seed + 1), params=PAPER_DRY)
+        cpu = time.process_time() - cpu0
         n = len(log.t_s)
         t = log.timings_s
         other = t["total"] - t["sensor"] - t["control"] - t["integrate"]
         rows.append((label, n, t.get("render", 0.0) / n, t.get("detect", 0.0) / n,
                      (t["sensor"] - t.get("render", 0.0) - t.get("detect", 0.0)) / n,
                      t["control"] / n, t["integrate"] / n, other / n, t["total"] / n,
-                     log.realtime_factor))
+                     log.realtime_factor, n * log.Ts_s / cpu))
     hdr = (f"{'sensor':<13} {'samples':>7} {'render':>8} {'detect':>8} {'sens.oth':>8} "
-           f"{'filt+ctl':>8} {'integr.':>8} {'loop oth':>8} {'total':>8} {'RT factor':>9}")
+           f"{'filt+ctl':>8} {'integr.':>8} {'loop oth':>8} {'total':>8} {'RT wall':>8} {'RT cpu':>7}")
     print(f"ms per sample (Ts = 50 ms), {args.controller}, dry friction, {args.duration:g} s simulated")
     print(hdr)
     print("-" * len(hdr))
     for r in rows:
         print(f"{r[0]:<13} {r[1]:>7d} " + " ".join(f"{v * 1e3:>8.3f}" for v in r[2:9])
-              + f" {r[9]:>9.1f}")
+              + f" {r[9]:>8.1f} {r[10]:>7.1f}")
+    print("RT wall: simulated / wall-clock time; RT cpu: simulated / this process's CPU time")
+    print("(the two differ when other jobs share the cores). Stage columns are wall-clock.")
+    import os
+
+    print(f"load average: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     print("goal: realtime factor >= 100 with the camera in the loop")
     return 0
 
