@@ -29,8 +29,9 @@ class Faults:
     distractor : tuple (x_px, y_px, radius_px, radiance) or None
         A bright reflection: a soft round glint added to the scene (e.g. on the beam or wall).
     occlusion : float
-        Fraction (0..1) of the ball's disc hidden by a dark occluder (a finger, a cable)
-        coming from ``occluder_from``; 1 hides the ball.
+        Fraction (0..1) of the ball's disc hidden by a dark straight-edged bar (a finger, a
+        cable) 2.6 ball radii wide, reaching in from the image border on ``occluder_from``;
+        1 hides the ball.
     occluder_from : str
         "top", "left" or "right".
     no_ball : bool

@@ -494,7 +494,9 @@ class Renderer:
             rects.append([ck[:, 0].min() - m, ck[:, 1].min() - m, ck[:, 0].max() + m, ck[:, 1].max() + m])
             if fl.occlusion > 0:
                 ux, uy = {"top": (0, -1), "left": (-1, 0), "right": (1, 0)}[fl.occluder_from]
-                far = np.array([x_px, y_px]) + 5.0 * radius_px * np.array([ux, uy])
+                # a finger or cable reaching in from the image border
+                far = np.array([x_px if ux == 0 else (0.0 if ux < 0 else self.W - 1.0),
+                                0.0 if uy < 0 else y_px])
                 w = 1.4 * radius_px + 1
                 rects.append([min(x_px, far[0]) - w, min(y_px, far[1]) - w,
                               max(x_px, far[0]) + w, max(y_px, far[1]) + w])
