@@ -8,9 +8,10 @@ DESCRIPTION = """\
 Write synthetic camera frames with exact ground truth: numbered PNG frames (frame_000000.png,
 ...), truth.csv (one row per frame: file, t_s, position_m, beam_angle_rad, x_px, y_px,
 ball_visible, and more), and rig.yaml describing the simulated camera and beam.
-Scenarios: square (the paper's closed-loop square-wave run), step (one 0.1 m step), stress (lighting, noise, blur,
-occlusion, no ball, distractor, dropped/corrupt frames, JPEG), calibration (chessboard target
-views; also camera.yaml, targets.yaml with the true poses and points.csv with the true corners).
+Scenarios: square (the paper's closed-loop square-wave run), step (one 0.1 m step), stress
+(lighting, noise, blur, occlusion, no ball, distractor, dropped/corrupt frames, JPEG),
+calibration (chessboard target views; also camera.yaml, targets.yaml with the true poses and
+points.csv with the true corners).
 x_px, y_px: projection of the ball's centre, pixel origin at the centre of pixel (0, 0).
 """
 
