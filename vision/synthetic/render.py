@@ -23,8 +23,10 @@ How a frame is made (and why it is fast)
 * The static scene (wall, table, stand) is rendered once as linear radiance, with the lens
   falloff and the fixed-pattern gain folded in, and turned into output level and noise std maps
   (cached per lamp level).
-* Every frame: one full-frame pass ``round(level + sigma * z)`` with ``z`` read from a noise bank
-  (see :mod:`vision.synthetic.photometry`), then only the pixels near the beam and the ball are
+* Every frame: one full-frame pass ``round(level + sigma * z)`` in 1/64-DN fixed point (int16;
+  ``cv2.multiply`` and ``cv2.addWeighted``, which rounds and saturates to uint8) with ``z`` read
+  from a noise bank (see :mod:`vision.synthetic.photometry`); then only the pixels near the
+  beam and the ball are
   recomputed: the beam in a strip of ~22 rows per column, from its projected edges (exact 1-D
   box coverage across each edge: anti-aliased); the ball in a small rectangle, by casting each
   pixel's ray (lens distortion included, precomputed) against the sphere: exact silhouette,
@@ -34,8 +36,14 @@ How a frame is made (and why it is fast)
   stamp (state extrapolated with its velocities), ``n`` chosen so that successive sub-positions
   are <= 0.35 px apart (ball) or <= 0.5 px at the beam's ends; coverages and radiances are
   averaged over them. Streaks shorter than 0.3 px (ball) / 0.4 px (beam ends) are drawn at the
-  mid-exposure instant: they would widen the one-pixel edge ramp by < 10 % of its variance. Where a moving ball
-  meets a moving front face the product of time averages stands for the average of products.
+  mid-exposure instant: they would widen the one-pixel edge ramp by < 10 % of its variance.
+  Where a moving ball meets a moving front face the product of time averages stands for the
+  average of products.
+* Lamp dimming and flicker change the static scene's light: each new lamp level costs one
+  full-frame tone/noise computation (~10-20 ms; the last four levels are cached), so
+  flickering frames are slow. Faults are not on the fast path.
+* Not modelled: the lens's blur (the ball's and beam's edges are box-filtered by the pixel
+  only), rolling shutter, colour, shadows, the beam's end faces' own shading.
 * The beam's end faces are cut by straight image lines through their projected corners.
 
 Not for: detection, calibration, or simulating dynamics (``control_loop``).
