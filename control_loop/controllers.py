@@ -3,7 +3,8 @@
 What this module is for: the paper's two controllers as objects that take one measurement per
 sample and return the motor force - pole placement with an observer (section 5.1) and LQR
 with a Kalman filter (the LQG/LTR of section 5.3; its filter design is in ``control_loop.ltr``)
-- plus reference tracking and actuator saturation with anti-windup.
+- plus reference tracking and actuator saturation with anti-windup. A third, not in the paper,
+``lqg-ltr-angle``, also feeds the beam-angle encoder to the filter (``LqgLtrAngleDesign``).
 What it is not for: the plant, the simulation or the LTR sweep.
 
 Reference tracking, two ways:

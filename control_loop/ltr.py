@@ -27,6 +27,10 @@ the bound ``Ms >= |z + p| / |z - p|`` set by the zero z and the unstable pole p.
 also cancels the sampling zero at -0.97, which makes the control ring at the Nyquist rate:
 the sweep shows the control noise per mm growing without a matching gain in margins, so a design
 picks a partial recovery.
+
+The functions accept several outputs (C with p rows, e.g. position and beam angle): the loop
+broken at the single input stays scalar. With the encoder's angle as a second output the
+zero at 2.60 is no longer a transmission zero and recovery is complete (``ltr_report``).
 """
 from __future__ import annotations
 
