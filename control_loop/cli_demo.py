@@ -50,7 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="ballbeam-out/demo", metavar="DIR",
                    help="output folder (default: ./ballbeam-out/demo)")
     p.add_argument("--json", action="store_true",
-                   help="print the metrics as JSON instead of the table")
+                   help="print the metrics as JSON instead of the table (keys overshoot_pct, "
+                        "settling_time_s, limit_cycle_pp_m, control_rms, sensor_rms_error_m, "
+                        "realtime_factor; null = not defined, e.g. never settled)")
     p.add_argument("--drop", type=float, default=0.0, metavar="P",
                    help="fault: probability of a dropped frame (default: 0)")
     p.add_argument("--outliers", type=float, default=0.0, metavar="P",
@@ -69,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     import json
     import sys
 
-    from control_loop.demo import DemoOptions, format_table, run_demo
+    from control_loop.demo import DemoOptions, format_table, json_safe, run_demo
 
     if args.duration is not None and args.duration <= 0:
         print("ballbeam demo: error: --duration must be > 0", file=sys.stderr)
@@ -87,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
         payload = {n: m.as_dict() for n, m in zip(names, res.metrics)}
         if not args.compare:
             payload = payload[names[0]]
-        print(json.dumps(payload, indent=2, default=float))
+        print(json.dumps(json_safe(payload), indent=2))
         return 0
     fr = "dry friction" if opts.friction else "no dry friction"
     print(f"ballbeam demo: {opts.scenario}, {opts.sensor} sensor, {fr}, seed {opts.seed}")

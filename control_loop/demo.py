@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["DemoOptions", "DemoResult", "run_one", "run_demo", "format_table"]
+__all__ = ["DemoOptions", "DemoResult", "run_one", "run_demo", "format_table", "json_safe"]
 
 CONTROLLERS = ("lqg-ltr", "pole-placement", "lqg-ltr-angle")
 #: What ``--compare`` runs: the paper's two controllers, then the encoder variant.
@@ -116,6 +116,20 @@ def run_one(controller: str, opts: DemoOptions):
     return log, log_metrics(log, [p[0] for p in scenario.pushes])
 
 
+def json_safe(obj):
+    """Replace NaN/inf by None (JSON has no NaN; ``null`` means "not defined", e.g. never
+    settled), recursively through dicts, lists and tuples."""
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if np.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
+
+
 def _write_csv(log, path: Path) -> None:
     cols = log.columns()
     names = list(cols)
@@ -180,7 +194,7 @@ def run_demo(opts: DemoOptions = DemoOptions(), stream=None) -> DemoResult:
         "timings_s": {n: lg.timings_s for n, lg in zip(names, logs)},
     }
     mpath = out / "metrics.json"
-    mpath.write_text(json.dumps(meta, indent=2, default=float))
+    mpath.write_text(json.dumps(json_safe(meta), indent=2, default=str))
     files.append(str(mpath))
     if opts.write_figures:
         from control_loop.plotting import plot_compare, plot_run
