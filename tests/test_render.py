@@ -78,6 +78,17 @@ def test_noise_free_centroid_matches_truth(bare_renderer, position_m):
         assert np.allclose(c, [t.x_px, t.y_px], atol=0.02)
 
 
+def test_lens_blur_keeps_the_centroid(bare_renderer):
+    """With the lens PSF (sigma 0.7 px) the edges soften but the centroid stays on the truth."""
+    r = bare_renderer.with_photometry(replace(Photometry.ideal(), psf_sigma_px=0.7))
+    sharp, _ = bare_renderer.render(SceneState(0.0, 0.33, 0.02))
+    img, t = r.render(SceneState(0.0, 0.33, 0.02))
+    assert np.allclose(_centroid(img), [t.ellipse_x_px, t.ellipse_y_px], atol=0.02)
+    # softer: fewer saturated-interior pixels, more partial ones, same total light (within 0.1 %)
+    assert np.count_nonzero((img > 5) & (img < 200)) > np.count_nonzero((sharp > 5) & (sharp < 200))
+    assert img.astype(float).sum() == pytest.approx(sharp.astype(float).sum(), rel=1e-3)
+
+
 @pytest.mark.parametrize("eye,roll", [((0.035, 0.10, 1.3), 0.014), ((0.30, 0.25, 1.0), -0.05),
                                       ((-0.2, -0.1, 1.6), 0.1)])
 def test_truth_consistent_under_pose_changes(eye, roll):
@@ -221,14 +232,16 @@ def test_ground_truth_type():
     assert t.radius_px == pytest.approx(default_rig().detection.ball_radius_px, rel=0.02)
 
 
-@pytest.mark.parametrize("angle", [-0.1, 0.0, 0.08])
-def test_beam_edge_at_its_projection(angle):
-    """The front face's bottom edge lies where its 3D edge projects (anti-aliased, sub-pixel)."""
+@pytest.mark.parametrize("angle,psf", [(-0.1, 0.0), (0.0, 0.0), (0.08, 0.0), (0.05, 0.5), (0.03, 0.8)])
+def test_beam_edge_at_its_projection(angle, psf):
+    """The front face's bottom edge lies where its 3D edge projects (anti-aliased, sub-pixel),
+    with or without the lens blur (a symmetric PSF keeps the edge's integral in place)."""
     import cv2
 
     rig = default_rig()
     scene = SceneParams(flat_background=0.0, draw_stand=False, beam_front_albedo=0.7)
-    r = Renderer(rig, Photometry.ideal(), rng=np.random.default_rng(8), scene=scene)
+    r = Renderer(rig, replace(Photometry.ideal(), psf_sigma_px=psf), rng=np.random.default_rng(8),
+                 scene=scene)
     img, _ = r.render(SceneState(0.0, 0.49, angle), Faults(no_ball=True))
     # the 3D bottom-front edge, densely sampled, through the lens
     u = np.linspace(-0.48, 0.48, 400)

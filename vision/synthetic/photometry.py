@@ -51,6 +51,11 @@ class Photometry:
         Pixel response non-uniformity (fixed pattern, relative std).
     lens_falloff : float
         Strength of the cos^4 falloff (0: none).
+    psf_sigma_px : float
+        Lens blur, pixels: a Gaussian of this sigma on the static scene; on the moving edges
+        (ball, beam) folded into their analytic coverage at no cost, as a linear ramp of
+        integer width ``round(sqrt(1 + 12 sigma^2))`` (0.5 -> 2 px, the default; 0: the pixel's
+        own box, 1 px).
     noise : bool
         False: no temporal noise (the fixed pattern stays unless ``prnu`` is 0).
     motion_blur : bool
@@ -69,6 +74,7 @@ class Photometry:
     gamma: float = 2.2
     prnu: float = 0.006
     lens_falloff: float = 0.45
+    psf_sigma_px: float = 0.5
     noise: bool = True
     motion_blur: bool = True
     ball_shading: float = 1.0
@@ -77,7 +83,7 @@ class Photometry:
     @staticmethod
     def ideal() -> "Photometry":
         """No noise, no fixed pattern, no falloff, no blur, linear tone, flat ball: for exact tests."""
-        return Photometry(noise=False, motion_blur=False, prnu=0.0, lens_falloff=0.0,
+        return Photometry(noise=False, motion_blur=False, prnu=0.0, lens_falloff=0.0, psf_sigma_px=0.0,
                           gamma=1.0, black_level=0.0, gain=1.0, ball_shading=0.0, highlight=False)
 
 

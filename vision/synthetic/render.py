@@ -233,6 +233,12 @@ class Renderer:
         self._V = V.astype(np.float32)
         self._Vflat = self._V.ravel()
         self._tone = ToneTable(photometry)
+        # The lens PSF on moving edges: the pixel's one-pixel coverage ramp becomes a linear
+        # ramp of width w, with w = sqrt(1 + 12 sigma^2) (same variance) rounded to an integer:
+        # only integer widths keep the sum over pixels of a sampled edge exactly in place
+        # (w = 2 for sigma = 0.5, i.e. two half-pixel-shifted copies; w = 3 for sigma 0.82).
+        self._ramp_w = float(max(1, round(np.sqrt(1.0 + 12.0 * photometry.psf_sigma_px ** 2))))
+        self._iw = 1.0 / self._ramp_w
         self._low_black = bool(self._tone.level[0] < 8 * max(float(self._tone.sigma[0]), 1.0))
         self._static_cache: OrderedDict[float, _Static] = OrderedDict()
 
@@ -250,8 +256,11 @@ class Renderer:
         key = round(float(lamp_factor), 6)
         st = self._static_cache.get(key)
         if st is None:
-            E = (self._E_amb + key * self._E_lamp) * self._V
+            E = self._E_amb + key * self._E_lamp
             p = self.photometry
+            if p.psf_sigma_px > 0:
+                E = cv2.GaussianBlur(E, (0, 0), p.psf_sigma_px, borderType=cv2.BORDER_REFLECT)
+            E = E * self._V
             level, sigma = tone(p, E), noise_sigma_dn(p, E)
             k = NoiseBank.SCALE
             st = _Static(E=E.astype(np.float32), level16=np.rint(level * k).astype(np.int16),
@@ -300,20 +309,22 @@ class Renderer:
         bad = np.isnan(ys).any(axis=0)
         ys[:, bad] = -1e6
         mid = n // 2
-        return {"yk": ys[0], "yt": ys[1], "yb": ys[2], "valid": ~bad,
+        return {"yk": ys[0], "yt": ys[1], "yb": ys[2], "valid": ~bad, "yw": ys * np.float32(self._iw),
                 "left": img[:, 3 * m:3 * m + 2], "right": img[:, 3 * m + 2:],
                 "u": np.interp(cols, img[mid, m:2 * m, 0], u).astype(np.float32),
                 "angle": float(angles[mid])}
 
     @staticmethod
-    def _end_cut(left: np.ndarray, right: np.ndarray, r: np.ndarray, j: np.ndarray) -> np.ndarray:
-        """Horizontal coverage of pixels by the beam between its end lines (top, bottom corners)."""
+    def _end_cut(left: np.ndarray, right: np.ndarray, r: np.ndarray, j: np.ndarray, iw: float
+                 ) -> np.ndarray:
+        """Horizontal coverage of pixels by the beam between its end lines (top, bottom corners);
+        ``iw``: inverse width of the edge ramp."""
         (xa, ya), (xb, yb) = left
         sl = (xb - xa) / (yb - ya) if yb != ya else 0.0
-        cut = np.clip(j - (xa + (r - ya) * sl) + 0.5, 0.0, 1.0)
+        cut = np.clip((j - (xa + (r - ya) * sl)) * iw + 0.5, 0.0, 1.0)
         (xa, ya), (xb, yb) = right
         sr = (xb - xa) / (yb - ya) if yb != ya else 0.0
-        cut *= np.clip((xa + (r - ya) * sr) - j + 0.5, 0.0, 1.0)
+        cut *= np.clip(((xa + (r - ya) * sr) - j) * iw + 0.5, 0.0, 1.0)
         return cut
 
     def _beam_irradiance(self, angle: float) -> tuple[np.ndarray, np.ndarray]:
@@ -365,8 +376,8 @@ class Renderer:
             lo = np.minimum(yk, yt).min(axis=0)
             hi = yb.max(axis=0)
         # a pixel row r is touched by an edge at y when |r - y| < 1/2
-        lo = np.floor(lo - 0.5)
-        hi = np.ceil(hi + 0.5)
+        lo = np.floor(lo - self._ramp_w / 2)
+        hi = np.ceil(hi + self._ramp_w / 2)
         x0 = max(0, int(np.floor(min(edges["left"][:, :, 0].min(), edges["right"][:, :, 0].min()))) - 2)
         x1 = min(self.W - 1, int(np.ceil(max(edges["left"][:, :, 0].max(), edges["right"][:, :, 0].max()))) + 2)
         lo[:x0] = np.nan     # beyond the ends: not part of the beam
@@ -384,17 +395,19 @@ class Renderer:
         """Time-averaged coverage of pixels (rows ``r``, columns ``c0..c1-1``) by the front and
         top faces.
 
-        Exact 1-D box coverage across each edge: ``ramp(edge - r + 1/2)`` differences, with
-        ``ramp = clip(., 0, 1)``; the end faces cut the column ranges ``blocks`` (indices
-        relative to ``c0``), which must hold every column near or beyond an end.
+        Exact 1-D box coverage across each edge (pixel box convolved with the box PSF of
+        ``Photometry.psf_sigma_px``: a ramp of width ``w``): ``ramp((edge - r) / w + 1/2)``
+        differences, ``ramp = clip(., 0, 1)``; the end faces cut the column ranges ``blocks``
+        (indices relative to ``c0``), which must hold every column near or beyond an end.
         """
         n = edges["yk"].shape[0]
-        h = np.float32(0.5) - r
+        h = np.float32(0.5) - r * np.float32(self._iw)
+        yw = edges["yw"]
         cf = ct = None
         for k in range(n):
-            rk = np.clip(edges["yk"][k, c0:c1] + h, 0.0, 1.0)
-            rt = np.clip(edges["yt"][k, c0:c1] + h, 0.0, 1.0)
-            cfk = np.clip(edges["yb"][k, c0:c1] + h, 0.0, 1.0)
+            rk = np.clip(yw[0, k, c0:c1] + h, 0.0, 1.0)
+            rt = np.clip(yw[1, k, c0:c1] + h, 0.0, 1.0)
+            cfk = np.clip(yw[2, k, c0:c1] + h, 0.0, 1.0)
             cfk -= rt
             rt -= rk
             ctk = np.maximum(rt, 0.0, out=rt)       # none when the camera is below the top face
@@ -402,7 +415,7 @@ class Renderer:
                 if i1 <= i0:
                     continue
                 rb = r if r.shape[1] == 1 else r[:, i0:i1]
-                cut = self._end_cut(edges["left"][k], edges["right"][k], rb,
+                cut = self._end_cut(edges["left"][k], edges["right"][k], rb, self._iw,
                                     self._cols[c0 + i0:c0 + i1][None, :])
                 cfk[:, i0:i1] *= cut
                 ctk[:, i0:i1] *= cut
@@ -498,7 +511,7 @@ class Renderer:
         if ball_present:
             centres = centres_all[1:]
             ck = proj[1:]
-            m = radius_px + 1.5
+            m = radius_px + self._ramp_w / 2 + 1.0
             rects.append([ck[:, 0].min() - m, ck[:, 1].min() - m, ck[:, 0].max() + m, ck[:, 1].max() + m])
             if fl.occlusion > 0:
                 ux, uy = {"top": (0, -1), "left": (-1, 0), "right": (1, 0)}[fl.occluder_from]
@@ -691,8 +704,11 @@ class Renderer:
         q = np.float32(1.0) * (oc * oc).sum(axis=1).astype(np.float32)[:, None] - b * b
         np.maximum(q, 0.0, out=q)
         cov = np.sqrt(q)
-        cov -= rad
-        cov *= np.float32(self.f_px) / b
+        # a ramp of width w around a circle of radius r_px adds pi w^2 / 12 to its area:
+        # shrink the radius by w^2 / (24 r_px) so that the ball's total light is exact
+        r_px = self.f_px * rad / np.sqrt((oc * oc).sum(axis=1))
+        cov -= (rad - (self._ramp_w ** 2 / 24.0 / r_px) * (rad / r_px)).astype(np.float32)[:, None]
+        cov *= np.float32(self.f_px * self._iw) / b
         np.subtract(0.5, cov, out=cov)
         np.clip(cov, 0.0, 1.0, out=cov)
         if shaded:
