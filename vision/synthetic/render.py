@@ -82,7 +82,8 @@ class SceneState:
     t_s : float
         Mid-exposure time stamp, seconds.
     position_m : float
-        Ball centre's distance from the beam's left end along the axis, metres.
+        Ball centre's distance from the beam's left end along the axis, metres. Positions
+        beyond the ends are drawn as if the beam went on (the plant should stop the ball).
     beam_angle_rad : float
         Positive when the right end is down (the paper's alpha).
     velocity_mps, beam_rate_radps : float
