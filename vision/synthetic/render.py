@@ -279,7 +279,8 @@ class Renderer:
         """Projected beam edges at the sub-instants' angles, one lens projection for all.
 
         Returns a dict of (n, W) float32 arrays ``yk``, ``yt``, ``yb`` (rows of the back-top,
-        front-top and front-bottom edges in every column; -1e6 where a column misses the beam),
+        front-top and front-bottom edges in every column; -1e6 where a column misses the beam;
+        ``yw`` (4, n, W): those and the top face's middle line Z = 0, divided by the ramp width),
         (n, 2, 2) ``left``/``right`` (top and bottom corner pixels of the end faces), ``u`` (W,)
         the axis coordinate of each column, and ``angle`` (the middle sub-instant's angle).
         """
@@ -290,10 +291,13 @@ class Renderer:
         if not hasattr(self, "_beam_pts"):
             zf, zb, hb = sp.beam_depth_m / 2, -sp.beam_depth_m / 2, -sp.beam_height_m
             # beam coordinates (u, w, z) of one instant: 3 edges, then the 4 end corners
+            # (back-top, front-top, front-bottom, mid-top edges, then the end corners)
             self._beam_pts = (
-                np.concatenate([u, u, u, [self._u0, self._u0, self._u1, self._u1]]),
-                np.concatenate([np.zeros(m), np.zeros(m), np.full(m, hb), [0.0, hb, 0.0, hb]]),
-                np.concatenate([np.full(m, zb), np.full(m, zf), np.full(m, zf), np.full(4, zf)]))
+                np.concatenate([u, u, u, u, [self._u0, self._u0, self._u1, self._u1]]),
+                np.concatenate([np.zeros(m), np.zeros(m), np.full(m, hb), np.zeros(m),
+                                [0.0, hb, 0.0, hb]]),
+                np.concatenate([np.full(m, zb), np.full(m, zf), np.full(m, zf), np.zeros(m),
+                                np.full(4, zf)]))
         U, Wc, Z = self._beam_pts
         c, s_ = np.cos(angles)[:, None], np.sin(angles)[:, None]
         pts = np.empty((n, len(U), 3))
@@ -302,16 +306,16 @@ class Renderer:
         pts[..., 2] = Z
         img = self._project(pts.reshape(-1, 1, 3)).reshape(n, len(U), 2)
         cols = self._cols
-        ys = np.empty((3, n, self.W), np.float32)
+        ys = np.empty((4, n, self.W), np.float32)
         for k in range(n):
-            for e in range(3):
+            for e in range(4):
                 xy = img[k, e * m:(e + 1) * m]
                 ys[e, k] = np.interp(cols, xy[:, 0], xy[:, 1], left=np.nan, right=np.nan)
         bad = np.isnan(ys).any(axis=0)
         ys[:, bad] = -1e6
         mid = n // 2
         return {"yk": ys[0], "yt": ys[1], "yb": ys[2], "valid": ~bad, "yw": ys * np.float32(self._iw),
-                "left": img[:, 3 * m:3 * m + 2], "right": img[:, 3 * m + 2:],
+                "left": img[:, 4 * m:4 * m + 2], "right": img[:, 4 * m + 2:],
                 "u": np.interp(cols, img[mid, m:2 * m, 0], u).astype(np.float32),
                 "angle": float(angles[mid])}
 
@@ -392,9 +396,10 @@ class Renderer:
         return int(idx[0]), int(idx[-1]), lo, hi
 
     def _beam_coverage(self, edges: dict, c0: int, c1: int, r: np.ndarray,
-                       blocks: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray]:
+                       blocks: list[tuple[int, int]], split_top: bool = False) -> tuple:
         """Time-averaged coverage of pixels (rows ``r``, columns ``c0..c1-1``) by the front and
-        top faces.
+        top faces: (front, top), or with ``split_top`` (front, top behind Z = 0, top in front),
+        the front half of the top face being in front of the ball.
 
         Exact 1-D box coverage across each edge (pixel box convolved with the box PSF of
         ``Photometry.psf_sigma_px``: a ramp of width ``w``): ``ramp((edge - r) / w + 1/2)``
@@ -404,28 +409,30 @@ class Renderer:
         n = edges["yk"].shape[0]
         h = np.float32(0.5) - r * np.float32(self._iw)
         yw = edges["yw"]
-        cf = ct = None
+        out = None
         for k in range(n):
             rk = np.clip(yw[0, k, c0:c1] + h, 0.0, 1.0)
             rt = np.clip(yw[1, k, c0:c1] + h, 0.0, 1.0)
             cfk = np.clip(yw[2, k, c0:c1] + h, 0.0, 1.0)
             cfk -= rt
-            rt -= rk
-            ctk = np.maximum(rt, 0.0, out=rt)       # none when the camera is below the top face
+            if split_top:
+                rm = np.clip(yw[3, k, c0:c1] + h, 0.0, 1.0)
+                faces = [cfk, np.maximum(rm - rk, 0.0), np.maximum(rt - rm, 0.0)]
+            else:
+                rt -= rk
+                faces = [cfk, np.maximum(rt, 0.0, out=rt)]   # none when the camera is below
             for i0, i1 in blocks:
                 if i1 <= i0:
                     continue
                 rb = r if r.shape[1] == 1 else r[:, i0:i1]
                 cut = self._end_cut(edges["left"][k], edges["right"][k], rb, self._iw,
                                     self._cols[c0 + i0:c0 + i1][None, :])
-                cfk[:, i0:i1] *= cut
-                ctk[:, i0:i1] *= cut
-            cf = cfk if cf is None else cf + cfk
-            ct = ctk if ct is None else ct + ctk
+                for f in faces:
+                    f[:, i0:i1] *= cut
+            out = faces if out is None else [a + b for a, b in zip(out, faces)]
         if n > 1:
-            cf /= n
-            ct /= n
-        return cf, ct
+            out = [a / n for a in out]
+        return tuple(out)
 
     def _end_blocks(self, edges: dict, c0: int, c1: int) -> list[tuple[int, int]]:
         """Column ranges (relative to c0) of ``c0..c1-1`` within 2 px of, or beyond, an end."""
@@ -628,16 +635,19 @@ class Renderer:
         j = np.arange(x0, x1 + 1, dtype=np.float32)[None, :]
         cols = np.arange(x0, x1 + 1)
         if edges is not None:
-            cf, ct = self._beam_coverage(edges, x0, x1 + 1, r, self._end_blocks(edges, x0, x1 + 1))
+            cf, ctb, ctf = self._beam_coverage(edges, x0, x1 + 1, r, self._end_blocks(edges, x0, x1 + 1),
+                                               split_top=True)
             Ef, Et = self._beam_radiance(edges, lamp)
-            base = bg * (1 - cf - ct) + ct * Et[cols][None, :] * V
-            front = cf * Ef[cols][None, :] * V
+            EtV = Et[cols][None, :] * V
+            base = bg * (1 - cf - ctb - ctf) + ctb * EtV           # what is behind the ball
+            front = cf * Ef[cols][None, :] * V + ctf * EtV         # what is in front of it
+            cover = cf + ctf
         else:
-            cf, base, front = 0.0, bg, 0.0
+            cover, base, front = 0.0, bg, 0.0
         E = base
         if ball_present and len(centres):
             cb, cbE = self._ball_layer(sl, centres, lamp)
-            E = base * (1 - cb) + cbE * V * (1 - cf)
+            E = base * (1 - cb) + cbE * V * (1 - cover)
         E = E + front
         if occ is not None:
             (ox_, oy_), orad, frac, side = occ

@@ -15,7 +15,8 @@ Z towards the camera, origin on the pivot axis in the plane of the ball's centre
   the bottom 2 mm of the ball hangs below the top face, hidden by the front rail). The body spans
   ``w in [-beam_height_m, 0]``, ``Z in [-beam_depth_m / 2, +beam_depth_m / 2]``: the front face
   is ``beam_depth_m / 2`` nearer the camera than the ball-centre plane, and it is drawn *over*
-  the ball; the top face is drawn *under* it. ``u`` runs from ``-pivot_from_left_m`` (left end)
+  the ball, as is the top face's front half (Z > 0, the front rail); its back half is drawn
+  *under* it. ``u`` runs from ``-pivot_from_left_m`` (left end)
   to ``length_m - pivot_from_left_m``.
 * **Stand** (static, behind the beam): a post under the pivot, a hub, a base block and a motor box
   with its belt, standing on a table; a textured **wall** behind, a **floor** beyond the table's
