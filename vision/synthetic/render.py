@@ -589,7 +589,7 @@ class Renderer:
                ) -> None:
         """Tone-map radiance ``E`` at flat pixel indices ``lin``, add the frame's noise, store."""
         tt = self._tone
-        idx = (E * np.float32(tt.scale) + np.float32(0.5)).astype(np.int32)
+        idx = cv2.multiply(E, float(tt.scale), dtype=cv2.CV_32S)    # rounded table index
         if clip_high:
             np.minimum(idx, tt.n - 1, out=idx)
         val = np.take(tt.level, idx)
