@@ -96,6 +96,7 @@ _FAIL = DiscFit(math.nan, math.nan, math.nan, np.full((2, 2), math.nan), 0, 0, 0
 _SIGMAS = (0.55, 0.8, 1.15, 1.65, 2.4)
 _ROBUST = (0, 1, 2, 3)   # levels and slopes on both sides
 _HWF = 2.0
+_IN_FRAC = 0.3
 _FLAT = (0, 2)           # levels only: more efficient, for the final pass on rays known good
 
 
@@ -147,7 +148,7 @@ def _edges(P: np.ndarray, step: float, d0: float, sigma: float, e_lo: float, e_n
 def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *,
                 half_width_px: float = 1.5, first_extra_px: float = 3.0, iterations: int = 3,
                 step_px: float = 0.5, min_contrast: float = 4.0,
-                min_ray_fraction: float = 0.35, radius_prior_px: float | None = None,
+                min_ray_fraction: float = 0.3, radius_prior_px: float | None = None,
                 radius_prior_sigma: float = 0.03, edge_sigma_px: float | None = None,
                 shape_px2: np.ndarray | None = None, final_flat: bool = False,
                 flat_half_width_px: float = 1.0, robust_start: bool = False) -> DiscFit:
@@ -228,10 +229,14 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         choose = edge_sigma_px is None and it == 0
         sigmas = _SIGMAS if choose else (sig_e,)
         hw = rng_e + (1.5 if flat else _HWF) * max(sigmas) + 0.5
+        # inside the ball the window stops short of the middle: a lit sphere's shading curves
+        # (a blurred edge of a small ball would otherwise reach across half the ball)
+        hw_in = min(hw, rng_e + _IN_FRAC * r)
         e_n = int(round(2 * rng_e / step_px)) + 1
         e_lo = -step_px * (e_n // 2)
-        m = int(round(2 * hw / step_px)) + 1
-        d0 = -step_px * (m // 2)
+        n_in = int(round(hw_in / step_px))
+        m = n_in + int(round(hw / step_px)) + 1
+        d0 = -step_px * n_in
         d = d0 + step_px * np.arange(m)
         reach = r + hw + 2.0
         xa, xb = max(0, int(x - reach)), min(W, int(math.ceil(x + reach)) + 1)
