@@ -144,6 +144,11 @@ class GroundTruth:
 
 _NO_FAULTS = Faults()
 
+try:  # the clip ufunc itself: np.clip's Python wrapper costs ~2 us a call, a third of a frame's clips
+    from numpy._core.umath import clip as _clip
+except ImportError:  # pragma: no cover - other numpy layouts
+    _clip = np.clip
+
 
 @dataclass
 class _Static:
@@ -326,10 +331,10 @@ class Renderer:
         ``iw``: inverse width of the edge ramp."""
         (xa, ya), (xb, yb) = left
         sl = (xb - xa) / (yb - ya) if yb != ya else 0.0
-        cut = np.clip((j - (xa + (r - ya) * sl)) * iw + 0.5, 0.0, 1.0)
+        cut = _clip((j - (xa + (r - ya) * sl)) * iw + 0.5, 0.0, 1.0)
         (xa, ya), (xb, yb) = right
         sr = (xb - xa) / (yb - ya) if yb != ya else 0.0
-        cut *= np.clip(((xa + (r - ya) * sr) - j) * iw + 0.5, 0.0, 1.0)
+        cut *= _clip(((xa + (r - ya) * sr) - j) * iw + 0.5, 0.0, 1.0)
         return cut
 
     def _beam_irradiance(self, angle: float) -> tuple[np.ndarray, np.ndarray]:
@@ -411,12 +416,12 @@ class Renderer:
         yw = edges["yw"]
         out = None
         for k in range(n):
-            rk = np.clip(yw[0, k, c0:c1] + h, 0.0, 1.0)
-            rt = np.clip(yw[1, k, c0:c1] + h, 0.0, 1.0)
-            cfk = np.clip(yw[2, k, c0:c1] + h, 0.0, 1.0)
+            rk = _clip(yw[0, k, c0:c1] + h, 0.0, 1.0)
+            rt = _clip(yw[1, k, c0:c1] + h, 0.0, 1.0)
+            cfk = _clip(yw[2, k, c0:c1] + h, 0.0, 1.0)
             cfk -= rt
             if split_top:
-                rm = np.clip(yw[3, k, c0:c1] + h, 0.0, 1.0)
+                rm = _clip(yw[3, k, c0:c1] + h, 0.0, 1.0)
                 faces = [cfk, np.maximum(rm - rk, 0.0), np.maximum(rt - rm, 0.0)]
             else:
                 rt -= rk
@@ -592,10 +597,10 @@ class Renderer:
         idx = cv2.multiply(E, float(tt.scale), dtype=cv2.CV_32S)    # rounded table index
         if clip_high:
             np.minimum(idx, tt.n - 1, out=idx)
-        val = np.take(tt.level, idx)
+        val = tt.level.take(idx)
         off, sgn = noise
         if sgn != 0.0:
-            z = np.take(tt.sigma_bank, idx) * np.take(self._bank.flat[off:off + self._npix], lin)
+            z = tt.sigma_bank.take(idx) * self._bank.flat[off:off + self._npix].take(lin)
             if sgn > 0:
                 val += z
             else:
@@ -612,12 +617,12 @@ class Renderer:
         K = int((hi[c0:c1] - lo[c0:c1]).max()) + 1
         rows = lo_c[None, :] + self._arange[:K, None]
         if lo_c.min() < 0 or lo_c.max() + K > self.H:
-            np.clip(rows, 0, self.H - 1, out=rows)
+            _clip(rows, 0, self.H - 1, out=rows)
         lin = rows * self.W + self._arange[c0:c1]
         cf, ct = self._beam_coverage(edges, c0, c1, rows.astype(np.float32), self._end_blocks(edges, c0, c1))
         Ef, Et = self._beam_radiance(edges, lamp)
-        bg = np.take(st.E, lin)
-        V = np.take(self._Vflat, lin)
+        bg = st.E.take(lin)
+        V = self._Vflat.take(lin)
         E = bg * (1.0 - cf - ct)
         E += cf * (Ef[c0:c1] * V)
         E += ct * (Et[c0:c1] * V)
@@ -657,7 +662,7 @@ class Renderer:
         if distractor is not None:
             dx, dy, dr, level = distractor
             d = np.sqrt((j - dx) ** 2 + (r - dy) ** 2)
-            glint = level * (np.clip(dr + 0.5 - d, 0.0, 1.0) + 0.25 * np.exp(-((d / (dr + 1e-9)) ** 2)))
+            glint = level * (_clip(dr + 0.5 - d, 0.0, 1.0) + 0.25 * np.exp(-((d / (dr + 1e-9)) ** 2)))
             E = E + glint * V
         rows_i = np.arange(y0, y1 + 1, dtype=np.intp)[:, None]
         cols_i = cols.astype(np.intp)[None, :]
@@ -669,7 +674,7 @@ class Renderer:
         cov_edge = _faults.occluder_coverage(j, r, np.array([cx, cy]), rad, frac, side)
         ux, uy = {"top": (0.0, -1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}[side]
         lateral = np.abs((j - cx) * uy - (r - cy) * ux)
-        return cov_edge * np.clip(1.3 * rad + 0.5 - lateral, 0.0, 1.0)
+        return cov_edge * _clip(1.3 * rad + 0.5 - lateral, 0.0, 1.0)
 
     def _ball_layer(self, sl, centres: np.ndarray, lamp: float) -> tuple[np.ndarray, np.ndarray]:
         """Time-averaged ball coverage and coverage-weighted radiance in a rectangle.
@@ -721,13 +726,13 @@ class Renderer:
         cov -= (rad - (self._ramp_w ** 2 / 24.0 / r_px) * (rad / r_px)).astype(np.float32)[:, None]
         cov *= np.float32(self.f_px * self._iw) / b
         np.subtract(0.5, cov, out=cov)
-        np.clip(cov, 0.0, 1.0, out=cov)
+        _clip(cov, 0.0, 1.0, out=cov)
         if shaded:
             tt = b - np.sqrt(np.maximum(rad * rad - q, 0.0))       # (n, N) ray length to the hit
             nv = DV[n:].reshape(2 * m, n, -1) * tt[None]
             nv -= ocv
             nv *= np.float32(1.0 / rad)
-            np.clip(nv, 0.0, 1.0, out=nv)
+            _clip(nv, 0.0, 1.0, out=nv)
             s = p.ball_shading
             diff = (wgt * nv[:m]).sum(axis=0)
             Eb = diff * np.float32(sp.ball_albedo * s * lamp)
