@@ -144,10 +144,12 @@ class GroundTruth:
 
 _NO_FAULTS = Faults()
 
-try:  # the clip ufunc itself: np.clip's Python wrapper costs ~2 us a call, a third of a frame's clips
+try:  # the compiled functions themselves: np.clip's and np.interp's Python wrappers cost
+    # ~2 us a call, which adds up to ~5 % of a frame
+    from numpy._core.multiarray import interp as _interp
     from numpy._core.umath import clip as _clip
 except ImportError:  # pragma: no cover - other numpy layouts
-    _clip = np.clip
+    _clip, _interp = np.clip, np.interp
 
 
 @dataclass
@@ -315,13 +317,13 @@ class Renderer:
         for k in range(n):
             for e in range(4):
                 xy = img[k, e * m:(e + 1) * m]
-                ys[e, k] = np.interp(cols, xy[:, 0], xy[:, 1], left=np.nan, right=np.nan)
+                ys[e, k] = _interp(cols, xy[:, 0], xy[:, 1], left=np.nan, right=np.nan)
         bad = np.isnan(ys).any(axis=0)
         ys[:, bad] = -1e6
         mid = n // 2
         return {"yk": ys[0], "yt": ys[1], "yb": ys[2], "valid": ~bad, "yw": ys * np.float32(self._iw),
                 "left": img[:, 4 * m:4 * m + 2], "right": img[:, 4 * m + 2:],
-                "u": np.interp(cols, img[mid, m:2 * m, 0], u).astype(np.float32),
+                "u": _interp(cols, img[mid, m:2 * m, 0], u).astype(np.float32),
                 "angle": float(angles[mid])}
 
     @staticmethod
@@ -373,8 +375,8 @@ class Renderer:
         else:
             irr_f, irr_t = self._beam_irradiance(a)
         uc = edges["u"]
-        edges["Ef"] = np.interp(uc, self._u_rad, sp.beam_front_albedo * (sp.ambient + lamp * irr_f)).astype(np.float32)
-        edges["Et"] = np.interp(uc, self._u_rad, sp.beam_top_albedo * (sp.ambient + lamp * irr_t)).astype(np.float32)
+        edges["Ef"] = _interp(uc, self._u_rad, sp.beam_front_albedo * (sp.ambient + lamp * irr_f)).astype(np.float32)
+        edges["Et"] = _interp(uc, self._u_rad, sp.beam_top_albedo * (sp.ambient + lamp * irr_t)).astype(np.float32)
         return edges["Ef"], edges["Et"]
 
     def _beam_extent(self, edges: dict) -> tuple[int, int, np.ndarray, np.ndarray]:
