@@ -161,6 +161,8 @@ def _select(up, region, r_exp, settings, params, predicted_xy, gate, beam_segmen
 
     refined = []
     for score, x, y, r, r_here in scored[:params.max_candidates]:
+        if r_here > 0 and abs(r / r_here - 1.0) > params.radius_tolerance:
+            continue  # (the blob of a shaded ball is its cap: smaller, within the tolerance)
         fit = refine_disc(up, x, y, r, half_width_px=params.refine_half_width_px,
                           first_extra_px=max(3.0, 0.45 * max(r, r_here)), radius_prior_px=r_here or None,
                           radius_prior_sigma=params.radius_prior_sigma,
