@@ -59,6 +59,14 @@ def test_stress_covers_every_case():
     assert np.array_equal(out[STRESS_CASES.index("dropped")][0], out[STRESS_CASES.index("dropped") - 1][0])
 
 
+def test_scenarios_are_deterministic():
+    a = list(iter_scenario("stress", 6, 11))
+    b = list(iter_scenario("stress", 6, 11))
+    c = list(iter_scenario("stress", 6, 12))
+    assert all(np.array_equal(x[0], y[0]) for x, y in zip(a, b))
+    assert not all(np.array_equal(x[0], y[0]) for x, y in zip(a, c))
+
+
 def test_unknown_scenario_raises():
     with pytest.raises(ValueError, match="unknown scenario"):
         next(iter_scenario("nope", 1, 0))

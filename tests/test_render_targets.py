@@ -50,6 +50,10 @@ def test_circle_grids_found(kind, cols, rows, spacing, flags):
     err = _match_error(centres.reshape(-1, 2), ip)
     # blob centroids of tilted circles: perspective bias ~0.05 px at this size
     assert np.sqrt(np.mean(err ** 2)) < 0.15
+    # no common shift: a half-pixel slip of the pixel convention would show here as ~0.5 px
+    d = centres.reshape(-1, 1, 2) - ip[None, :, :]
+    nearest = d[np.arange(len(d)), np.argmin(np.linalg.norm(d, axis=2), axis=1)]
+    assert np.all(np.abs(nearest.mean(axis=0)) < 0.05)
 
 
 def test_charuco_found_and_matched():
@@ -82,3 +86,13 @@ def test_target_same_seed_same_image():
     b = _render(spec, seed=3)[0]
     c = _render(spec, seed=4)[0]
     assert np.array_equal(a, b) and not np.array_equal(a, c)
+
+
+def test_calibration_scenario_views_are_found():
+    from vision.synthetic.scenarios import iter_scenario
+
+    for img, tr in iter_scenario("calibration", 2, 3):
+        ok, corners = cv2.findChessboardCornersSB(img, (tr.spec.cols, tr.spec.rows))
+        assert ok and tr.in_view.all()
+        err = _match_error(corners.reshape(-1, 2), tr.image_points)
+        assert np.sqrt(np.mean(err ** 2)) < 0.25    # 0.05-0.2 px measured over 10 views
