@@ -16,6 +16,13 @@ Position: the sphere's silhouette centre is corrected to the projection of its c
 the plane of the ball's centre by ``plane.plane_from_image``, and projected on the beam axis at
 this frame's angle (``calibration.beam_map.plane_to_position``). ``sigma_m`` propagates the
 centre's covariance through the local Jacobian of that map, plus the angle's share.
+
+Known limits (measured on rendered frames, see ``benchmarks/bench_vision_accuracy.py``): a
+ball hidden by more than ~15 % (a finger, a cable) or smeared by motion over more than about
+its radius is reported ``no_ball`` rather than measured; under strong blur (sigma 2 px) with
+low contrast a few frames are missed and errors reach ~1 px. A lit sphere's shading biases
+the edge by a few hundredths of a pixel, smoothly along the beam: a teach-in calibration with
+the ball at known positions absorbs it, a calibration from the pose alone does not.
 """
 from __future__ import annotations
 
