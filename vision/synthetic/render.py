@@ -402,28 +402,30 @@ class Renderer:
         idx = np.flatnonzero(ok)
         return int(idx[0]), int(idx[-1]), lo, hi
 
-    def _beam_coverage(self, edges: dict, c0: int, c1: int, r: np.ndarray,
+    def _beam_coverage(self, edges: dict, cols, r: np.ndarray,
                        blocks: list[tuple[int, int]], split_top: bool = False) -> tuple:
-        """Time-averaged coverage of pixels (rows ``r``, columns ``c0..c1-1``) by the front and
+        """Time-averaged coverage of pixels (rows ``r``, columns ``cols``: a slice or a sorted
+        index array) by the front and
         top faces: (front, top), or with ``split_top`` (front, top behind Z = 0, top in front),
         the front half of the top face being in front of the ball.
 
         Exact 1-D box coverage across each edge (pixel box convolved with the box PSF of
         ``Photometry.psf_sigma_px``: a ramp of width ``w``): ``ramp((edge - r) / w + 1/2)``
         differences, ``ramp = clip(., 0, 1)``; the end faces cut the column ranges ``blocks``
-        (indices relative to ``c0``), which must hold every column near or beyond an end.
+        (positions within ``cols``), which must hold every column near or beyond an end.
         """
         n = edges["yk"].shape[0]
         h = np.float32(0.5) - r * np.float32(self._iw)
         yw = edges["yw"]
+        jc = self._cols[cols]
         out = None
         for k in range(n):
-            rk = _clip(yw[0, k, c0:c1] + h, 0.0, 1.0)
-            rt = _clip(yw[1, k, c0:c1] + h, 0.0, 1.0)
-            cfk = _clip(yw[2, k, c0:c1] + h, 0.0, 1.0)
+            rk = _clip(yw[0, k, cols] + h, 0.0, 1.0)
+            rt = _clip(yw[1, k, cols] + h, 0.0, 1.0)
+            cfk = _clip(yw[2, k, cols] + h, 0.0, 1.0)
             cfk -= rt
             if split_top:
-                rm = _clip(yw[3, k, c0:c1] + h, 0.0, 1.0)
+                rm = _clip(yw[3, k, cols] + h, 0.0, 1.0)
                 faces = [cfk, np.maximum(rm - rk, 0.0), np.maximum(rt - rm, 0.0)]
             else:
                 rt -= rk
@@ -433,7 +435,7 @@ class Renderer:
                     continue
                 rb = r if r.shape[1] == 1 else r[:, i0:i1]
                 cut = self._end_cut(edges["left"][k], edges["right"][k], rb, self._iw,
-                                    self._cols[c0 + i0:c0 + i1][None, :])
+                                    jc[i0:i1][None, :])
                 for f in faces:
                     f[:, i0:i1] *= cut
             out = faces if out is None else [a + b for a, b in zip(out, faces)]
@@ -441,13 +443,15 @@ class Renderer:
             out = [a / n for a in out]
         return tuple(out)
 
-    def _end_blocks(self, edges: dict, c0: int, c1: int) -> list[tuple[int, int]]:
-        """Column ranges (relative to c0) of ``c0..c1-1`` within 2 px of, or beyond, an end."""
+    @staticmethod
+    def _end_blocks(edges: dict, cols: np.ndarray) -> list[tuple[int, int]]:
+        """Position ranges in the sorted column array ``cols`` of the columns within 2 px of,
+        or beyond, an end of the beam (the first and the last few)."""
         lmax = float(edges["left"][:, :, 0].max()) + 2.0
         rmin = float(edges["right"][:, :, 0].min()) - 2.0
-        nl = int(min(max(np.ceil(lmax) - c0, 0), c1 - c0))
-        nr = int(min(max(np.floor(rmin) + 1 - c0, nl), c1 - c0))
-        return [(0, nl), (nr, c1 - c0)]
+        nl = int(np.searchsorted(cols, lmax, side="right"))
+        nr = max(int(np.searchsorted(cols, rmin, side="left")), nl)
+        return [(0, nl), (nr, len(cols))]
 
     # --- the frame ---------------------------------------------------------------------------
     def render(self, state: SceneState, faults: Faults | None = None) -> tuple[np.ndarray, GroundTruth]:
@@ -560,10 +564,11 @@ class Renderer:
                     if v.any():
                         rect[1] = int(max(0, min(rect[1], lo[rect[0]:rect[2] + 1][v].min())))
                         rect[3] = int(min(self.H - 1, max(rect[3], hi[rect[0]:rect[2] + 1][v].max())))
-                    self._draw_strip(img, st, edges, c0, min(c1 + 1, rect[0]), lo, hi, lamp, noise)
-                    self._draw_strip(img, st, edges, max(c0, rect[2] + 1), c1 + 1, lo, hi, lamp, noise)
+                    cols = np.concatenate([self._arange[c0:min(c1 + 1, rect[0])],
+                                           self._arange[max(c0, rect[2] + 1):c1 + 1]])
                 else:
-                    self._draw_strip(img, st, edges, c0, c1 + 1, lo, hi, lamp, noise)
+                    cols = self._arange[c0:c1 + 1]
+                self._draw_strip(img, st, edges, cols, lo, hi, lamp, noise)
         if rect is not None:
             self._draw_rect(img, st, edges, rect, centres, lamp, noise, occ, fl.distractor,
                             ball_present)
@@ -610,24 +615,24 @@ class Renderer:
         # level >= the black level (~55 DN) so |val| = val: convertScaleAbs rounds and saturates
         img.reshape(-1)[lin] = cv2.convertScaleAbs(np.maximum(val, 0.0) if self._low_black else val)
 
-    def _draw_strip(self, img, st: _Static, edges: dict, c0: int, c1: int, lo, hi, lamp, noise):
-        """The beam over the static scene in columns ``c0..c1-1``, in a strip of rows around its
-        edges (per column, from the first to the last row an edge touches)."""
-        if c1 <= c0:
+    def _draw_strip(self, img, st: _Static, edges: dict, cols: np.ndarray, lo, hi, lamp, noise):
+        """The beam over the static scene in the (sorted) columns ``cols``, in a strip of rows
+        around its edges (per column, from the first to the last row an edge touches)."""
+        if cols.size == 0:
             return
-        lo_c = lo[c0:c1].astype(np.intp)
-        K = int((hi[c0:c1] - lo[c0:c1]).max()) + 1
+        lo_c = lo[cols].astype(np.intp)
+        K = int((hi[cols] - lo[cols]).max()) + 1
         rows = lo_c[None, :] + self._arange[:K, None]
         if lo_c.min() < 0 or lo_c.max() + K > self.H:
             _clip(rows, 0, self.H - 1, out=rows)
-        lin = rows * self.W + self._arange[c0:c1]
-        cf, ct = self._beam_coverage(edges, c0, c1, rows.astype(np.float32), self._end_blocks(edges, c0, c1))
+        lin = rows * self.W + cols
+        cf, ct = self._beam_coverage(edges, cols, rows.astype(np.float32), self._end_blocks(edges, cols))
         Ef, Et = self._beam_radiance(edges, lamp)
         bg = st.E.take(lin)
         V = self._Vflat.take(lin)
         E = bg * (1.0 - cf - ct)
-        E += cf * (Ef[c0:c1] * V)
-        E += ct * (Et[c0:c1] * V)
+        E += cf * (Ef[cols] * V)
+        E += ct * (Et[cols] * V)
         self._write(img, E, lin, noise, clip_high=False)
 
     def _draw_rect(self, img, st: _Static, edges, rect, centres, lamp, noise, occ, distractor,
@@ -642,8 +647,9 @@ class Renderer:
         j = np.arange(x0, x1 + 1, dtype=np.float32)[None, :]
         cols = np.arange(x0, x1 + 1)
         if edges is not None:
-            cf, ctb, ctf = self._beam_coverage(edges, x0, x1 + 1, r, self._end_blocks(edges, x0, x1 + 1),
-                                               split_top=True)
+            cols_r = self._arange[x0:x1 + 1]
+            cf, ctb, ctf = self._beam_coverage(edges, slice(x0, x1 + 1), r,
+                                               self._end_blocks(edges, cols_r), split_top=True)
             Ef, Et = self._beam_radiance(edges, lamp)
             EtV = Et[cols][None, :] * V
             base = bg * (1 - cf - ctb - ctf) + ctb * EtV           # what is behind the ball
