@@ -168,9 +168,10 @@ class Renderer:
     rig : calibration.rig.Rig
         Must carry its pose (``plane.rvec_cam_rig``, ``plane.t_cam_rig_m``).
     photometry : Photometry
-    rng : numpy.random.Generator
+    rng : numpy.random.Generator or None
         Source of all randomness: the background texture, the fixed pattern, the noise bank at
         construction; noise offsets and fault details per frame. Same seed, same frames.
+        None: ``numpy.random.default_rng(0)``.
     scene : SceneParams
     silhouette_truth : bool
         Also compute the silhouette's centroid (``GroundTruth.ellipse_x_px``/``ellipse_y_px``,
