@@ -8,7 +8,8 @@ and beam moving, so motion blur is active) and end with noise and 8-bit quantisa
 * ``plain 4x4 supersampled``: per frame, a copy of the cached background at 4x4 resolution, the
   beam with ``cv2.fillPoly`` and the ball with ``cv2.circle`` on it, ``cv2.resize(INTER_AREA)``
   down to VGA, fresh Gaussian noise (one normal per pixel) and rounding. No shading, no blur,
-  no lens distortion of the shapes: a lower bound for the straightforward way.
+  no lens distortion of the shapes: a lower bound for the straightforward way. The ratio is to
+  this row; a "no noise" row shows what the drawing alone costs.
 """
 from __future__ import annotations
 
@@ -34,10 +35,11 @@ def _trajectory(n: int):
 class PlainSupersampled:
     """The straightforward renderer the package's one is compared with."""
 
-    def __init__(self, rig, background: np.ndarray, rng: np.random.Generator, ss: int = 4):
+    def __init__(self, rig, background: np.ndarray, rng: np.random.Generator, ss: int = 4,
+                 noise: bool = True):
         from vision.synthetic.scene import beam_to_rig, project_rig
 
-        self.rig, self.rng, self.ss = rig, rng, ss
+        self.rig, self.rng, self.ss, self.noise = rig, rng, ss, noise
         H, W = background.shape
         self.big = cv2.resize(background, (W * ss, H * ss), interpolation=cv2.INTER_NEAREST)
         self._beam_to_rig, self._project = beam_to_rig, project_rig
@@ -58,7 +60,10 @@ class PlainSupersampled:
         c = self._project(rig, np.column_stack([XY, [0.0]]))[0]
         cc = tuple(int(v) for v in np.round((c + 0.5) * ss * 16 - 8))
         cv2.circle(canvas, cc, int(round(rig.detection.ball_radius_px * ss * 16)), 230, -1, cv2.LINE_8, 4)
-        small = cv2.resize(canvas, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
+        small = cv2.resize(canvas, self.size, interpolation=cv2.INTER_AREA)
+        if not self.noise:
+            return small
+        small = small.astype(np.float32)
         small += self.rng.standard_normal(small.shape, dtype=np.float32) * 2.0
         return np.clip(small + 0.5, 0, 255).astype(np.uint8)
 
@@ -88,9 +93,11 @@ def main(argv=None) -> int:
     still = [type(s)(s.t_s, s.position_m, s.beam_angle_rad) for s in states]
     bg = ours.render(states[0])[0]
     plain = PlainSupersampled(rig, bg, np.random.default_rng(args.seed))
+    plain_nn = PlainSupersampled(rig, bg, np.random.default_rng(args.seed), noise=False)
     rows = [
         ("ballbeam Renderer, moving (blur on)", _time(lambda s: ours.render(s), states)),
         ("ballbeam Renderer, at rest", _time(lambda s: ours.render(s), still)),
+        ("plain 4x4 supersampled, no noise", _time(plain_nn.render, states)),
         ("plain 4x4 supersampled", _time(plain.render, states)),
     ]
     ref = np.median(rows[-1][1])
