@@ -125,6 +125,15 @@ def test_blur_centred_on_mid_exposure(bare_renderer):
     assert added == pytest.approx(t.blur_px ** 2 / 12, rel=0.05)
 
 
+def test_blur_centred_with_lens_blur(bare_renderer):
+    """With the default lens blur the sub-instants are 1 px apart: the streak stays centred."""
+    p = replace(Photometry.ideal(), motion_blur=True, exposure_s=0.004, psf_sigma_px=0.5)
+    r = bare_renderer.with_photometry(p)
+    for v in (0.3, 0.8, -1.5):                    # 0.7 .. 3.4 px streaks
+        img, t = r.render(SceneState(0.0, 0.62, 0.03, velocity_mps=v))
+        assert np.allclose(_centroid(img), [t.ellipse_x_px, t.ellipse_y_px], atol=0.02)
+
+
 def test_beam_rotation_blur_is_centred():
     """A rotating beam: the ball's truth is the mid-exposure state and the streak centres on it."""
     p = replace(Photometry.ideal(), motion_blur=True, exposure_s=0.02)

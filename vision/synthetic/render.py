@@ -34,9 +34,10 @@ How a frame is made (and why it is fast)
   Blinn-Phong highlight.
 * Motion blur: the exposure is sampled at ``n`` sub-instants centred on the mid-exposure time
   stamp (state extrapolated with its velocities), ``n`` chosen so that successive sub-positions
-  are <= 0.35 px apart (ball) or <= 0.5 px at the beam's ends; coverages and radiances are
-  averaged over them. Streaks shorter than 0.3 px (ball) / 0.4 px (beam ends) are drawn at the
-  mid-exposure instant: they would widen the one-pixel edge ramp by < 10 % of its variance.
+  (of the ball, of the beam's ends) are at most half an edge ramp apart (w/2: 0.5 px without
+  lens blur, 1 px with the default); coverages and radiances are averaged over them. Streaks
+  shorter than 0.3 w (ball) / 0.4 w (beam ends) are drawn at the mid-exposure instant: they
+  would widen the edge ramp by < 10 % of its variance. Sampling never moves a streak's centre.
   Where a moving ball meets a moving front face the product of time averages stands for the
   average of products.
 * Lamp dimming and flicker change the static scene's light: each new lamp level costs one
@@ -488,11 +489,13 @@ class Renderer:
             # centre velocity in the plane: (v + w h) along the axis, -w x' along the normal
             speed = np.hypot(state.velocity_mps + w * h, w * x_mid) * self.f_px / depth
             blur_px = speed * T
-            # below ~0.3 px of travel one instant is enough: the streak would widen the
-            # one-pixel edge profile by < 10 % of its variance and cannot move its centre
-            n_ball = int(min(np.ceil(blur_px / 0.35) + 1, 24)) if blur_px > 0.3 else 1
+            # sub-instants at most half an edge ramp (w/2 px) apart; below 0.3 w of travel one
+            # instant is enough: the streak would widen the edge profile by < 10 % of its
+            # variance, and the sampling never moves its centre
+            wr = self._ramp_w
+            n_ball = int(min(np.ceil(blur_px / (0.5 * wr)) + 1, 24)) if blur_px > 0.3 * wr else 1
             beam_blur = abs(w) * T * max(-self._u0, self._u1) * self.f_px / depth
-            n_beam = int(min(np.ceil(beam_blur / 0.5) + 1, 12)) if beam_blur > 0.4 else 1
+            n_beam = int(min(np.ceil(beam_blur / (0.5 * wr)) + 1, 12)) if beam_blur > 0.4 * wr else 1
         else:
             blur_px, n_ball, n_beam = 0.0, 1, 1
         tau_b = (self._arange[:n_ball] + 0.5) * (T / n_ball) - T / 2
