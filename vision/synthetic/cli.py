@@ -33,6 +33,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     p.add_argument("--scenario", default="square", choices=("square", "step", "stress", "calibration"),
                    help="what to render (default square)")
+    p.add_argument("--rig", metavar="RIG.yaml",
+                   help="render through this rig (it must carry its pose: plane.rvec_cam_rig, "
+                        "plane.t_cam_rig_m); default: the simulated rig")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=run)
 
@@ -44,8 +47,22 @@ def run(args: argparse.Namespace) -> int:
         return 2
     from vision.synthetic.writer import write_scenario
 
+    rig = None
+    if args.rig:
+        from calibration.rig import load_rig
+        from calibration.validate import RigFileError
+
+        try:
+            rig = load_rig(args.rig)
+        except RigFileError as exc:
+            print(f"ballbeam render: error: {exc}", file=sys.stderr)
+            return 2
+        if rig.plane.rvec_cam_rig is None:
+            print(f"ballbeam render: error: {args.rig}: plane.rvec_cam_rig / plane.t_cam_rig_m "
+                  "missing: the renderer needs the camera's pose", file=sys.stderr)
+            return 2
     summary = write_scenario(args.outdir, args.scenario, args.frames, args.seed,
                              command=" ".join(["ballbeam"] + sys.argv[1:]),
-                             progress=None if args.quiet else sys.stderr)
+                             progress=None if args.quiet else sys.stderr, rig=rig)
     print(summary)
     return 0

@@ -38,16 +38,17 @@ def _fmt(v) -> str:
 
 
 def write_scenario(outdir: str | Path, scenario: str, n_frames: int, seed: int,
-                   command: str | None = None, progress: IO | None = None) -> str:
+                   command: str | None = None, progress: IO | None = None, rig=None) -> str:
     """Render ``n_frames`` of ``scenario`` with ``seed`` into ``outdir``; returns a one-line summary.
 
     Files: ``frame_%06d.png``; ``truth.csv`` (columns ``TRUTH_COLUMNS``; for "calibration":
     file, t_s, pattern, rvec, tvec, points_in_view); ``rig.yaml``; for "calibration" also
     ``camera.yaml``, ``targets.yaml`` (pattern and true poses) and ``points.csv`` (true corners).
+    ``rig``: the rig to render through (with its pose); default :func:`default_rig`.
     """
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    rig = default_rig().with_provenance(command)
+    rig = (rig if rig is not None else default_rig()).with_provenance(command)
     save_rig(rig, out / "rig.yaml")
     t0 = time.perf_counter()
     step = max(1, n_frames // 10)
