@@ -50,6 +50,9 @@ class DetectorParams:
         How many of the best-scoring blobs are refined.
     threshold_levels : tuple of float
         Thresholds tried, as fractions of the way from the background level to the ball level.
+    min_score : float
+        Candidates scoring less (shape x size x rays used x nearness) are not reported as the
+        ball: a fit to a partly hidden ball that leans on the occluder's edge scores ~0.1.
     relaxed_circularity, relaxed_min_rays : float
         When nothing passes, a second look with the blob circularity gate times
         ``relaxed_circularity`` (a partly occluded ball), accepting only edge fits that use at
@@ -68,6 +71,7 @@ class DetectorParams:
     radius_prior_sigma: float = 0.02
     threshold_levels: tuple[float, ...] = (0.5, 0.75)
     relaxed_circularity: float = 0.5
+    min_score: float = 0.25
     relaxed_min_rays: float = 0.45
 
 
@@ -196,6 +200,9 @@ def _select(up, region, r_exp, settings, params, predicted_xy, gate, beam_segmen
                 return det
         why = "no blob passed the gates" if not scored else "no candidate had a circular edge"
         return Detection(Status.NO_BALL, note=why)
+    refined = [t for t in refined if t[0] >= params.min_score]
+    if not refined:
+        return Detection(Status.NO_BALL, note="only weak candidates (partly hidden, or not a ball)")
     refined.sort(key=lambda t: -t[0])
     q, fit = refined[0]
     status, note = Status.OK, ""
