@@ -158,7 +158,6 @@ class _Static:
     E: np.ndarray         # (H, W) float32 radiance after falloff and fixed pattern
     level16: np.ndarray   # (H, W) int16 noise-free output level, 1/64 DN
     sigma16: np.ndarray   # (H, W) int16 noise std, 1/64 DN
-    clamp: bool           # noise can push the level below 0 (needs a clamp before rounding)
 
 
 class Renderer:
@@ -274,8 +273,7 @@ class Renderer:
             level, sigma = tone(p, E), noise_sigma_dn(p, E)
             k = NoiseBank.SCALE
             st = _Static(E=E.astype(np.float32), level16=np.rint(level * k).astype(np.int16),
-                         sigma16=np.rint(sigma * k).astype(np.int16),
-                         clamp=bool((level - 6 * sigma).min() < 0.5))
+                         sigma16=np.rint(sigma * k).astype(np.int16))
             self._static_cache[key] = st
             if len(self._static_cache) > 4:
                 self._static_cache.popitem(last=False)
