@@ -562,10 +562,12 @@ class Renderer:
             c0, c1, lo, hi = self._beam_extent(edges)
             if c1 >= c0:
                 if rect is not None:
-                    v = edges["valid"].any(axis=0)[rect[0]:rect[2] + 1]
+                    # the rectangle takes over the beam's rows in its columns
+                    lo_r, hi_r = lo[rect[0]:rect[2] + 1], hi[rect[0]:rect[2] + 1]
+                    v = np.isfinite(lo_r)
                     if v.any():
-                        rect[1] = int(max(0, min(rect[1], lo[rect[0]:rect[2] + 1][v].min())))
-                        rect[3] = int(min(self.H - 1, max(rect[3], hi[rect[0]:rect[2] + 1][v].max())))
+                        rect[1] = int(max(0, min(rect[1], lo_r[v].min())))
+                        rect[3] = int(min(self.H - 1, max(rect[3], hi_r[v].max())))
                     cols = np.concatenate([self._arange[c0:min(c1 + 1, rect[0])],
                                            self._arange[max(c0, rect[2] + 1):c1 + 1]])
                 else:
