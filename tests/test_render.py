@@ -268,3 +268,37 @@ def test_beam_edge_at_its_projection(angle, psf):
         measured = r0 - 0.5 + prof.sum() / inside
         # measured within 0.004 px (8-bit quantisation of ~180 DN, slow change of the lamp light)
         assert measured == pytest.approx(y_edge, abs=0.01)
+
+
+@pytest.mark.parametrize("angle", [-0.15, 0.0, 0.15])
+def test_beam_end_faces_at_their_projection(angle):
+    """The beam's end faces are cut where their 3D corners project (slanted with the beam)."""
+    import cv2
+
+    rig = default_rig()
+    # lamps off, room light only: the face is uniform, so a row's sum measures the cut exactly
+    scene = SceneParams(flat_background=0.0, draw_stand=False, beam_front_albedo=0.7, ambient=1.0)
+    r = Renderer(rig, Photometry.ideal(), rng=np.random.default_rng(9), scene=scene)
+    img, _ = r.render(SceneState(0.0, 0.49, angle), Faults(no_ball=True, lamp_level=0.0))
+    b = rig.beam
+    for u, side in ((-b.pivot_from_left_m, "left"), (b.length_m - b.pivot_from_left_m, "right")):
+        w = np.array([-0.004, -scene.beam_height_m + 0.004])        # near the top and bottom
+        P = np.column_stack([u * np.cos(angle) + w * np.sin(angle), -u * np.sin(angle) + w * np.cos(angle),
+                             np.full(2, scene.beam_depth_m / 2)])
+        xy, _ = cv2.projectPoints(P, np.array(rig.plane.rvec_cam_rig), np.array(rig.plane.t_cam_rig_m),
+                                  rig.camera.matrix, rig.camera.dist_coeffs)
+        (xa, ya), (xb, yb) = xy.reshape(-1, 2)
+        for y in (ya, yb):
+            row = int(round(y))
+            x_line = xa + (row - ya) * (xb - xa) / (yb - ya)
+            c0 = int(np.floor(x_line)) - 5
+            prof = img[row, c0:c0 + 11].astype(float)
+            if side == "left":
+                inside = prof[-1]
+                measured = c0 + 10.5 - prof.sum() / inside
+            else:
+                inside = prof[0]
+                measured = c0 - 0.5 + prof.sum() / inside
+            # the end line through the two projected corners, at this row (the lens bends it by
+            # < 0.01 px over the face's 17 px); measured within 0.003 px
+            assert measured == pytest.approx(x_line, abs=0.015), (side, row)

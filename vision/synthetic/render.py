@@ -434,8 +434,8 @@ class Renderer:
                 if i1 <= i0:
                     continue
                 rb = r if r.shape[1] == 1 else r[:, i0:i1]
-                cut = self._end_cut(edges["left"][k], edges["right"][k], rb, self._iw,
-                                    jc[i0:i1][None, :])
+                cut = self._end_cut(edges["left"][k], edges["right"][k], rb, jc[i0:i1][None, :],
+                                    self._iw)
                 for f in faces:
                     f[:, i0:i1] *= cut
             out = faces if out is None else [a + b for a, b in zip(out, faces)]
