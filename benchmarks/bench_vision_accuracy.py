@@ -172,7 +172,8 @@ def run_case(rig, case: Case, n: int, rng: np.random.Generator, renderers: dict)
     return {"case": case, "n": n, "crb_mm": 1e3 * crb, "crb_px": math.sqrt(np.mean(np.square(crb_px))),
             "rms_mm": {k: 1e3 * v for k, v in rms.items() if k != "ours_px"}, "rms_px": rms["ours_px"],
             "sigma_mm": 1e3 * rms["sigma"],
-            "bias_mm": 1e3 * float(np.mean(res["ours"])) if res["ours"] else math.nan, "miss": miss}
+            "bias_mm": 1e3 * float(np.mean(res["ours"])) if res["ours"] else math.nan, "miss": miss,
+            "max_mm": 1e3 * float(np.max(np.abs(res["ours"]))) if res["ours"] else math.nan}
 
 
 def safety(rig, n: int, rng: np.random.Generator) -> dict:
@@ -228,7 +229,7 @@ def main(argv=None) -> int:
         cs = [c for c in cs if c.name in ("n3 b0 a+0.0", "n3 b1 a+0.2", "n3 lamps half", "n6 b2 g0.5 a+0.2")]
     t0 = time.perf_counter()
     hdr = (f"{'case':<20} {'n':>3} {'CRB mm':>8} {'ours mm':>8} {'x CRB':>6} {'bias mm':>8} {'ours px':>8} {'CRB px':>7} "
-           f"{'miss':>4} {'sig mm':>7} | {'SBD mm':>8} {'miss':>4} {'Hough mm':>8} {'miss':>4} {'thr+mom':>8} {'miss':>4}")
+           f"{'miss':>4} {'max mm':>7} {'sig mm':>7} | {'SBD mm':>8} {'miss':>4} {'Hough mm':>8} {'miss':>4} {'thr+mom':>8} {'miss':>4}")
     print(hdr)
     print("-" * len(hdr))
     worst = {"nominal": 0.0, "stress": 0.0}
@@ -243,7 +244,7 @@ def main(argv=None) -> int:
         misses += r["miss"]["ours"]
         m = r["miss"]
         print(f"{c.name:<20} {r['n']:>3} {r['crb_mm']:8.4f} {r['rms_mm']['ours']:8.4f} {ratio:6.2f} "
-              f"{r['bias_mm']:8.4f} {r['rms_px']:8.4f} {r['crb_px']:7.4f} {m['ours']:>4} {r['sigma_mm']:7.4f} | "
+              f"{r['bias_mm']:8.4f} {r['rms_px']:8.4f} {r['crb_px']:7.4f} {m['ours']:>4} {r['max_mm']:7.3f} {r['sigma_mm']:7.4f} | "
               f"{r['rms_mm']['blob']:8.4f} {m['blob']:>4} {r['rms_mm']['hough']:8.4f} {m['hough']:>4} "
               f"{r['rms_mm']['moments']:8.4f} {m['moments']:>4}")
         sys.stdout.flush()

@@ -278,3 +278,16 @@ def test_sensor_rendered_missing_ball_and_glint_while_tracking(renderer):
                         render.Faults(distractor=(float(g[0]), float(g[1]), 9.0, 3.0)))
     _, m = s.measure(Frame(img, 0.15, 3))
     assert m.status is Status.OK and abs(m.position_m - 0.406) < 6e-4
+
+
+def test_sensor_without_a_visible_beam_says_no_angle():
+    rig = make_rig()
+    s = BallSensor(rig)
+    # the beam drawn in the backdrop's grey: no edge to measure the angle on
+    img = draw_scene(rig, 0.45, 0.0, bg=40.0, beam=40.0, noise=2.0)
+    det, m = s.measure(Frame(img, 0.0, 0))
+    assert m.status is Status.NO_ANGLE and not m.valid and math.isfinite(det.x_px)
+    # with an encoder angle given, such a frame is fine (another noise draw: not a repeat)
+    img2 = draw_scene(rig, 0.45, 0.0, bg=40.0, beam=40.0, noise=2.0, rng=np.random.default_rng(8))
+    _, m = s.measure(Frame(img2, 0.05, 1), encoder_angle_rad=0.0)
+    assert m.status is Status.OK and abs(m.position_m - 0.45) < 3e-4

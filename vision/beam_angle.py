@@ -93,6 +93,12 @@ class BeamAngleParams:
         A fit less certain than this is not trusted.
     max_step_rad : float
         Largest believable change from the prior in one frame; beyond it, all angles are searched.
+    min_step, min_snr : float
+        The edge's step across one pixel (grey levels), averaged over the rows, must reach
+        ``min_step`` and ``min_snr`` times the rows' derivative noise over sqrt(rows), or there
+        is no beam edge to measure.
+    min_row_snr : float
+        The median row's step must reach this many times the derivative noise.
     """
 
     stations: int = 24
@@ -102,8 +108,11 @@ class BeamAngleParams:
     scan_step_rad: float = 0.025
     min_rows: int = 6
     min_row_fraction: float = 0.5
-    max_sigma_rad: float = 3e-3
+    max_sigma_rad: float = 0.01
     max_step_rad: float = 0.04
+    min_step: float = 3.0
+    min_snr: float = 5.0
+    min_row_snr: float = 3.0
 
 
 def _geometry(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -244,6 +253,16 @@ def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, pa
     off = tm[lo + jc] + shift
     use &= (jj == jc) & np.isfinite(peak)
     if use.sum() < params.min_rows:
+        return NO_ANGLE
+    # a real edge, not the strongest noise of each row: averaged over the rows (aligned on the
+    # common offset) its step must stand above the rows' derivative noise / sqrt(rows)
+    noise = 1.4826 * _median(np.abs(D[use] - _median(D[use])))
+    coherent = abs(float(mean_d[j0]))
+    if coherent < max(params.min_step, params.min_snr * noise / math.sqrt(max(int(use.sum()), 1))):
+        return NO_ANGLE
+    # and most rows must see it: the median row's step above 3 noise sigmas (noise alone
+    # gives ~2 over a 13-sample window); one or two rows crossing the ball do not make a beam
+    if _median(peak[use]) < params.min_row_snr * noise:
         return NO_ANGLE
     use &= peak > 0.3 * _median(peak[use])
     if use.sum() < params.min_rows:

@@ -59,6 +59,12 @@ class SensorParams:
         frames at noise 3 (see benchmarks/bench_vision_accuracy.py, column ``sig mm``), so 1.
     overshoot_m : float
         The band searched extends this far beyond the ends (so that ``out_of_range`` is seen).
+    max_angle_age_frames : int
+        When the beam angle cannot be measured, the last measured one serves for this many
+        frames (its sigma growing by ``angle_drift_rad`` a frame); then the status is
+        ``no_angle``.
+    angle_drift_rad : float
+        Assumed drift of the beam angle per frame without a measurement.
     reject_repeated_frames : bool
         A frame identical to the previous one is ``bad_frame`` (a grabber that drops a frame
         delivers the last buffer again; a real sensor's noise never repeats). Turn off for
@@ -71,6 +77,8 @@ class SensorParams:
     gate_px: float = 0.0
     sigma_inflation: float = 1.0
     overshoot_m: float = 0.05
+    max_angle_age_frames: int = 3
+    angle_drift_rad: float = 0.01
     reject_repeated_frames: bool = True
 
 
@@ -270,6 +278,8 @@ class _Track:
     edge_offset: float | None = None
     edge_sigma: float | None = None
     contrast: float = 0.0
+    last_angle: float | None = None
+    angle_age: int = 0
 
 
 class BallSensor:
@@ -373,6 +383,9 @@ class BallSensor:
         det = self._find(img, angle, pred)
         det, meas = measurement_from_detection(self.rig, det, angle, t_s, sig_a, self.params.sigma_inflation)
         self._update(det)
+        if not math.isfinite(sig_a) and meas.status in (Status.OK, Status.OUT_OF_RANGE):
+            det = replace(det, status=Status.NO_ANGLE, note="beam angle not measured in this frame")
+            meas = replace(meas, status=Status.NO_ANGLE, beam_angle_rad=math.nan)
         return det, meas
 
     # --- steps ------------------------------------------------------------------------------
@@ -391,11 +404,18 @@ class BallSensor:
             res = measure_beam_angle(img, self.rig, None, params=self.params.beam)
         if res.ok:
             tr.angle, tr.angle_sigma, tr.edge_offset = res.angle_rad, res.sigma_rad, res.edge_offset_px
+            tr.last_angle, tr.angle_age = res.angle_rad, 0
             return res.angle_rad, res.sigma_rad
-        # not measured: keep the last angle (or level) and say so through a large sigma
         tr.angle = None
         tr.edge_offset = None
-        return (prior if prior is not None else 0.0), math.nan
+        if encoder is not None and math.isfinite(encoder):
+            return float(encoder), 0.0
+        # not measured: a recent angle still serves (the beam moves a few mrad a frame), with
+        # a sigma that grows with its age; beyond that the position cannot be trusted
+        tr.angle_age += 1
+        if tr.last_angle is not None and tr.angle_age <= self.params.max_angle_age_frames:
+            return tr.last_angle, self.params.angle_drift_rad * tr.angle_age
+        return 0.0, math.nan
 
     def _find(self, img: np.ndarray, angle: float, pred) -> Detection:
         rig, P = self.rig, self.params
@@ -449,4 +469,5 @@ class BallSensor:
         elif tr.xy is not None:
             tr.coast += 1
             if tr.coast > self.params.max_coast_frames or det.status is Status.AMBIGUOUS:
-                self._track = _Track(angle=tr.angle, angle_sigma=tr.angle_sigma, edge_offset=tr.edge_offset)
+                self._track = _Track(angle=tr.angle, angle_sigma=tr.angle_sigma, edge_offset=tr.edge_offset,
+                                     last_angle=tr.last_angle, angle_age=tr.angle_age)

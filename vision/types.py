@@ -24,6 +24,9 @@ class Status(str, Enum):
     OUT_OF_RANGE = "out_of_range"
     BAD_FRAME = "bad_frame"
     WRONG_SIZE = "wrong_size"
+    #: the ball was found but the beam's angle could not be measured (and no recent or encoder
+    #: angle is known): the position is given at angle 0 and must not be used
+    NO_ANGLE = "no_angle"
 
 
 @dataclass(frozen=True)
