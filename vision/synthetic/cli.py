@@ -20,6 +20,7 @@ example:
   ballbeam render sample_frames --frames 60 --seed 1 --scenario square
   ballbeam render /tmp/stress --frames 24 --seed 2 --scenario stress
   ballbeam render /tmp/calib --frames 15 --seed 3 --scenario calibration
+  ballbeam render /tmp/charuco --frames 15 --seed 3 --scenario calibration --pattern charuco
 """
 
 
@@ -33,6 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     p.add_argument("--scenario", default="square", choices=("square", "step", "stress", "calibration"),
                    help="what to render (default square)")
+    p.add_argument("--pattern", default="chessboard", choices=("chessboard", "charuco", "circles", "acircles"),
+                   help="calibration scenario: target kind (default chessboard 9x6, 25 mm)")
     p.add_argument("--rig", metavar="RIG.yaml",
                    help="render through this rig (it must carry its pose: plane.rvec_cam_rig, "
                         "plane.t_cam_rig_m); default: the simulated rig")
@@ -63,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
             return 2
     summary = write_scenario(args.outdir, args.scenario, args.frames, args.seed,
                              command=" ".join(["ballbeam"] + sys.argv[1:]),
-                             progress=None if args.quiet else sys.stderr, rig=rig)
+                             progress=None if args.quiet else sys.stderr, rig=rig,
+                             pattern=args.pattern)
     print(summary)
     return 0

@@ -13,7 +13,7 @@ seed:
   (dim/off lamps, flicker, high gain noise, long-exposure blur, occlusion, no ball, a bright
   distractor near the beam, dropped/corrupt frame, JPEG). ``truth.frame_fault`` and the
   ``case`` attribute of the generator's :func:`stress_case` say which.
-* ``"calibration"``: calibration targets (chessboard 9x6, 25 mm, by default) at varied poses
+* ``"calibration"``: calibration targets (``TARGETS``; chessboard 9x6, 25 mm, by default) at varied poses
   through the rig's camera; truth is a :class:`vision.synthetic.targets.TargetTruth`.
 
 Not for: the renderer itself (``render``), or writing files (``cli``).
@@ -37,7 +37,17 @@ STRESS_CASES = ("nominal", "dim", "lamps_off", "flicker", "noisy", "blur", "occl
                 "distractor", "dropped", "corrupt", "jpeg")
 
 
-def iter_scenario(name: str, n_frames: int, seed: int, rig: Rig | None = None) -> Iterator[tuple]:
+# default target of each kind for the "calibration" scenario (OpenCV pattern-size conventions)
+TARGETS = {
+    "chessboard": dict(cols=9, rows=6, spacing_m=0.025),
+    "charuco": dict(cols=7, rows=5, spacing_m=0.04, marker_m=0.03),
+    "circles": dict(cols=7, rows=5, spacing_m=0.03),
+    "acircles": dict(cols=4, rows=11, spacing_m=0.02),
+}
+
+
+def iter_scenario(name: str, n_frames: int, seed: int, rig: Rig | None = None,
+                  pattern: str = "chessboard") -> Iterator[tuple]:
     """Frames of a named scenario.
 
     Parameters
@@ -49,6 +59,9 @@ def iter_scenario(name: str, n_frames: int, seed: int, rig: Rig | None = None) -
         Seeds a ``numpy.random.Generator``: same seed, same frames.
     rig : Rig, optional
         Default :func:`default_rig`.
+    pattern : str
+        "calibration" only: one of ``TARGETS`` (chessboard 9x6 25 mm, charuco 7x5 40/30 mm,
+        circles 7x5 30 mm, acircles 4x11 20 mm).
 
     Yields
     ------
@@ -64,7 +77,11 @@ def iter_scenario(name: str, n_frames: int, seed: int, rig: Rig | None = None) -
     elif name == "stress":
         yield from _stress(rig, n_frames, rng)
     else:
-        yield from _calibration(rig, n_frames, rng)
+        from calibration.patterns import PatternSpec
+
+        if pattern not in TARGETS:
+            raise ValueError(f"unknown pattern {pattern!r}; expected one of {', '.join(TARGETS)}")
+        yield from _calibration(rig, n_frames, rng, PatternSpec(pattern, **TARGETS[pattern]))
 
 
 # --- square wave ------------------------------------------------------------------------------

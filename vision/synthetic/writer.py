@@ -38,13 +38,15 @@ def _fmt(v) -> str:
 
 
 def write_scenario(outdir: str | Path, scenario: str, n_frames: int, seed: int,
-                   command: str | None = None, progress: IO | None = None, rig=None) -> str:
+                   command: str | None = None, progress: IO | None = None, rig=None,
+                   pattern: str = "chessboard") -> str:
     """Render ``n_frames`` of ``scenario`` with ``seed`` into ``outdir``; returns a one-line summary.
 
     Files: ``frame_%06d.png``; ``truth.csv`` (columns ``TRUTH_COLUMNS``; for "calibration":
     file, t_s, pattern, rvec, tvec, points_in_view); ``rig.yaml``; for "calibration" also
     ``camera.yaml``, ``targets.yaml`` (pattern and true poses) and ``points.csv`` (true corners).
     ``rig``: the rig to render through (with its pose); default :func:`default_rig`.
+    ``pattern``: the target of the "calibration" scenario (``scenarios.TARGETS``).
     """
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
@@ -54,7 +56,7 @@ def write_scenario(outdir: str | Path, scenario: str, n_frames: int, seed: int,
     step = max(1, n_frames // 10)
     rows, views = [], []
     n_visible = 0
-    for k, (img, truth) in enumerate(iter_scenario(scenario, n_frames, seed, rig)):
+    for k, (img, truth) in enumerate(iter_scenario(scenario, n_frames, seed, rig, pattern=pattern)):
         name = frame_name(k)
         if not cv2.imwrite(str(out / name), img):
             raise OSError(f"could not write {out / name}")
