@@ -19,7 +19,8 @@ Z towards the camera, origin on the pivot axis in the plane of the ball's centre
   *under* it. ``u`` runs from ``-pivot_from_left_m`` (left end)
   to ``length_m - pivot_from_left_m``.
 * **Stand** (static, behind the beam): a post under the pivot, a hub, a base block and a motor box
-  with its belt, standing on a table; a textured **wall** behind, a **floor** beyond the table's
+  with its belt, standing on a table; a textured **wall** behind (with a bright socket plate
+  above the beam's left half), a control module on the table, a **floor** beyond the table's
   front edge. Two lamps above and in front light everything unevenly (inverse-square, cosine).
 
 Not for: sensor noise, tone curve, faults (other modules), or drawing fast (``render``).
