@@ -308,3 +308,52 @@ def test_beam_end_faces_at_their_projection(angle):
             # the end line through the two projected corners, at this row (the lens bends it by
             # < 0.01 px over the face's 17 px); measured within 0.003 px
             assert measured == pytest.approx(x_line, abs=0.015), (side, row)
+
+
+def _project_beam_line(rig, angle, w, z, u):
+    import cv2
+
+    P = np.column_stack([u * np.cos(angle) + w * np.sin(angle), -u * np.sin(angle) + w * np.cos(angle),
+                         np.full_like(u, z)])
+    xy, _ = cv2.projectPoints(P, np.array(rig.plane.rvec_cam_rig), np.array(rig.plane.t_cam_rig_m),
+                              rig.camera.matrix, rig.camera.dist_coeffs)
+    return xy.reshape(-1, 2)
+
+
+def test_top_face_between_its_edges():
+    """Seen from above, the top face fills the rows between its back and front top edges."""
+    rig = default_rig()
+    # room light only (uniform faces); the front face black: only the top face shows
+    scene = SceneParams(flat_background=0.0, draw_stand=False, beam_front_albedo=0.0,
+                        beam_top_albedo=0.7, ambient=1.0)
+    r = Renderer(rig, Photometry.ideal(), rng=np.random.default_rng(10), scene=scene)
+    img, _ = r.render(SceneState(0.0, 0.49, 0.05), Faults(no_ball=True, lamp_level=0.0))
+    u = np.linspace(-0.48, 0.48, 400)
+    back = _project_beam_line(rig, 0.05, 0.0, -scene.beam_depth_m / 2, u)
+    front = _project_beam_line(rig, 0.05, 0.0, scene.beam_depth_m / 2, u)
+    level = 255 * 0.7
+    for col in (120, 330, 520):
+        width = np.interp(col, front[:, 0], front[:, 1]) - np.interp(col, back[:, 0], back[:, 1])
+        assert 1.0 < width < 3.0                       # ~2 px: the camera is 0.1 m above the beam
+        # quantisation 0.5 DN on ~4 partial pixels of 178 DN: ~0.01 px
+        assert img[:, col].sum() / level == pytest.approx(width, abs=0.02)
+
+
+def test_rotating_beam_edge_centred_on_mid_exposure():
+    """A rotating beam's blurred edge is centred on the mid-exposure edge."""
+    rig = default_rig()
+    scene = SceneParams(flat_background=0.0, draw_stand=False, beam_front_albedo=0.7, ambient=1.0)
+    p = replace(Photometry.ideal(), motion_blur=True, exposure_s=0.02)
+    r = Renderer(rig, p, rng=np.random.default_rng(11), scene=scene)
+    img, _ = r.render(SceneState(0.0, 0.49, 0.02, beam_rate_radps=1.5), Faults(no_ball=True, lamp_level=0.0))
+    u = np.linspace(-0.48, 0.48, 400)
+    bottom = _project_beam_line(rig, 0.02, -scene.beam_height_m, scene.beam_depth_m / 2, u)
+    level = 255 * 0.7
+    for col in (90, 560):                              # ~8 px of travel at the ends
+        y_edge = np.interp(col, bottom[:, 0], bottom[:, 1])
+        r0 = int(np.floor(y_edge)) - 8
+        prof = img[r0:r0 + 17, col].astype(float)
+        assert prof[0] == pytest.approx(level, abs=1.0) and prof[-1] == 0
+        # sub-instants symmetric about mid-exposure; measured 0.012-0.016 px (the streak ends
+        # are sampled at 12 instants, the rotation bends the path)
+        assert r0 - 0.5 + prof.sum() / level == pytest.approx(y_edge, abs=0.03)
