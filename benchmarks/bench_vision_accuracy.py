@@ -16,7 +16,8 @@ beam *without* noise; then:
     (fixed threshold 200 on the full frame, as scripts do), each given the expected radius; of
     their detections the one *nearest the truth* is kept (an oracle choice that favours them);
     their pixel centre goes through the same rig mapping with the *true* beam angle.
-  A miss is no result within two radii of the truth (or, for ours, a status other than ok).
+  A miss is no result within two radii of the truth (or, for ours, a status other than ok;
+  ``(ang)`` says how many of those were ``no_angle``: ball found, beam edge too weak).
 * Two safety cases: frames without the ball (``false ok`` must be 0) and frames with a bright
   round reflection on the beam (ours must still measure the ball).
 
@@ -132,7 +133,7 @@ def run_case(rig, case: Case, n: int, rng: np.random.Generator, renderers: dict)
     fl = Faults(lamp_level=case.lamp)
     d_m = 0.25e-3
     res = {k: [] for k in ("ours", "ours_px", "blob", "hough", "moments", "sigma")}
-    miss = {k: 0 for k in ("ours", "blob", "hough", "moments")}
+    miss = {k: 0 for k in ("ours", "blob", "hough", "moments", "no_angle")}
     crb_m, crb_px = [], []
     for i in range(n):
         p = float(rng.uniform(0.08, 0.90))
@@ -157,6 +158,7 @@ def run_case(rig, case: Case, n: int, rng: np.random.Generator, renderers: dict)
             res["ours_px"].append(float(u @ np.array([det.x_px - gt.ellipse_x_px, det.y_px - gt.ellipse_y_px])))
         else:
             miss["ours"] += 1
+            miss["no_angle"] += meas.status is Status.NO_ANGLE
         for name, fn in (("blob", base.blob), ("hough", base.hough), ("moments", base.moments)):
             pts = fn(img)
             best = min(pts, key=lambda q: math.hypot(q[0] - gt.ellipse_x_px, q[1] - gt.ellipse_y_px), default=None)
@@ -229,7 +231,7 @@ def main(argv=None) -> int:
         cs = [c for c in cs if c.name in ("n3 b0 a+0.0", "n3 b1 a+0.2", "n3 lamps half", "n6 b2 g0.5 a+0.2")]
     t0 = time.perf_counter()
     hdr = (f"{'case':<20} {'n':>3} {'CRB mm':>8} {'ours mm':>8} {'x CRB':>6} {'bias mm':>8} {'ours px':>8} {'CRB px':>7} "
-           f"{'miss':>4} {'max mm':>7} {'sig mm':>7} | {'SBD mm':>8} {'miss':>4} {'Hough mm':>8} {'miss':>4} {'thr+mom':>8} {'miss':>4}")
+           f"{'miss':>4} {'(ang)':>5} {'max mm':>7} {'sig mm':>7} | {'SBD mm':>8} {'miss':>4} {'Hough mm':>8} {'miss':>4} {'thr+mom':>8} {'miss':>4}")
     print(hdr)
     print("-" * len(hdr))
     worst = {"nominal": 0.0, "stress": 0.0}
@@ -244,7 +246,7 @@ def main(argv=None) -> int:
         misses += r["miss"]["ours"]
         m = r["miss"]
         print(f"{c.name:<20} {r['n']:>3} {r['crb_mm']:8.4f} {r['rms_mm']['ours']:8.4f} {ratio:6.2f} "
-              f"{r['bias_mm']:8.4f} {r['rms_px']:8.4f} {r['crb_px']:7.4f} {m['ours']:>4} {r['max_mm']:7.3f} {r['sigma_mm']:7.4f} | "
+              f"{r['bias_mm']:8.4f} {r['rms_px']:8.4f} {r['crb_px']:7.4f} {m['ours']:>4} {m['no_angle']:>5} {r['max_mm']:7.3f} {r['sigma_mm']:7.4f} | "
               f"{r['rms_mm']['blob']:8.4f} {m['blob']:>4} {r['rms_mm']['hough']:8.4f} {m['hough']:>4} "
               f"{r['rms_mm']['moments']:8.4f} {m['moments']:>4}")
         sys.stdout.flush()
