@@ -61,8 +61,8 @@ def run_track(args: argparse.Namespace) -> int:
     except RigFileError as exc:
         print(f"ballbeam track: error: {exc}", file=sys.stderr)
         return 2
-    truth = read_truth(args.truth) if args.truth else None
     try:
+        truth = read_truth(args.truth) if args.truth else None
         src = open_source(args.source, fps=args.fps, timestamps=args.timestamps)
     except ValueError as exc:
         print(f"ballbeam track: error: {exc}", file=sys.stderr)
