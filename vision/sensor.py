@@ -170,6 +170,59 @@ def silhouette_px2(rig: Rig, x_px: float, y_px: float) -> np.ndarray | None:
     return M @ M.T
 
 
+def silhouette_table_px2(rig: Rig, step_px: float = 4.0) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`silhouette_px2` at every point of a ``step_px`` grid over the image, vectorised.
+
+    Returns
+    -------
+    (S, radius) : (Ny, Nx, 2, 2) and (Ny, Nx) float64 arrays, or None without a pose
+        ``S[j, i]`` is the conic at ``(step_px * i, step_px * j)`` (NaN where the silhouette is
+        undefined); ``radius`` its mean semi-axis, pixels. The same numbers as the per-point
+        function (the sensor's tracking path reads them instead of computing each one).
+    """
+    cam, pl = rig.camera, rig.plane
+    if pl.rvec_cam_rig is None or pl.t_cam_rig_m is None:
+        return None
+    nx = int(math.ceil((cam.width_px - 1) / step_px)) + 2
+    ny = int(math.ceil((cam.height_px - 1) / step_px)) + 2
+    gx, gy = np.meshgrid(step_px * np.arange(nx), step_px * np.arange(ny))
+    pts = np.column_stack([gx.ravel(), gy.ravel()]).astype(np.float64)
+    und = cam.undistort_px(pts)
+    R = _rotation(tuple(pl.rvec_cam_rig))
+    t = np.asarray(pl.t_cam_rig_m, dtype=np.float64)
+    un = np.column_stack([(und[:, 0] - cam.cx_px) / cam.fx_px, (und[:, 1] - cam.cy_px) / cam.fy_px])
+    d = np.column_stack([un, np.ones(len(un))])
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    C = -R.T @ t
+    dr = d @ R                                   # rows: R^T d
+    with np.errstate(all="ignore"):
+        D = np.where(np.abs(dr[:, 2]) > 1e-12, -C[2] / dr[:, 2], np.nan)
+        rho = rig.beam.ball_radius_m
+        sb = rho / D
+        cb = np.sqrt(1 - sb * sb)
+        c2 = 1.0 / (1.0 + (un * un).sum(axis=1))
+        den = c2 - sb * sb
+        a, b = sb * cb / den, sb / np.sqrt(den)
+        bad = ~np.isfinite(D) | (D <= rho) | ~(den > 0)
+        nrm = np.hypot(un[:, 0], un[:, 1])
+        small = nrm <= 1e-12
+        ur = np.where(small[:, None], [1.0, 0.0], un / np.where(small, 1.0, nrm)[:, None])
+    ut = np.column_stack([-ur[:, 1], ur[:, 0]])
+    M = np.stack([a[:, None] * ur, b[:, None] * ut], axis=-1)        # (N, 2, 2), columns a ur, b ut
+    M = M * np.array([cam.fx_px, cam.fy_px])[None, :, None]
+    if np.any(cam.dist_coeffs):
+        e = 2.0
+        q = cam.distort_px(np.vstack([und + [e, 0], und - [e, 0], und + [0, e], und - [0, e]])).reshape(4, -1, 2)
+        J = np.stack([(q[0] - q[1]) / (2 * e), (q[2] - q[3]) / (2 * e)], axis=-1)
+        M = J @ M
+    S = M @ np.swapaxes(M, 1, 2)
+    S[bad] = np.nan
+    ev = np.linalg.eigvalsh(np.where(bad[:, None, None], np.eye(2), S))
+    rad = 0.5 * (np.sqrt(np.maximum(ev[:, 0], 0.0)) + np.sqrt(np.maximum(ev[:, 1], 0.0)))
+    rad[bad] = np.nan
+    return S.reshape(ny, nx, 2, 2), rad.reshape(ny, nx)
+
+
 def beam_segment_px(rig: Rig, beam_angle_rad: float, overshoot_m: float = 0.0) -> np.ndarray:
     """Image of the ball-centre line from the left end to the right end (plus overshoot), (2, 2)."""
     L = rig.beam.length_m
@@ -303,6 +356,7 @@ class BallSensor:
         self.radius_px = float(expected_radius_px(rig))
         self._has_pose = rig.plane.rvec_cam_rig is not None and rig.plane.t_cam_rig_m is not None
         self._shape_cache: dict = {}
+        self._table = None
         self._previous: np.ndarray | None = None
         self._track = _Track()
         self._seg_cache: dict[float, np.ndarray] = {}
@@ -310,6 +364,10 @@ class BallSensor:
     def radius_at(self, x_px: float, y_px: float) -> float:
         """Expected apparent (mean) radius at an image point: from the pose when the rig has one
         (:func:`silhouette_px2`), else the rig's ``ball_radius_px`` or the plane geometry."""
+        if self._has_pose:
+            hit = self._table_at(x_px, y_px)
+            if hit is not None:
+                return hit[1] if hit[0] is not None else self.radius_px
         S = self.shape_at(x_px, y_px)
         if S is not None:
             ev = np.linalg.eigvalsh(S)
@@ -317,9 +375,16 @@ class BallSensor:
         return self.radius_px
 
     def shape_at(self, x_px: float, y_px: float) -> np.ndarray | None:
-        """Expected silhouette conic at an image point (None without a pose); cached on a 4 px grid."""
+        """Expected silhouette conic at an image point (None without a pose), on a 4 px grid.
+
+        Inside the image the grid is a table computed once (:func:`silhouette_table_px2`);
+        outside it, computed point by point and cached.
+        """
         if not self._has_pose:
             return None
+        hit = self._table_at(x_px, y_px)
+        if hit is not None:
+            return hit[0]
         key = (int(round(x_px / 4)), int(round(y_px / 4)))
         S = self._shape_cache.get(key)
         if S is None:
@@ -328,6 +393,20 @@ class BallSensor:
                 self._shape_cache.clear()
             self._shape_cache[key] = S
         return S
+
+    def _table_at(self, x_px: float, y_px: float) -> tuple[np.ndarray | None, float] | None:
+        """(conic or None, radius) from the 4 px table, or None outside the table."""
+        if self._table is None:
+            S, rad = silhouette_table_px2(self.rig, 4.0)
+            S.setflags(write=False)
+            self._table = (S, rad, np.isfinite(S).all(axis=(2, 3)))
+        if not (math.isfinite(x_px) and math.isfinite(y_px)):
+            return None
+        i, j = int(round(x_px / 4)), int(round(y_px / 4))
+        S, rad, ok = self._table
+        if 0 <= j < S.shape[0] and 0 <= i < S.shape[1]:
+            return (S[j, i] if ok[j, i] else None), float(rad[j, i])
+        return None
 
     def reset(self) -> None:
         """Forget the track (the next frame is searched in full) and the previous frame."""
