@@ -167,12 +167,29 @@ def _command_line(args: argparse.Namespace) -> str:
 
 def _fail(what: str, exc: Exception) -> int:
     """Report an error; exit code 1 when the calibration itself failed (too few views, no
-    ball found...), 2 for bad input (arguments, a rig or camera file that does not validate),
-    as the dispatcher does for a missing file."""
+    ball found...), 2 for bad input (arguments, a missing or undecodable image, a rig or camera
+    file that does not validate, an output file that cannot be written)."""
     from calibration.validate import CalibrationError
 
     print(f"ballbeam calibrate {what}: error: {exc}", file=sys.stderr)
     return 1 if isinstance(exc, CalibrationError) else 2
+
+
+def _output_error(path: str) -> OSError | None:
+    """Why ``path`` cannot be written (checked before a calibration, so that its minutes are
+    not lost on a typo in ``-o``), or None."""
+    import os
+    from pathlib import Path
+
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    if p.is_dir():
+        return IsADirectoryError(f"output {path} is a directory")
+    if not parent.is_dir():
+        return FileNotFoundError(f"output {path}: {parent} is not an existing folder")
+    if not os.access(parent, os.W_OK):
+        return PermissionError(f"output {path}: folder {parent} is not writable")
+    return None
 
 
 def run_camera(args: argparse.Namespace) -> int:
@@ -182,15 +199,21 @@ def run_camera(args: argparse.Namespace) -> int:
     from calibration.rig import make_provenance, save_camera
     from calibration.validate import CalibrationError
 
+    bad_output = _output_error(args.output)
+    if bad_output is not None:
+        return _fail("camera", bad_output)
     try:
         spec = _pattern(args)
         res = calibrate_files(args.images, spec, name=args.name, distortion_model=args.distortion_model,
                               max_view_rms_px=args.max_view_rms, holdout_every=args.holdout_every)
-    except (CalibrationError, ValueError) as exc:
+    except (CalibrationError, ValueError, OSError) as exc:
         return _fail("camera", exc)
     print(format_intrinsics_report(res))
-    save_camera(res.camera, args.output, extra={"provenance": make_provenance(_command_line(args)),
-                                                "calibration_report": intrinsics_report_dict(res)})
+    try:
+        save_camera(res.camera, args.output, extra={"provenance": make_provenance(_command_line(args)),
+                                                    "calibration_report": intrinsics_report_dict(res)})
+    except OSError as exc:
+        return _fail("camera", exc)
     print(f"wrote {args.output}")
     return 0
 
@@ -204,6 +227,9 @@ def run_beam(args: argparse.Namespace) -> int:
     from calibration.beam_calibration import calibrate_beam
     from calibration.validate import CalibrationError, RigFileError
 
+    bad_output = _output_error(args.output)
+    if bad_output is not None:
+        return _fail("beam", bad_output)
     if (args.left is None) != (args.right is None):
         return _fail("beam", ValueError("--left and --right go together"))
     if not args.ball_at and args.left is None:
@@ -227,11 +253,14 @@ def run_beam(args: argparse.Namespace) -> int:
             pattern=_pattern(args), voltage=VoltageMap(args.volts_left, args.volts_right),
             projective=projective, embed_camera=args.embed_camera,
             rig_dir=Path(args.output).resolve().parent, command=_command_line(args))
-    except (CalibrationError, RigFileError, ValueError) as exc:
+    except (CalibrationError, RigFileError, ValueError, OSError) as exc:
         return _fail("beam", exc)
     print(format_teach_in_report(res))
     for n in notes:
         print(f"  note: {n}")
-    save_rig(rig, args.output)
+    try:
+        save_rig(rig, args.output)
+    except OSError as exc:
+        return _fail("beam", exc)
     print(f"wrote {args.output}")
     return 0

@@ -319,20 +319,24 @@ def read_grey(path: str | Path) -> np.ndarray:
     ------
     FileNotFoundError
         When the file does not exist.
-    CalibrationError
-        When it exists but cannot be decoded.
+    ValueError
+        When it exists but cannot be decoded (bad input, not a failed calibration).
     """
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"image {p} does not exist")
     im = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
     if im is None:
-        raise CalibrationError(f"image {p}: cannot be decoded")
+        raise ValueError(f"image {p}: cannot be decoded as an image")
     return im
 
 
 def calibrate_files(paths: Sequence[str | Path], spec: PatternSpec, **kwargs) -> IntrinsicsResult:
-    """Read image files (all must exist) and calibrate; see :func:`calibrate_views`."""
+    """Read image files (all must exist) and calibrate; see :func:`calibrate_views`.
+
+    Files that cannot be decoded are reported as rejected views; ``ValueError`` when none can
+    (bad input, not a failed calibration), ``FileNotFoundError`` naming a missing one.
+    """
     missing = [str(p) for p in paths if not Path(p).is_file()]
     if missing:
         raise FileNotFoundError(f"image {missing[0]} does not exist"
@@ -345,5 +349,5 @@ def calibrate_files(paths: Sequence[str | Path], spec: PatternSpec, **kwargs) ->
         else:
             images.append((str(p), im))
     if not images:
-        raise CalibrationError("none of the images could be decoded")
+        raise ValueError(f"none of the images could be decoded as an image ({len(unreadable)} given)")
     return calibrate_images(images, spec, pre_rejected=unreadable, **kwargs)

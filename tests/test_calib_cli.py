@@ -96,3 +96,22 @@ def test_bad_camera_file_is_exit_code_2(tmp_path, capsys):
     assert rc == 2 and "camera.camera_matrix: missing" in capsys.readouterr().err
     rc = main(["calibrate", "beam", "--length", "0.98", "-o", str(tmp_path / "r.yaml")])
     assert rc == 2 and "--ball-at" in capsys.readouterr().err
+
+
+def test_undecodable_image_and_unwritable_output_are_exit_code_2(tmp_path, capsys):
+    """Bad input files are exit 2 (as a missing file), not 1 (a calibration that failed)."""
+    junk = tmp_path / "junk.png"
+    junk.write_text("not an image")
+    rc = main(["calibrate", "camera", str(junk), "--pattern", "chessboard", "--size", "9x6",
+               "--spacing", "0.025", "-o", str(tmp_path / "c.yaml")])
+    assert rc == 2 and "could be decoded" in capsys.readouterr().err
+    rc = main(["calibrate", "beam", "--length", "0.98", "--ball-at", "0.1", str(junk),
+               "--ball-at", "0.9", str(junk), "-o", str(tmp_path / "r.yaml")])
+    assert rc == 2 and "junk.png: cannot be decoded" in capsys.readouterr().err
+    # -o into a folder that does not exist: refused before the calibration runs
+    ref = tmp_path / "ref.png"
+    cv2.imwrite(str(ref), np.full((48, 64), 90, np.uint8))
+    rc = main(["calibrate", "beam", "--length", "0.98", "--left", "1,20", "--right", "60,20",
+               "--reference", str(ref), "-o", str(tmp_path / "nowhere" / "r.yaml")])
+    assert rc == 2 and "nowhere is not an existing folder" in capsys.readouterr().err
+    assert not (tmp_path / "nowhere").exists()
