@@ -368,6 +368,8 @@ def load_rig(path: str | Path) -> Rig:
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"rig file {path} does not exist")
+    if not path.is_file():
+        raise RigFileError(f"{path}: is not a file")
     try:
         d = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
@@ -394,6 +396,8 @@ def load_camera(path: str | Path) -> CameraModel:
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"camera file {path} does not exist")
+    if not path.is_file():
+        raise RigFileError(f"{path}: is not a file")
     try:
         d = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:

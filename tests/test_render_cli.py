@@ -70,3 +70,15 @@ def test_scenarios_are_deterministic():
 def test_unknown_scenario_raises():
     with pytest.raises(ValueError, match="unknown scenario"):
         next(iter_scenario("nope", 1, 0))
+
+
+def test_render_cli_bad_paths_are_exit_code_2(tmp_path, capsys):
+    """OUTDIR under a file, a --rig that is a folder: a message naming the path, exit 2."""
+    from control_loop.cli import main
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    rc = main(["render", str(blocker / "out"), "--frames", "1", "--quiet"])
+    assert rc == 2 and "a_file/out: cannot write there" in capsys.readouterr().err
+    rc = main(["render", str(tmp_path / "out"), "--frames", "1", "--quiet", "--rig", str(tmp_path)])
+    assert rc == 2 and "is not a file" in capsys.readouterr().err

@@ -64,9 +64,14 @@ def run(args: argparse.Namespace) -> int:
             print(f"ballbeam render: error: {args.rig}: plane.rvec_cam_rig / plane.t_cam_rig_m "
                   "missing: the renderer needs the camera's pose", file=sys.stderr)
             return 2
-    summary = write_scenario(args.outdir, args.scenario, args.frames, args.seed,
-                             command=" ".join(["ballbeam"] + sys.argv[1:]),
-                             progress=None if args.quiet else sys.stderr, rig=rig,
-                             pattern=args.pattern)
+    try:
+        summary = write_scenario(args.outdir, args.scenario, args.frames, args.seed,
+                                 command=" ".join(["ballbeam"] + sys.argv[1:]),
+                                 progress=None if args.quiet else sys.stderr, rig=rig,
+                                 pattern=args.pattern)
+    except OSError as exc:   # OUTDIR under a file, not writable, disk full, ...
+        print(f"ballbeam render: error: {args.outdir}: cannot write there ({exc.strerror or exc})",
+              file=sys.stderr)
+        return 2
     print(summary)
     return 0
