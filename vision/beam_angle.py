@@ -135,6 +135,39 @@ def _geometry(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[np.n
     return p.reshape(A, S, 2), n.reshape(A, S, 2)
 
 
+_GEOM_STEP_RAD = 2e-3
+_GEOM_CACHE: dict = {}
+
+
+def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_geometry`, interpolated in a table over angles (computed once per rig and
+    stations, vectorised): the tracking path's angle changes every frame.
+
+    The table's step (2 mrad) makes linear interpolation exact to ~1e-4 px (the points move
+    along circles of a few hundred pixels: error ``step^2 / 8 * |d2p/da2|``); for angles
+    outside the table (beyond ``+/- 0.5 rad``) the geometry is computed directly.
+    """
+    angles = np.asarray(angles, dtype=np.float64)
+    key = (id(rig), positions.tobytes())
+    hit = _GEOM_CACHE.get(key)
+    if hit is None or hit[0] is not rig:
+        grid = np.arange(-0.5, 0.5 + 1e-9, _GEOM_STEP_RAD)
+        pts, nrm = _geometry(rig, grid, positions)
+        if len(_GEOM_CACHE) > 8:
+            _GEOM_CACHE.clear()
+        hit = _GEOM_CACHE[key] = (rig, grid, pts, nrm)
+    _, grid, pts, nrm = hit
+    u = (angles - grid[0]) / _GEOM_STEP_RAD
+    i = np.floor(u).astype(np.intp)
+    if i.min() < 0 or i.max() >= len(grid) - 1:
+        return _geometry(rig, angles, positions)
+    f = (u - i)[:, None, None]
+    p = pts[i] + f * (pts[i + 1] - pts[i])
+    n = nrm[i] + f * (nrm[i + 1] - nrm[i])
+    n /= np.sqrt((n * n).sum(axis=-1))[..., None]
+    return p, n
+
+
 def _profiles(image: np.ndarray, pts: np.ndarray, nrm: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Bilinear samples ``pts + t * nrm``: (..., S, M) float32; NaN rows outside the image."""
     mx = (pts[..., 0:1] + t * nrm[..., 0:1]).astype(np.float32)
@@ -143,9 +176,11 @@ def _profiles(image: np.ndarray, pts: np.ndarray, nrm: np.ndarray, t: np.ndarray
     P = cv2.remap(image, mx.reshape(-1, shp[-1]), my.reshape(-1, shp[-1]), cv2.INTER_LINEAR,
                   borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(np.float32)
     H, W = image.shape
-    inside = (mx >= 0) & (mx <= W - 1) & (my >= 0) & (my <= H - 1)
+    # rows are straight segments and the image is convex: a row is inside when both its ends are
+    ends_x, ends_y = mx[..., [0, -1]], my[..., [0, -1]]
+    inside = ((ends_x >= 0) & (ends_x <= W - 1) & (ends_y >= 0) & (ends_y <= H - 1)).all(axis=-1)
     P = P.reshape(shp)
-    P[~inside.all(axis=-1)] = np.nan
+    P[~inside] = np.nan
     return P
 
 
@@ -192,7 +227,7 @@ def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_p
     t = np.arange(-band, band + 0.5, 1.0)
     if prior_rad is None or not math.isfinite(prior_rad):
         angles = np.arange(-params.max_angle_rad, params.max_angle_rad + 1e-9, params.scan_step_rad)
-        pts, nrm = _geometry(rig, angles, positions)
+        pts, nrm = _geometry_at(rig, angles, positions)
         P = _profiles(image, pts, nrm, t)
         D = np.diff(P, axis=-1)
         with np.errstate(all="ignore"):
@@ -219,7 +254,7 @@ def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_p
 
 
 def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, params) -> BeamAngle:
-    pts, nrm = _geometry(rig, np.array([angle]), positions)
+    pts, nrm = _geometry_at(rig, np.array([angle]), positions)
     pts, nrm = pts[0], nrm[0]
     P = _profiles(image, pts, nrm, t)
     D = np.diff(P, axis=-1)
@@ -290,8 +325,16 @@ def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, pa
 
 
 def _line(X, Y, w):
-    """Weighted least-squares line Y = a + b X; returns (a, b) and the unweighted residuals."""
-    sw = np.sqrt(w / w.mean())
-    A = np.column_stack([np.ones_like(X), X]) * sw[:, None]
-    sol = np.linalg.lstsq(A, Y * sw, rcond=None)[0]
-    return sol, Y - (sol[0] + sol[1] * X)
+    """Weighted least-squares line Y = a + b X; returns (a, b) and the unweighted residuals.
+
+    Closed form (the normal equations of two unknowns, around the weighted mean of X so that
+    they stay well conditioned): np.linalg.lstsq's overhead dominates at this size.
+    """
+    sw = w.sum()
+    xm = float(w @ X) / sw
+    ym = float(w @ Y) / sw
+    Xc = X - xm
+    sxx = float(w @ (Xc * Xc))
+    b = float(w @ (Xc * (Y - ym))) / sxx if sxx > 0 else 0.0
+    a = ym - b * xm
+    return np.array([a, b]), Y - (a + b * X)
