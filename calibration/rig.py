@@ -270,6 +270,18 @@ def rig_from_dict(d: Any, base_dir: Path | None = None) -> Rig:
     )
 
     rig_so_far = Rig(camera=camera, plane=plane, beam=beam)
+    if rvec is not None:
+        # the renderer draws through the pose, the vision maps through plane_from_image: an
+        # edit of one of them alone would make the two disagree without a word
+        try:
+            from_pose = beam_points_px(replace(rig_so_far, plane=PlaneMap.from_pose(camera, rvec, tvec)))
+        except np.linalg.LinAlgError:
+            raise RigFileError("plane.rvec_cam_rig: the pose puts the beam plane edge-on to the camera") from None
+        err = float(np.max(np.hypot(*(from_pose - beam_points_px(rig_so_far)).T)))
+        if not err <= _BEAM_PX_TOLERANCE:
+            raise RigFileError(
+                f"plane.rvec_cam_rig: the pose (with plane.t_cam_rig_m) disagrees by {err:.1f} px with "
+                "plane_from_image at the beam's ends; correct one of them or recalibrate")
     expected = None
     for key in _BEAM_PX_KEYS:
         if key in p:
@@ -292,12 +304,8 @@ def rig_from_dict(d: Any, base_dir: Path | None = None) -> Rig:
         raise RigFileError("voltage.volts_at_right_V: must differ from volts_at_left_V")
 
     det = d.get("detection", {})
-    if not isinstance(det, dict):
-        raise RigFileError(f"detection: expected a mapping, got {type(det).__name__}")
-    known_det = {"polarity", "ball_radius_px", "min_circularity", "search_margin_px", "beam_angle_source"}
-    extra = set(det) - known_det
-    if extra:
-        raise RigFileError(f"detection.{sorted(extra)[0]}: unknown key")
+    _check_keys(det, "detection",
+                {"polarity", "ball_radius_px", "min_circularity", "search_margin_px", "beam_angle_source"})
     dflt = DetectionSettings()
     detection = DetectionSettings(
         polarity=require_choice(det, "polarity", "detection", ("bright", "dark"), dflt.polarity),

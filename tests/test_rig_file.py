@@ -156,3 +156,15 @@ def test_camera_file_keys_named(tmp_path):
     (tmp_path / "cam.yaml").write_text(yaml.safe_dump(d))
     with pytest.raises(RigFileError, match=r"camera\.camera_matrix: focal lengths must be positive"):
         load_camera(tmp_path / "cam.yaml")
+
+
+def test_pose_disagreeing_with_the_plane_map_refused():
+    """The renderer uses the pose, the vision the homography: an edit of one alone is refused."""
+    d = copy.deepcopy(BASE)
+    t = list(d["plane"]["t_cam_rig_m"])
+    t[0] += 0.01                                   # 1 cm sideways: ~6 px at 1.25 m, f = 800 px
+    d["plane"]["t_cam_rig_m"] = t
+    _refused(d, r"plane\.rvec_cam_rig: the pose .* disagrees by [5-7]\.\d px with plane_from_image")
+    d = copy.deepcopy(BASE)
+    d["detection"]["polarity_"] = "bright"
+    _refused(d, r"detection\.polarity_: unknown key \(known: ")
