@@ -158,13 +158,53 @@ def energy(state: ArrayLike, params: RigParams = PAPER) -> float:
         - tau_dry adot + Q_x x'dot``.
     """
     x, xd, a, ad = _floats(state)
+    return kinetic_energy(x, xd, ad, xd / params.r_roll_m, params) + potential_energy(x, a, params)
+
+
+def kinetic_energy(x: float, xd: float, ad: float, psid: float, params: RigParams = PAPER) -> float:
+    """Kinetic energy ``T`` (J) of beam and ball; shared by this model and the slip model.
+
+    Parameters
+    ----------
+    x, xd : float
+        Ball position from the beam centre (m) and its rate (m/s).
+    ad : float
+        Beam angular rate (rad/s).
+    psid : float
+        Ball's spin rate relative to the beam (rad/s); ``x'dot / r`` when rolling without slip.
+    params : RigParams
+        Rig parameters.
+
+    Returns
+    -------
+    float
+        ``1/2 I_w adot^2 + 1/2 m [(x'dot + h adot)^2 + (x' adot)^2] + 1/2 I_b (psidot + adot)^2``.
+    """
+    p = params
+    m, h = p.m_ball_kg, p.h_ball_m
+    return 0.5 * (p.I_w_kgm2 * ad**2 + m * ((xd + h * ad) ** 2 + (x * ad) ** 2)
+                  + p.I_ball_kgm2 * (psid + ad) ** 2)
+
+
+def potential_energy(x: float, a: float, params: RigParams = PAPER) -> float:
+    """Potential energy ``V`` (J) of ball, beam and belt, zero for the level beam with the ball centred.
+
+    Parameters
+    ----------
+    x : float
+        Ball position from the beam centre (m).
+    a : float
+        Beam angle (rad), positive when the right end is down.
+    params : RigParams
+        Rig parameters.
+
+    Returns
+    -------
+    float
+        ``m g (-x' sin a + h cos a) - M g d cos a + 1/2 k l^2 a^2``, minus its value at rest.
+    """
     p = params
     m, g, h = p.m_ball_kg, p.g_mps2, p.h_ball_m
-    I_b = 0.4 * m * p.R_ball_m**2
-    T = 0.5 * (p.I_w_kgm2 * ad**2 + m * ((xd + h * ad) ** 2 + (x * ad) ** 2)
-               + I_b * (xd / p.r_roll_m + ad) ** 2)
-    V = (m * g * (-x * math.sin(a) + h * math.cos(a))
-         - p.M_beam_kg * g * p.beam_cg_below_pivot_m * math.cos(a)
-         + 0.5 * p.k_Npm * p.l_m**2 * a**2)
-    V0 = m * g * h - p.M_beam_kg * g * p.beam_cg_below_pivot_m
-    return T + V - V0
+    Mgd = p.M_beam_kg * g * p.beam_cg_below_pivot_m
+    V = m * g * (-x * math.sin(a) + h * math.cos(a)) - Mgd * math.cos(a) + 0.5 * p.k_Npm * p.l_m**2 * a**2
+    return V - (m * g * h - Mgd)

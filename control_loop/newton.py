@@ -44,14 +44,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from control_loop.friction import stribeck
+from control_loop.lagrange import _floats, kinetic_energy, potential_energy
 from control_loop.params import PAPER, RigParams
-
-
-def _floats(state: ArrayLike) -> list[float]:
-    """The state as a list of Python floats (``tolist`` is 15x faster than ``float()`` each)."""
-    if isinstance(state, np.ndarray):
-        return state.ravel().tolist()
-    return [float(v) for v in state]
 
 
 def _solve(x: float, xd: float, a: float, ad: float, psid: float, u_N: float,
@@ -145,16 +139,7 @@ def energy(state: ArrayLike, params: RigParams = PAPER) -> float:
         Energy (J). Friction at the contact only removes energy: ``F v_s <= 0``.
     """
     x, xd, a, ad, _, psid = _floats(state)
-    p = params
-    m, g, h = p.m_ball_kg, p.g_mps2, p.h_ball_m
-    I_b = 0.4 * m * p.R_ball_m**2
-    T = 0.5 * (p.I_w_kgm2 * ad**2 + m * ((xd + h * ad) ** 2 + (x * ad) ** 2)
-               + I_b * (psid + ad) ** 2)
-    V = (m * g * (-x * math.sin(a) + h * math.cos(a))
-         - p.M_beam_kg * g * p.beam_cg_below_pivot_m * math.cos(a)
-         + 0.5 * p.k_Npm * p.l_m**2 * a**2)
-    V0 = m * g * h - p.M_beam_kg * g * p.beam_cg_below_pivot_m
-    return T + V - V0
+    return kinetic_energy(x, xd, ad, psid, params) + potential_energy(x, a, params)
 
 
 def from_rolling_state(state4: ArrayLike, params: RigParams = PAPER) -> np.ndarray:
