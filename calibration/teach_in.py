@@ -30,7 +30,7 @@ import numpy as np
 
 from calibration.camera_model import CameraModel
 from calibration.plane_pose import ScenePlane, intersect
-from calibration.rig import BeamGeometry, DetectionSettings, PlaneMap, Rig, VoltageMap
+from calibration.rig import BeamGeometry, DetectionSettings, PlaneMap, Rig, VoltageMap, beam_points_px
 from calibration.validate import CalibrationError
 
 
@@ -309,7 +309,6 @@ def _fit_1d(u: np.ndarray, pos: np.ndarray, projective: bool):
 def _line_map(und: np.ndarray, pos: np.ndarray, hgt: np.ndarray, beam: BeamGeometry, projective: bool):
     """Fit the image line and the 1-D map; returns the homography (undistorted px -> rig XY)."""
     shifted = und.copy()
-    H = None
     for _ in range(4):    # axis points are moved up onto the ball's line with the current scale
         c0, e = _tls_line(shifted, pos)
         n_up = np.array([e[1], -e[0]])   # 'up' in the image for a beam running left to right
@@ -399,12 +398,8 @@ def _residuals(camera: CameraModel, pm: PlaneMap, beam: BeamGeometry, points, hg
 
 def _result(camera, pm, beam, points, hgt, model, assumptions, warnings, loo,
             plane_rms_px=float("nan"), scale=float("nan")) -> TeachInResult:
-    from calibration.beam_map import plane_to_image
-
-    rig = Rig(camera=camera, plane=pm, beam=beam)
     along, off = _residuals(camera, pm, beam, points, hgt)
-    ends = plane_to_image(rig, np.array([[-beam.pivot_from_left_m, 0.0], [0.0, 0.0],
-                                         [beam.length_m - beam.pivot_from_left_m, 0.0]]))
+    ends = beam_points_px(Rig(camera=camera, plane=pm, beam=beam))   # left end, pivot, right end
     warnings = list(warnings)
     for p, r in zip(points, along):
         if abs(r) > 0.002:
