@@ -66,6 +66,8 @@ from vision.synthetic.photometry import NoiseBank, Photometry, ToneTable, tone, 
 from vision.synthetic.scene import (
     SceneParams,
     default_rig,
+    lamp_irradiance,
+    lamp_norm,
     pixel_rays,
     rig_pose,
     silhouette_centroid_px,
@@ -223,8 +225,7 @@ class Renderer:
         self._npix = self.H * self.W
         self._lamps = np.asarray(scene.lamps_rig_m, dtype=np.float64)
         self._lamp_w = np.asarray(scene.lamp_power, dtype=np.float64)
-        self._lamp_norm = float(sum(w * max(L[2], 0.0) / np.linalg.norm(L) / float(L @ L)
-                                    for L, w in zip(self._lamps, self._lamp_w)))
+        self._lamp_norm = lamp_norm(scene)
         self._rad_a0, self._rad_da = -0.6, 0.002
         tab = [self._beam_irradiance(a) for a in np.arange(601) * self._rad_da + self._rad_a0]
         self._rad_front = np.array([t[0] for t in tab])
@@ -347,13 +348,8 @@ class Renderer:
         hb = -sp.beam_height_m / 2
         Pf = np.column_stack([u * c + hb * s_, -u * s_ + hb * c, np.full(len(u), sp.beam_depth_m / 2)])
         Pt = np.column_stack([u * c, -u * s_, np.zeros(len(u))])
-        out = []
-        for P, nrm in ((Pf, (0.0, 0.0, 1.0)), (Pt, (s_, c, 0.0))):
-            d = self._lamps[:, None, :] - P[None, :, :]               # (lamps, 16, 3)
-            r2 = np.einsum("lki,lki->lk", d, d)
-            cosang = (d @ np.asarray(nrm)) / np.sqrt(r2)
-            out.append((self._lamp_w[:, None] * np.maximum(cosang, 0.0) / r2).sum(axis=0) / self._lamp_norm)
-        return out[0], out[1]
+        return (lamp_irradiance(sp, Pf, np.broadcast_to((0.0, 0.0, 1.0), Pf.shape)),
+                lamp_irradiance(sp, Pt, np.broadcast_to((s_, c, 0.0), Pt.shape)))
 
     def _beam_radiance(self, edges: dict, lamp: float) -> tuple[np.ndarray, np.ndarray]:
         """Front-face and top-face radiance for every column (before the lens falloff).

@@ -206,15 +206,22 @@ def lamp_irradiance(params: SceneParams, points_rig_m: np.ndarray, normals_rig: 
     P = np.asarray(points_rig_m, dtype=np.float64)
     N = np.asarray(normals_rig, dtype=np.float64)
     total = np.zeros(P.shape[:-1])
-    norm = 0.0
     for L, p in zip(params.lamps_rig_m, params.lamp_power):
         d = np.asarray(L, dtype=np.float64) - P
         r2 = np.sum(d * d, axis=-1)
         cosang = np.sum(d * N, axis=-1) / np.sqrt(r2)
         total += p * np.clip(cosang, 0.0, None) / r2
+    return total / lamp_norm(params)
+
+
+def lamp_norm(params: SceneParams) -> float:
+    """The lamps' irradiance on a surface at the pivot facing the camera (+Z): the unit of
+    :func:`lamp_irradiance` (cosine, inverse square, summed over the lamps)."""
+    norm = 0.0
+    for L, p in zip(params.lamps_rig_m, params.lamp_power):
         d0 = np.asarray(L, dtype=np.float64)
         norm += p * max(d0[2], 0.0) / np.linalg.norm(d0) / float(d0 @ d0)
-    return total / norm
+    return norm
 
 
 def perspective_offset_px(rig: Rig, position_m: float, beam_angle_rad: float = 0.0) -> np.ndarray:
