@@ -103,11 +103,18 @@ _FLAT = (0, 2)           # levels only: more efficient, for the final pass on ra
 @lru_cache(maxsize=256)
 def _bases(m: int, step: float, d0: float, sigma: float, e_lo: float, e_n: int, model: tuple
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Orthonormal bases of the 4-level step model for each trial edge.
+    """Orthonormal bases of the step model (columns ``model`` of the 4-level one) for each trial edge.
 
     Returns
     -------
-    Q : (E, M, 4) float32, Rinv : (E, 4, 4) float64, e : (E,) float64
+    Q : (M, E * k) float64
+        The E bases side by side (one matrix product projects every ray on all of them; in
+        float64: the residual is a difference of sums of squares of ~1e6, which float32 rounds
+        to a tenth of a grey level squared, enough to move a ray's best grid point on a tie).
+    Rdiff : (E, k) float64
+        Rows of ``R^-1`` giving the step height (inside minus outside level) from the projections.
+    e : (E,) float64
+        The trial edges.
     """
     d = d0 + step * np.arange(m)
     e = e_lo + step * np.arange(e_n)
@@ -116,33 +123,70 @@ def _bases(m: int, step: float, d0: float, sigma: float, e_lo: float, e_n: int, 
     cols = [1 - S, (1 - S) * u, S, S * u]
     X = np.stack([cols[i] for i in model], axis=-1)            # (E, M, k)
     Q, R = np.linalg.qr(X)
-    return Q.astype(np.float32), np.linalg.inv(R), e
+    Rinv = np.linalg.inv(R)
+    k = len(model)
+    Qcat = np.ascontiguousarray(Q.transpose(1, 0, 2).reshape(m, e_n * k))
+    Rdiff = Rinv[:, 0, :] - Rinv[:, model.index(2), :]
+    for arr in (Qcat, Rdiff, e):
+        arr.setflags(write=False)
+    return Qcat, Rdiff, e
 
 
 def _edges(P: np.ndarray, step: float, d0: float, sigma: float, e_lo: float, e_n: int,
            model: tuple = _ROBUST) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Best edge offset, step height (inside minus outside level) and residual per ray."""
     n, m = P.shape
-    Q, Rinv, e = _bases(m, step, round(d0, 6), sigma, round(e_lo, 6), e_n, model)
-    proj = np.matmul(P[None, :, :], Q)                      # (E, n, k)
-    res = (P * P).sum(axis=1)[None, :] - (proj * proj).sum(axis=2)
-    i = np.argmin(res, axis=0)
-    ic = np.clip(i, 1, e_n - 2)
+    Q, Rdiff, e = _bases(m, step, round(d0, 6), sigma, round(e_lo, 6), e_n, model)
+    kk = len(model)
+    proj = (P @ Q).reshape(n, e_n, kk)                      # (n, E, k)
+    res = np.einsum("ij,ij->i", P, P)[:, None] - np.einsum("ijk,ijk->ij", proj, proj)
+    i = res.argmin(axis=1)
+    ic = np.minimum(np.maximum(i, 1), e_n - 2)
     k = np.arange(n)
-    r0, r1, r2 = res[ic - 1, k], res[ic, k], res[ic + 1, k]
+    r0, r1, r2 = res[k, ic - 1], res[k, ic], res[k, ic + 1]
     den = r0 - 2 * r1 + r2
-    sh = np.where(den > 0, 0.5 * (r0 - r2) / np.where(den > 0, den, 1.0), 0.0)
-    sh = np.clip(sh, -1.0, 1.0)
-    best = e[ic] + step * sh
-    # levels at the best grid point: coefficients = Rinv @ (Q^T p)
-    # only the two levels are needed: rows 0 and index(2) of Rinv @ (Q^T p)
-    pr = proj[ic, k].astype(np.float64)
-    Ri = Rinv[ic]
-    j2 = model.index(2)
-    height = (Ri[:, 0, :] * pr).sum(axis=1) - (Ri[:, j2, :] * pr).sum(axis=1)
+    pos = den > 0
+    sh = np.where(pos, 0.5 * (r0 - r2) / np.where(pos, den, 1.0), 0.0)
+    best = e[ic] + step * np.minimum(np.maximum(sh, -1.0), 1.0)
+    # step height at the best grid point: (R^-1 Q^T p)[inside] - (...)[outside]
+    height = np.einsum("ij,ij->i", Rdiff[ic], proj[k, ic])
     # an optimum on the grid's border is another edge or none: flag with NaN
-    best = np.where((i == 0) | (i == e_n - 1), np.nan, best)
-    return best, height, res[i, k]
+    best[(i == 0) | (i == e_n - 1)] = np.nan
+    return best, height, res[k, i]
+
+
+@lru_cache(maxsize=1024)
+def _rays(n: int, shape_key: bytes | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """Ray directions (cos, sin), the circle's design matrix (1, cos, sin) and the expected
+    silhouette's relative radius along each ray (1 for a circle) and its mean radius, pixels
+    (NaN for a circle); read-only, cached (the tracker asks for the same few again and again)."""
+    th = np.arange(n) * (2 * math.pi / n)
+    c, s = np.cos(th), np.sin(th)
+    A = np.column_stack([np.ones(n), c, s])
+    if shape_key is not None:
+        Si = np.linalg.inv(np.frombuffer(shape_key, dtype=np.float64).reshape(2, 2))
+        rk = 1.0 / np.sqrt(Si[0, 0] * c * c + 2 * Si[0, 1] * c * s + Si[1, 1] * s * s)
+        rmean = float(rk.mean())
+        rel = rk / rmean
+    else:
+        rel, rmean = np.ones(n), math.nan
+    for arr in (c, s, A, rel):
+        arr.setflags(write=False)
+    return c, s, A, rel, rmean
+
+
+@lru_cache(maxsize=1024)
+def _ray_offsets(n: int, shape_key: bytes | None, r: float, d0: float, step: float, m: int
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Sample offsets from the centre, (n, m) x and y, pixels: ``m`` samples from ``d0`` every
+    ``step`` across the expected silhouette of mean radius ``r`` along each ray."""
+    c, s, _, rel, _ = _rays(n, shape_key)
+    d = d0 + step * np.arange(m)
+    rad = np.maximum(r * rel[:, None] + d[None, :], 0.0)
+    ox, oy = c[:, None] * rad, s[:, None] * rad
+    ox.setflags(write=False)
+    oy.setflags(write=False)
+    return ox, oy
 
 
 def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *,
@@ -203,18 +247,10 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
     if radius_prior_px is not None and radius_prior_px > 0:
         r = float(radius_prior_px)
     n = int(min(96, max(16, round(2 * math.pi * r))))
-    th = np.arange(n) * (2 * math.pi / n)
-    c, s = np.cos(th), np.sin(th)
-    A = np.column_stack([np.ones(n), c, s])
-    # relative radius of the expected silhouette along each ray (1 for a circle)
-    if shape_px2 is not None:
-        Si = np.linalg.inv(np.asarray(shape_px2, dtype=np.float64))
-        rk = 1.0 / np.sqrt(Si[0, 0] * c * c + 2 * Si[0, 1] * c * s + Si[1, 1] * s * s)
-        rel = rk / rk.mean()
-        if not (radius_prior_px and radius_prior_px > 0):
-            r = float(rk.mean()) if not radius_px else r
-    else:
-        rel = np.ones(n)
+    shape_key = None if shape_px2 is None else np.asarray(shape_px2, dtype=np.float64).tobytes()
+    c, s, A, rel, rmean = _rays(n, shape_key)
+    if shape_px2 is not None and not (radius_prior_px and radius_prior_px > 0):
+        r = rmean if not radius_px else r
     cov = np.full((2, 2), math.nan)
     used, con_med, rms = 0, 0.0, math.nan
     sig_e = edge_sigma_px
@@ -237,18 +273,17 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         n_in = int(round(hw_in / step_px))
         m = n_in + int(round(hw / step_px)) + 1
         d0 = -step_px * n_in
-        d = d0 + step_px * np.arange(m)
         reach = r + hw + 2.0
         xa, xb = max(0, int(x - reach)), min(W, int(math.ceil(x + reach)) + 1)
         ya, yb = max(0, int(y - reach)), min(H, int(math.ceil(y + reach)) + 1)
         if xb - xa < 3 or yb - ya < 3:
             return _FAIL
         crop = image[ya:yb, xa:xb]
-        rad = np.maximum(r * rel[:, None] + d[None, :], 0.0)
-        mapx = (x - xa + c[:, None] * rad).astype(np.float32)
-        mapy = (y - ya + s[:, None] * rad).astype(np.float32)
+        ox, oy = _ray_offsets(n, shape_key, r, round(d0, 6), step_px, m)
+        mapx = (ox + (x - xa)).astype(np.float32)
+        mapy = (oy + (y - ya)).astype(np.float32)
         P = cv2.remap(crop, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        P = P.astype(np.float32)
+        P = P.astype(np.float64)
         if choose:
             best = None
             for sg in sigmas:
@@ -310,13 +345,12 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         if it < iterations - 1 + (1 if final_flat else 0):
             continue  # the covariance is only needed from the last pass
         kappa = float((wts * res * res).sum()) / max(used - 3, 1)
-        Aw = A[good] * np.sqrt(wts[good])[:, None]
-        try:
-            cov3 = kappa * np.linalg.inv(Aw.T @ Aw)
-        except np.linalg.LinAlgError:
+        cov = _inv3_lower_right(np.where(good, wts, 0.0), A)
+        if cov is None:
             return _FAIL
-        cov = cov3[1:, 1:]
-        rms = float(np.sqrt(np.mean(res[good] ** 2)))
+        cov = kappa * cov
+        rg = res[good]
+        rms = math.sqrt(float(rg @ rg) / len(rg))
     return DiscFit(x, y, r, cov, used, n, con_med, rms, float(sig_e), float(r_free))
 
 
@@ -366,15 +400,27 @@ def _consensus_centre(c: np.ndarray, s: np.ndarray, dist: np.ndarray, good: np.n
 def _wls(A: np.ndarray, e: np.ndarray, wts: np.ndarray, prior: tuple[float, float] | None = None
          ) -> tuple[np.ndarray, np.ndarray]:
     """Weighted least squares of ``A p = e`` (plus ``p[0] = prior[0]`` with weight ``prior[1]``)."""
-    Aw = A * wts[:, None]
-    N = Aw.T @ A
-    b = Aw.T @ e
+    Aw = A.T * wts
+    N = Aw @ A
+    b = Aw @ e
     if prior is not None:
         N[0, 0] += prior[1]
         b[0] += prior[1] * prior[0]
     N.flat[::N.shape[0] + 1] += 1e-9
     sol = _solve_small(N, b)
     return sol, e - A @ sol
+
+
+def _inv3_lower_right(w: np.ndarray, A: np.ndarray) -> np.ndarray | None:
+    """The (x, y) block of ``(A^T diag(w) A)^-1`` for the (n, 3) circle design matrix, (2, 2);
+    None when singular (closed form: np.linalg.inv's overhead dominates at this size)."""
+    (a, bb, c), (_, d, e_), (_, _, f) = ((A.T * w) @ A).tolist()
+    A11, A12, A13 = d * f - e_ * e_, c * e_ - bb * f, bb * e_ - c * d
+    A22, A23, A33 = a * f - c * c, bb * c - a * e_, a * d - bb * bb
+    det = a * A11 + bb * A12 + c * A13
+    if not (abs(det) > 1e-300) or not math.isfinite(det):
+        return None
+    return np.array([[A22, A23], [A23, A33]]) / det
 
 
 def _solve_small(N: np.ndarray, b: np.ndarray) -> np.ndarray:
