@@ -357,3 +357,22 @@ def test_rotating_beam_edge_centred_on_mid_exposure():
         # sub-instants symmetric about mid-exposure; measured 0.012-0.016 px (the streak ends
         # are sampled at 12 instants, the rotation bends the path)
         assert r0 - 0.5 + prof.sum() / level == pytest.approx(y_edge, abs=0.03)
+
+
+def test_radius_is_the_silhouettes_minor_semi_axis():
+    """Off the optical axis the silhouette is an ellipse; truth.radius_px is its minor semi-axis."""
+    rig = default_rig()
+    cam = replace(rig.camera, distortion=(0.0, 0.0, 0.0, 0.0, 0.0))   # pinhole: exact ellipse
+    rig = replace(rig, camera=cam, plane=PlaneMap.from_pose(cam, rig.plane.rvec_cam_rig,
+                                                            rig.plane.t_cam_rig_m))
+    r = Renderer(rig, Photometry.ideal(), rng=np.random.default_rng(12), scene=BARE)
+    img, t = r.render(SceneState(0.0, 0.03, 0.0))           # the left end: 20 deg off axis
+    w = img.astype(np.float64)
+    ys, xs = np.mgrid[0:img.shape[0], 0:img.shape[1]]
+    cx, cy = (w * xs).sum() / w.sum(), (w * ys).sum() / w.sum()
+    cov = np.cov(np.vstack([xs.ravel() - cx, ys.ravel() - cy]), aweights=w.ravel(), bias=True)
+    # a uniform ellipse has second moments (a/2)^2, (b/2)^2; the pixel box adds 1/12
+    b = 2 * np.sqrt(np.linalg.eigvalsh(cov)[0] - 1 / 12)
+    # anti-aliasing ramp and 8-bit rounding: measured 0.004 px; the distance instead of the depth in
+    # f R / sqrt(Z^2 - R^2) would be 0.6 px short here
+    assert t.radius_px == pytest.approx(b, abs=0.05)

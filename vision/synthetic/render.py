@@ -114,8 +114,9 @@ class GroundTruth:
         The ball is present, its centre projects inside the image, and at most half of its
         disc is occluded (``visible_fraction >= 0.5``).
     radius_px : float
-        Apparent radius: ``f * R / sqrt(D^2 - R^2)`` times the lens's local scale (D: distance
-        camera - centre); the silhouette's minor semi-axis.
+        Apparent radius: the minor semi-axis of the pinhole silhouette, ``f R / sqrt(Z^2 - R^2)``
+        (Z: the centre's depth in the camera; the lens's local scale is not applied, it shrinks
+        the radius by ~1 % in the image corners of the default rig).
     ellipse_x_px, ellipse_y_px : float
         Area centroid of the sphere's silhouette in the distorted image (NaN unless the renderer
         was made with ``silhouette_truth=True``); see the module docstring.
@@ -502,8 +503,10 @@ class Renderer:
         proj = self._project(centres_all.reshape(-1, 1, 3)).reshape(-1, 2)
         x_px, y_px = float(proj[0, 0]), float(proj[0, 1])
         C_cam = self._R @ centres_all[0] + self._t
-        dist = float(np.sqrt(C_cam @ C_cam))
-        radius_px = self.f_px * rad / np.sqrt(dist * dist - rad * rad)
+        # the pinhole silhouette's minor semi-axis: f R / sqrt(Z^2 - R^2) with Z the centre's
+        # depth (with the distance |C| instead it would be 6 % short at the beam's ends)
+        depth = float(C_cam[2])
+        radius_px = self.f_px * rad / np.sqrt(depth * depth - rad * rad)
         ell = silhouette_centroid_px(rig.camera, C_cam, rad) if self.silhouette_truth \
             else (float("nan"), float("nan"))
         edges = self._beam_edges(state.beam_angle_rad + state.beam_rate_radps * tau_m) \
