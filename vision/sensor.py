@@ -500,7 +500,6 @@ class BallSensor:
         rig, P = self.rig, self.params
         s = rig.detection
         r = self.radius_px
-        seg = beam_segment_px(rig, angle, P.overshoot_m)
         margin = s.search_margin_px
         tr = self._track
         if pred is not None:
@@ -521,12 +520,15 @@ class BallSensor:
                                 / r_here - 1) < 0.5 * P.detector.radius_tolerance):
                     tr.edge_sigma = fit.edge_sigma_px
                     return detection_from_fit(fit, Status.OK, fit.rays_used / fit.rays_total)
+            seg = beam_segment_px(rig, angle, P.overshoot_m)     # only when the fast path failed
             gate = (P.gate_px or 1.5 * r + 6) * (1 + tr.coast)
             det = find_ball(img, s, radius_px=r, predicted_xy=(float(pred[0]), float(pred[1])),
                             gate_px=gate, beam_segment=seg, beam_margin_px=margin,
                             radius_at=self.radius_at, shape_at=self.shape_at, params=P.detector)
             if det.status is Status.OK:
                 return det
+        if pred is None:
+            seg = beam_segment_px(rig, angle, P.overshoot_m)
         m = margin + 2 * r + 2
         x0, y0 = np.floor(seg.min(axis=0) - m).astype(int)
         x1, y1 = np.ceil(seg.max(axis=0) + m).astype(int) + 1
