@@ -63,10 +63,6 @@ class Faults:
         if self.lamp_level < 0 or not 0.0 <= self.flicker_depth <= 1.0:
             raise ValueError("Faults.lamp_level must be >= 0 and flicker_depth in [0, 1]")
 
-    @property
-    def changes_lighting(self) -> bool:
-        return self.lamp_level != 1.0 or self.flicker_depth > 0.0
-
 
 def flicker_factor(t_mid_s: float, exposure_s: float, depth: float, mains_hz: float) -> float:
     """Mean lamp output over the exposure for ``1 - depth * (1 + cos(2 pi 2 f t)) / 2``."""

@@ -121,12 +121,6 @@ class ToneTable:
         self.sigma_bank = self.sigma / NoiseBank.SCALE   # times a bank value (normal * SCALE)
         self.n = n
 
-    def index(self, E: np.ndarray) -> np.ndarray:
-        """Nearest table index for radiance ``E`` (int32, clipped)."""
-        idx = (np.asarray(E, dtype=np.float32) * np.float32(self.scale) + np.float32(0.5)).astype(np.int32)
-        np.clip(idx, 0, self.n - 1, out=idx)
-        return idx
-
 
 class NoiseBank:
     """Pre-drawn unit normals read at a random offset and sign each frame (see module docstring).

@@ -43,8 +43,10 @@ How a frame is made (and why it is fast)
 * Lamp dimming and flicker change the static scene's light: each new lamp level costs one
   full-frame tone/noise computation (~10-20 ms; the last four levels are cached), so
   flickering frames are slow. Faults are not on the fast path.
-* Not modelled: the lens's blur (the ball's and beam's edges are box-filtered by the pixel
-  only), rolling shutter, colour, shadows, the beam's end faces' own shading.
+* Lens blur (``Photometry.psf_sigma_px``): a Gaussian on the static scene; on the ball's and
+  beam's edges a linear coverage ramp of integer width w with the Gaussian's variance (w = 2 px
+  by default), which keeps every edge's integral in place.
+* Not modelled: rolling shutter, colour, shadows, the beam's end faces' own shading.
 * The beam's end faces are cut by straight image lines through their projected corners.
 
 Not for: detection, calibration, or simulating dynamics (``control_loop``).
