@@ -16,10 +16,11 @@ seed:
 * ``"calibration"``: calibration targets (``TARGETS``; chessboard 9x6, 25 mm, by default) at varied poses
   through the rig's camera; truth is a :class:`vision.synthetic.targets.TargetTruth`.
 
-Not for: the renderer itself (``render``), or writing files (``cli``).
+Not for: the renderer itself (``render``), or writing files (``writer``).
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import replace
 from typing import Iterator
 
@@ -102,8 +103,11 @@ def square_states(n_frames: int, rng: np.random.Generator, pivot_m: float, perio
         if len(st) == n_frames and np.all(np.isfinite(st)):
             out = np.column_stack([t, st[:, 0] + pivot_m, st[:, 2], st[:, 1], st[:, 3]])
             return out, "control_loop.simulate (pole placement, ideal sensor)"
-    except Exception:  # the closed loop is someone else's module: fall back, say so
-        pass
+        why = f"{len(st)} states for {n_frames} frames, or non-finite ones"
+    except Exception as exc:  # the closed loop is someone else's module: fall back, say so
+        why = f"it failed: {exc!r}"
+    warnings.warn(f"square scenario: control_loop.simulate not used ({why}); frames follow the "
+                  "analytic stand-in", RuntimeWarning, stacklevel=2)
     return _analytic_square(n_frames, pivot_m, period_s=period_s), "analytic"
 
 
