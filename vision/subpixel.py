@@ -137,9 +137,16 @@ def _edges(P: np.ndarray, step: float, d0: float, sigma: float, e_lo: float, e_n
     """Best edge offset, step height (inside minus outside level) and residual per ray."""
     n, m = P.shape
     Q, Rdiff, e = _bases(m, step, round(d0, 6), sigma, round(e_lo, 6), e_n, model)
-    kk = len(model)
-    proj = (P @ Q).reshape(n, e_n, kk)                      # (n, E, k)
+    proj = (P @ Q).reshape(n, e_n, len(model))              # (n, E, k)
     res = np.einsum("ij,ij->i", P, P)[:, None] - np.einsum("ijk,ijk->ij", proj, proj)
+    return _best_edges(res, proj, Rdiff, e, step)
+
+
+def _best_edges(res: np.ndarray, proj: np.ndarray, Rdiff: np.ndarray, e: np.ndarray, step: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """From the residuals (n, E) and projections (n, E, k) on each trial edge's basis: the best
+    edge per ray (parabola through the residuals), its step height and its residual."""
+    n, e_n = res.shape
     i = res.argmin(axis=1)
     ic = np.minimum(np.maximum(i, 1), e_n - 2)
     k = np.arange(n)
@@ -153,6 +160,30 @@ def _edges(P: np.ndarray, step: float, d0: float, sigma: float, e_lo: float, e_n
     # an optimum on the grid's border is another edge or none: flag with NaN
     best[(i == 0) | (i == e_n - 1)] = np.nan
     return best, height, res[k, i]
+
+
+def _edges_choose(P: np.ndarray, step: float, d0: float, sigmas: tuple, e_lo: float, e_n: int
+                  ) -> tuple[float, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """:func:`_edges` for the edge width (of ``sigmas``) whose better half of the rays fits best
+    (only the winner's edges are refined).
+
+    One product per width: a single wide one (M x 5 E k) is no faster, and large enough for a
+    threaded BLAS to fight over a shared machine's cores (10x slower there).
+    """
+    n, m = P.shape
+    pp = np.einsum("ij,ij->i", P, P)[:, None]
+    h = max(1, n // 2)
+    best = None
+    for sg in sigmas:
+        Q, Rdiff, e = _bases(m, step, round(d0, 6), sg, round(e_lo, 6), e_n, _ROBUST)
+        proj = (P @ Q).reshape(n, e_n, len(_ROBUST))
+        res = pp - np.einsum("ijk,ijk->ij", proj, proj)
+        rmin = res.min(axis=1)
+        tot = float(np.partition(rmin, h - 1)[:h].sum()) if h < n else float(rmin.sum())
+        if best is None or tot < best[0]:
+            best = (tot, sg, res, proj, Rdiff, e)
+    _, sg, res, proj, Rdiff, e = best
+    return sg, _best_edges(res, proj, Rdiff, e, step)
 
 
 @lru_cache(maxsize=1024)
@@ -285,13 +316,7 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         P = cv2.remap(crop, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         P = P.astype(np.float64)
         if choose:
-            best = None
-            for sg in sigmas:
-                out = _edges(P, step_px, d0, sg, e_lo, e_n)
-                tot = float(np.sum(np.sort(out[2])[: max(1, n // 2)]))  # the better half of the rays
-                if best is None or tot < best[0]:
-                    best = (tot, sg, out)
-            _, sig_e, (e, height, _) = best
+            sig_e, (e, height, _) = _edges_choose(P, step_px, d0, sigmas, e_lo, e_n)
         else:
             e, height, _ = _edges(P, step_px, d0, sig_e, e_lo, e_n, _FLAT if flat else _ROBUST)
         ah = np.abs(height)
