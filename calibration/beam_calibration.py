@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 
 from calibration.camera_model import CameraModel
+from calibration.patterns import PatternSpec
 from calibration.plane_pose import ScenePlane
 from calibration.rig import BeamGeometry, DetectionSettings, Rig, VoltageMap
 from calibration.teach_in import TeachInResult, TeachPoint, build_rig, fit_teach_in, nominal_camera
@@ -157,7 +158,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
 def calibrate_beam(*, beam: BeamGeometry, ball_at: Sequence[tuple[float, str | Path]] = (),
                    ends_px: tuple | None = None, reference_image: str | Path | None = None,
                    camera_file: str | Path | None = None, plane_image: str | Path | None = None,
-                   plane_offset_m: float = 0.0, pattern=None, voltage: VoltageMap = VoltageMap(),
+                   plane_offset_m: float = 0.0, pattern: PatternSpec | None = None, voltage: VoltageMap = VoltageMap(),
                    settings: DetectionSettings = DetectionSettings(), projective: bool | None = None,
                    embed_camera: bool = False, rig_dir: str | Path | None = None,
                    command: str | None = None) -> tuple[Rig, TeachInResult, list[str]]:

@@ -91,10 +91,12 @@ class IntrinsicsResult:
 
     @property
     def used(self) -> tuple[ViewResult, ...]:
+        """The views the final calibration used."""
         return tuple(v for v in self.views if v.used)
 
     @property
     def rejected(self) -> tuple[ViewResult, ...]:
+        """The views refused (unreadable, pattern not found, reprojection error too large)."""
         return tuple(v for v in self.views if not v.used)
 
 

@@ -84,6 +84,7 @@ class TeachInResult:
 
     @property
     def rms_residual_m(self) -> float:
+        """RMS of ``residual_m`` over the teach-in points, metres."""
         return float(np.sqrt(np.mean(np.square(self.residual_m))))
 
 

@@ -77,6 +77,7 @@ class EntryComparison:
     tolerance: float
 
     def to_dict(self) -> dict:
+        """JSON-ready dict of the fields (plain floats and bools)."""
         return {"name": self.name, "paper": float(self.paper), "ours": float(self.ours),
                 "residual_pct": None if self.residual_pct is None else float(self.residual_pct),
                 "checked": bool(self.checked), "ok": bool(self.ok),

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import replace
-from typing import Iterator
+from typing import TYPE_CHECKING, Iterator
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from calibration.rig import Rig
 from vision.synthetic.faults import Faults
 from vision.synthetic.photometry import Photometry
 from vision.synthetic.render import Renderer, SceneState, default_rig
+
+if TYPE_CHECKING:  # for the annotations only
+    from calibration.patterns import PatternSpec
 
 NAMES = ("square", "step", "stress", "calibration")
 FRAME_PERIOD_S = 0.05
@@ -221,7 +224,8 @@ def _stress(rig: Rig, n: int, rng: np.random.Generator):
 
 
 # --- calibration ----------------------------------------------------------------------------
-def calibration_poses(n: int, rng: np.random.Generator, spec) -> list[tuple[np.ndarray, np.ndarray]]:
+def calibration_poses(n: int, rng: np.random.Generator, spec: PatternSpec | None
+                      ) -> list[tuple[np.ndarray, np.ndarray]]:
     """Varied target poses: 0.45-0.9 m away, tilted up to ~35 deg, spread over the image."""
     from vision.synthetic.targets import pose_facing
 

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from numpy.typing import ArrayLike
 
 from calibration.camera_model import CameraModel
 from calibration.rig import BeamGeometry, DetectionSettings, PlaneMap, Rig, VoltageMap
@@ -92,7 +93,7 @@ class SceneParams:
     flat_background: float | None = None
 
 
-def look_at_pose(eye_rig_m, target_rig_m, roll_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def look_at_pose(eye_rig_m: ArrayLike, target_rig_m: ArrayLike, roll_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Camera pose looking from ``eye`` at ``target`` (rig frame), image up = rig +Y, then rolled.
 
     Returns
@@ -184,7 +185,7 @@ def project_rig(rig: Rig, points_rig_m: np.ndarray) -> np.ndarray:
     return img.reshape(-1, 2)
 
 
-def beam_to_rig(u_m, w_m, z_m, angle_rad: float) -> np.ndarray:
+def beam_to_rig(u_m: ArrayLike, w_m: ArrayLike, z_m: ArrayLike, angle_rad: float) -> np.ndarray:
     """Beam coordinates (along, normal, Z) -> rig-frame points, (N, 3) metres."""
     u, w, z = np.broadcast_arrays(np.asarray(u_m, float), np.asarray(w_m, float), np.asarray(z_m, float))
     c, s = np.cos(angle_rad), np.sin(angle_rad)

@@ -21,6 +21,7 @@ from functools import lru_cache
 
 import cv2
 import numpy as np
+from numpy.typing import ArrayLike
 
 from calibration.camera_model import CameraModel
 from calibration.patterns import PatternSpec, object_points
@@ -124,7 +125,7 @@ def _pattern_reflectance(spec: PatternSpec, x: np.ndarray, y: np.ndarray,
     return np.where(on, refl, np.nan)
 
 
-def render_target(camera: CameraModel, spec: PatternSpec, rvec, tvec, *,
+def render_target(camera: CameraModel, spec: PatternSpec, rvec: ArrayLike, tvec: ArrayLike, *,
                   photometry: Photometry = Photometry(), rng: np.random.Generator | None = None,
                   blur_px: float = 0.5, light_gradient: float = 0.35, background: float = 0.25,
                   white: float = 0.85, black: float = 0.05
@@ -193,7 +194,8 @@ def render_target(camera: CameraModel, spec: PatternSpec, rvec, tvec, *,
     return image, obj, img_pts.reshape(-1, 2)
 
 
-def target_truth(camera: CameraModel, spec: PatternSpec, rvec, tvec, image_points: np.ndarray,
+def target_truth(camera: CameraModel, spec: PatternSpec, rvec: ArrayLike, tvec: ArrayLike,
+                 image_points: np.ndarray,
                  t_s: float = 0.0) -> TargetTruth:
     """Bundle the truth of one view (with the in-view flags)."""
     obj = object_points(spec)
@@ -205,7 +207,7 @@ def target_truth(camera: CameraModel, spec: PatternSpec, rvec, tvec, image_point
                        obj, image_points, ok)
 
 
-def pose_facing(centre_cam_m, tilt_x_rad: float = 0.0, tilt_y_rad: float = 0.0, roll_rad: float = 0.0,
+def pose_facing(centre_cam_m: ArrayLike, tilt_x_rad: float = 0.0, tilt_y_rad: float = 0.0, roll_rad: float = 0.0,
                 spec: PatternSpec | None = None) -> tuple[np.ndarray, np.ndarray]:
     """A pattern pose with the pattern's *centre* at ``centre_cam_m`` (camera frame), tilted.
 

@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 import yaml
 
-from calibration.rig import make_provenance, save_camera, save_rig
+from calibration.rig import Rig, make_provenance, save_camera, save_rig
 from vision.synthetic.render import GroundTruth, default_rig
 from vision.synthetic.scenarios import iter_scenario
 
@@ -38,15 +38,41 @@ def _fmt(v) -> str:
 
 
 def write_scenario(outdir: str | Path, scenario: str, n_frames: int, seed: int,
-                   command: str | None = None, progress: IO | None = None, rig=None,
+                   command: str | None = None, progress: IO | None = None, rig: Rig | None = None,
                    pattern: str = "chessboard") -> str:
     """Render ``n_frames`` of ``scenario`` with ``seed`` into ``outdir``; returns a one-line summary.
 
     Files: ``frame_%06d.png``; ``truth.csv`` (columns ``TRUTH_COLUMNS``; for "calibration":
     file, t_s, pattern, rvec, tvec, points_in_view); ``rig.yaml``; for "calibration" also
     ``camera.yaml``, ``targets.yaml`` (pattern and true poses) and ``points.csv`` (true corners).
-    ``rig``: the rig to render through (with its pose); default :func:`default_rig`.
-    ``pattern``: the target of the "calibration" scenario (``scenarios.TARGETS``).
+
+    Parameters
+    ----------
+    outdir : str or Path
+        Output folder, created if missing.
+    scenario : str
+        One of ``scenarios.NAMES``.
+    n_frames : int
+    seed : int
+        Seeds the scenario's ``numpy.random.Generator``.
+    command : str, optional
+        Command line for the files' provenance blocks.
+    progress : text stream, optional
+        Where to report progress (every tenth of the run, from 20 frames on).
+    rig : Rig, optional
+        The rig to render through (with its pose); default :func:`default_rig`.
+    pattern : str
+        The target of the "calibration" scenario (``scenarios.TARGETS``).
+
+    Returns
+    -------
+    str
+        "wrote N SCENARIO frames to OUTDIR in T s[, ball visible in K]".
+
+    Raises
+    ------
+    OSError
+        When ``outdir`` or a file in it cannot be written.
     """
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
