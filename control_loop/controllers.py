@@ -49,7 +49,8 @@ def pole_placement_gain(A: np.ndarray, B: np.ndarray, poles) -> np.ndarray:
     """
     import control
 
-    return np.atleast_2d(np.asarray(control.acker(A, B, poles), dtype=float))
+    # Complex-conjugate poles give a real gain (np.poly of a conjugate set is real).
+    return np.atleast_2d(np.real(np.asarray(control.acker(A, B, poles))).astype(float))
 
 
 def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R) -> np.ndarray:
@@ -130,6 +131,9 @@ class ControllerOutput:
     correction: CorrectionResult
 
 
+TRACKING_MODES = ("prefilter", "integral", "prefilter+integral")
+
+
 class ObserverController:
     """State feedback on an estimate, with tracking, saturation and anti-windup.
 
@@ -159,8 +163,8 @@ class ObserverController:
                  Ts: float = 0.05) -> None:
         if form not in ("current", "predictor"):
             raise ValueError(f"form must be 'current' or 'predictor', got {form!r}")
-        if tracking not in ("prefilter", "integral"):
-            raise ValueError(f"tracking must be 'prefilter' or 'integral', got {tracking!r}")
+        if tracking not in TRACKING_MODES:
+            raise ValueError(f"tracking must be one of {TRACKING_MODES}, got {tracking!r}")
         self.name = name
         self.K = np.atleast_2d(np.asarray(K, float))
         self.estimator = estimator
@@ -172,9 +176,16 @@ class ObserverController:
         self.Ts = float(Ts)
         self.Nx, self.Nu = tracking_gains(A, B, C)
         self.xi = 0.0
+        # Reference model of "prefilter+integral": the design model under the same feedback
+        # and prefilter; the integrator sees only the departure from it.
+        n = self.K.shape[1]
+        self._A = np.asarray(A, float)[:n, :n]
+        self._B = np.asarray(B, float).reshape(-1, 1)[:n]
+        self.x_ref = np.zeros(n)
 
     def reset_integrator(self) -> None:
         self.xi = 0.0
+        self.x_ref = np.zeros_like(self.x_ref)
 
     def step(self, z: float | None, sigma_m: float | None, r_m: float) -> ControllerOutput:
         """One sample: measurement in (position from beam centre, m; None = missed), force out.
@@ -191,11 +202,19 @@ class ObserverController:
             x_used = est.x_plant                 # x(k|k)
         if self.tracking == "prefilter":
             u = self.Nu * r_m - (self.K @ (x_used - self.Nx * r_m)).item()
+        elif self.tracking == "prefilter+integral":
+            u = (self.Nu * r_m - (self.K @ (x_used - self.Nx * r_m)).item()
+                 - self.Ki * self.xi)
         else:
             u = -(self.K @ x_used).item() - self.Ki * self.xi
         u_sat = saturate(u, self.u_limit_N)
-        if self.tracking == "integral":
-            e = (self.C @ x_used).item() - r_m
+        if self.tracking != "prefilter":
+            if self.tracking == "prefilter+integral":
+                e = (self.C @ (x_used - self.x_ref)).item()
+                u_ref = self.Nu * r_m - (self.K @ (self.x_ref - self.Nx * r_m)).item()
+                self.x_ref = self._A @ self.x_ref + self._B[:, 0] * u_ref
+            else:
+                e = (self.C @ x_used).item() - r_m
             # Conditional integration: freeze while saturated if integrating would push further.
             pushing = (u != u_sat) and np.sign(-self.Ki * e) == np.sign(u - u_sat)
             if not pushing:
@@ -248,7 +267,7 @@ class PolePlacementDesign:
     """
 
     poles_c_radps: tuple = (-1.0, -5.0, -15.0, -15.0)
-    observer_poles_c_radps: tuple = (-10.0, -10.0, -12.0, -12.0)
+    observer_poles_c_radps: tuple = (-4.0 + 5.3j, -4.0 - 5.3j, -8.8 + 20.6j, -8.8 - 20.6j)
     sigma_m: float = 0.5e-3
     latency_q2: float = 1.0
 
@@ -275,10 +294,21 @@ class LqgLtrDesign:
         frame's own sigma).
     """
 
-    Q_diag: tuple = (1.0, 0.3, 10.0, 0.0)
-    R_lqr: float = 0.01
-    q2: float = 3.0
+    Q_diag: tuple = (1.0, 1.5, 8.0, 0.25)
+    R_lqr: float = 0.008
+    q2: float = 2.5
     sigma_m: float = 0.5e-3
+    integral_weight: float = 0.66
+
+
+def lqg_ltr_gains(model: "DesignModel", d: "LqgLtrDesign") -> tuple[np.ndarray, float]:
+    """``(K (1, n), Ki)``: LQR on the model, on the integrator-augmented model if
+    ``d.integral_weight > 0`` (then ``Ki`` is the integral gain, else 0)."""
+    if d.integral_weight > 0:
+        Aa, Ba = integral_augment(model.A, model.B, model.C[:1], model.Ts_s)
+        Ka = lqr_gain(Aa, Ba, np.diag(list(d.Q_diag) + [d.integral_weight]), d.R_lqr)
+        return Ka[:, :-1], float(Ka[0, -1])
+    return lqr_gain(model.A, model.B, np.diag(d.Q_diag), d.R_lqr), 0.0
 
 
 @dataclass(frozen=True)
@@ -356,7 +386,7 @@ def build_controller(kind: str, model: DesignModel | None = None, u_limit_N: flo
         Qn = ltr_process_noise(m.B, d.latency_q2)
         if latency_samples == 0:
             M = observer_gain_placement(m.A, m.C,
-                                        np.exp(m.Ts_s * np.asarray(d.observer_poles_c_radps)))
+                                        np.exp(m.Ts_s * np.asarray(d.observer_poles_c_radps, complex)))
         else:
             # With delay states the dual pair is not observable (the oldest output feeds
             # nothing), so the current gain cannot be placed; use a Kalman filter on the
@@ -370,11 +400,13 @@ def build_controller(kind: str, model: DesignModel | None = None, u_limit_N: flo
                                   Ts=m.Ts_s)
     if kind == "lqg-ltr":
         d = design if isinstance(design, LqgLtrDesign) else LqgLtrDesign()
-        K = lqr_gain(m.A, m.B, np.diag(d.Q_diag), d.R_lqr)
+        K, Ki = lqg_ltr_gains(m, d)
         Q = ltr_process_noise(m.B, d.q2)
         est = BallKalman(m.A, m.B, m.C, Q, d.sigma_m, latency_samples=latency_samples,
                          gate_probability=gate_probability)
-        return ObserverController("lqg-ltr", K, est, m.A, m.B, m.C, u_limit_N, form, Ts=m.Ts_s)
+        return ObserverController("lqg-ltr", K, est, m.A, m.B, m.C, u_limit_N, form,
+                                  tracking="prefilter+integral" if Ki else "prefilter", Ki=Ki,
+                                  Ts=m.Ts_s)
     if kind == "lqg-ltr-angle":
         d = design if isinstance(design, LqgLtrAngleDesign) else LqgLtrAngleDesign()
         pm = physical_design_model(m.Ts_s)

@@ -44,6 +44,7 @@ from control_loop.kalman import steady_state_gain
 __all__ = [
     "ltr_process_noise",
     "controller_ss",
+    "target_loop_ss",
     "loop_frequency_response",
     "GridMargins",
     "grid_margins",
@@ -66,17 +67,52 @@ def ltr_process_noise(B: np.ndarray, q2: float, Q0: np.ndarray | None = None) ->
     return 0.5 * (Q + Q.T)
 
 
-def controller_ss(A, B, C, K, M) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """State space ``(Ac, Bc, Cc, Dc)`` of the current-estimator controller from y to -u."""
+def controller_ss(A, B, C, K, M, Ts: float = 0.05
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """State space ``(Ac, Bc, Cc, Dc)`` of the current-estimator controller from y to -u.
+
+    ``K`` is (1, n) for plain state feedback, or (1, n + 1) ``[K, Ki]`` with integral action:
+    ``u = -K x(k|k) - Ki xi``, ``xi(k+1) = xi(k) + Ts C[0] x(k|k)`` (reference 0), the runtime's
+    ``ObserverController`` integrator. The controller state is then ``[x(k|k-1), xi]``.
+    """
     A = np.asarray(A, float)
     n = A.shape[0]
     B = np.asarray(B, float).reshape(n, 1)
     C = np.atleast_2d(np.asarray(C, float))
     K = np.atleast_2d(np.asarray(K, float))
     M = np.asarray(M, float).reshape(n, -1)
-    F = A - B @ K
+    Kx = K[:, :n]
+    F = A - B @ Kx
     I_MC = np.eye(n) - M @ C
-    return F @ I_MC, F @ M, K @ I_MC, K @ M
+    if K.shape[1] == n:
+        return F @ I_MC, F @ M, Kx @ I_MC, Kx @ M
+    ki = float(K[0, n])
+    c1 = C[:1]
+    Ac = np.block([[F @ I_MC, -B * ki], [Ts * c1 @ I_MC, np.ones((1, 1))]])
+    Bc = np.vstack([F @ M, Ts * c1 @ M])
+    Cc = np.hstack([Kx @ I_MC, [[ki]]])
+    return Ac, Bc, Cc, Kx @ M
+
+
+def target_loop_ss(A, B, C, K, Ts: float = 0.05) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(Aa, Ba, Ka)`` of the target loop ``Ka (zI - Aa)^-1 Ba`` (integrator appended if K has n+1)."""
+    A = np.asarray(A, float)
+    n = A.shape[0]
+    B = np.asarray(B, float).reshape(n, 1)
+    K = np.atleast_2d(np.asarray(K, float))
+    if K.shape[1] == n:
+        return A, B, K
+    c1 = np.atleast_2d(np.asarray(C, float))[:1]
+    Aa = np.block([[A, np.zeros((n, 1))], [Ts * c1, np.ones((1, 1))]])
+    return Aa, np.vstack([B, [[0.0]]]), K
+
+
+def _no_dc(omega_rad_s, K, n: int) -> np.ndarray:
+    """The grid, with w = 0 moved to 1e-6 rad/s when K has an integrator (pole at z = 1)."""
+    w = np.asarray(omega_rad_s, float)
+    if np.atleast_2d(K).shape[1] > n:
+        w = np.where(w == 0.0, 1e-6, w)
+    return w
 
 
 def _freq(Aa, Bb, Cc, Dd, z):
@@ -102,23 +138,25 @@ def loop_frequency_response(A, B, C, K, M, omega_rad_s: np.ndarray, Ts: float
     B = np.asarray(B, float).reshape(n, 1)
     C = np.atleast_2d(np.asarray(C, float))
     K = np.atleast_2d(np.asarray(K, float))
-    z = np.exp(1j * np.asarray(omega_rad_s) * Ts)
-    Ac, Bc, Cc, Dc = controller_ss(A, B, C, K, M)
+    z = np.exp(1j * _no_dc(omega_rad_s, K, n) * Ts)
+    Ac, Bc, Cc, Dc = controller_ss(A, B, C, K, M, Ts)
     P = _freq(A, B, C, 0.0, z)                     # (w, p, 1)
     Kc = _freq(Ac, Bc, Cc, Dc, z)                  # (w, 1, p)
-    LT = _freq(A, B, K, 0.0, z)[:, 0, 0]
+    Aa, Ba, Ka = target_loop_ss(A, B, C, K, Ts)
+    LT = _freq(Aa, Ba, Ka, 0.0, z)[:, 0, 0]
     return (Kc @ P)[:, 0, 0], LT
 
 
-def _loop_ss(A, B, C, K, M):
+def _loop_ss(A, B, C, K, M, Ts: float = 0.05):
     """Open loop at the plant input as one state space (plant then controller): u_in -> -u_out."""
     A = np.asarray(A, float)
     n = A.shape[0]
     B = np.asarray(B, float).reshape(n, 1)
     C = np.atleast_2d(np.asarray(C, float))
-    Ac, Bc, Cc, Dc = controller_ss(A, B, C, K, M)
-    AL = np.block([[A, np.zeros((n, n))], [Bc @ C, Ac]])
-    BL = np.vstack([B, np.zeros((n, 1))])
+    Ac, Bc, Cc, Dc = controller_ss(A, B, C, K, M, Ts)
+    nc = Ac.shape[0]
+    AL = np.block([[A, np.zeros((n, nc))], [Bc @ C, Ac]])
+    BL = np.vstack([B, np.zeros((nc, 1))])
     CL = np.hstack([Dc @ C, Cc])
     return AL, BL, CL
 
@@ -216,13 +254,13 @@ def grid_margins(L: np.ndarray) -> GridMargins:
 
 
 def gain_margin_by_eigenvalues(A, B, C, K, M, k_min: float = 1e-3, k_max: float = 1e3,
-                               n: int = 2000) -> tuple[float, float]:
+                               n: int = 2000, Ts: float = 0.05) -> tuple[float, float]:
     """Stable gain interval around 1 from closed-loop eigenvalues of ``k L``: (low, high).
 
     The cross-check of ``grid_margins``: no frequency grid, just ``max |eig| < 1`` on a log
     scan of k, refined by bisection at the two edges.
     """
-    AL, BL, CL = _loop_ss(A, B, C, K, M)
+    AL, BL, CL = _loop_ss(A, B, C, K, M, Ts)
     if not _stable(_closed_loop_A(AL, BL, CL, 1.0)):
         return float("nan"), float("nan")
 
@@ -254,14 +292,14 @@ def gain_margin_by_eigenvalues(A, B, C, K, M, k_min: float = 1e-3, k_max: float 
     return float(low), float(high)
 
 
-def phase_margin_by_eigenvalues(A, B, C, K, M, n: int = 721) -> float:
+def phase_margin_by_eigenvalues(A, B, C, K, M, n: int = 721, Ts: float = 0.05) -> float:
     """Smallest |phi| (degrees) for which the loop with the complex gain e^{-j phi} is unstable.
 
     A pure phase rotation at every frequency is not a real system, but its closed loop is a
     well-defined complex linear recursion whose eigenvalues cross the unit circle exactly when
     ``e^{-j phi} L`` passes through -1: an independent check of the grid's phase margin.
     """
-    AL, BL, CL = _loop_ss(A, B, C, K, M)
+    AL, BL, CL = _loop_ss(A, B, C, K, M, Ts)
     if not _stable(_closed_loop_A(AL, BL, CL, 1.0)):
         return float("nan")
     best = 180.0
@@ -282,7 +320,7 @@ def phase_margin_by_eigenvalues(A, B, C, K, M, n: int = 721) -> float:
     return float(best)
 
 
-def closed_loop_noise_to_control(A, B, C, K, M) -> float:
+def closed_loop_noise_to_control(A, B, C, K, M, Ts: float = 0.05) -> float:
     """RMS force (N) per unit-RMS white noise on the FIRST output (ball position, m): H2 norm.
 
     Multiply by 1e-3 for newtons per millimetre of sensor noise.
@@ -291,7 +329,7 @@ def closed_loop_noise_to_control(A, B, C, K, M) -> float:
     n = A.shape[0]
     B = np.asarray(B, float).reshape(n, 1)
     C = np.atleast_2d(np.asarray(C, float))
-    Ac, Bc, Cc, Dc = controller_ss(A, B, C, K, M)
+    Ac, Bc, Cc, Dc = controller_ss(A, B, C, K, M, Ts)
     # u = -(Cc xc + Dc (C x + v)); x+ = A x + B u; xc+ = Ac xc + Bc (C x + v)
     Acl = np.block([[A - B @ Dc @ C, -B @ Cc], [Bc @ C, Ac]])
     Bcl = np.vstack([-B @ Dc, Bc])[:, :1]
@@ -369,27 +407,35 @@ def ltr_point(A, B, C, K, q2: float, R, Ts: float, Q0=None,
     err = float(np.max(rel))
     err_band = float(np.max(rel[np.asarray(omega) <= band_radps]))
     margins = grid_margins(L)
-    AL, BL, CL = _loop_ss(A, B, C, K, M)
+    AL, BL, CL = _loop_ss(A, B, C, K, M, Ts)
     stable = _stable(_closed_loop_A(AL, BL, CL, 1.0))
     if check_eigen:
-        gm_eig = gain_margin_by_eigenvalues(A, B, C, K, M)
-        pm_eig = phase_margin_by_eigenvalues(A, B, C, K, M)
+        gm_eig = gain_margin_by_eigenvalues(A, B, C, K, M, Ts=Ts)
+        pm_eig = phase_margin_by_eigenvalues(A, B, C, K, M, Ts=Ts)
     else:
         gm_eig, pm_eig = (float("nan"), float("nan")), float("nan")
-    noise = closed_loop_noise_to_control(A, B, C, K, M) * 1e-3
+    noise = closed_loop_noise_to_control(A, B, C, K, M, Ts) * 1e-3
     return LtrPoint(q2=float(q2), recovery_error=err, recovery_error_band=err_band,
                     margins=margins, gain_margin_eig=gm_eig,
                     phase_margin_eig_deg=pm_eig, noise_to_control_N_per_mm=noise,
                     stable=stable, M=M)
 
 
-def target_margins(A, B, K, Ts: float, omega_rad_s: np.ndarray | None = None) -> GridMargins:
-    """Margins of the LQR target loop ``K (zI - A)^-1 B`` itself."""
+def target_margins(A, B, K, Ts: float, omega_rad_s: np.ndarray | None = None,
+                   C=None) -> GridMargins:
+    """Margins of the LQR target loop ``K (zI - A)^-1 B`` itself.
+
+    With integral action (K of n + 1 columns) the integrator of ``C[0] x`` is appended
+    (``target_loop_ss``); ``C`` defaults to the ball position.
+    """
     omega = default_grid(Ts) if omega_rad_s is None else omega_rad_s
     A = np.asarray(A, float)
     n = A.shape[0]
-    z = np.exp(1j * omega * Ts)
-    LT = _freq(A, np.asarray(B, float).reshape(n, 1), np.atleast_2d(K), 0.0, z)[:, 0, 0]
+    if C is None:
+        C = np.eye(1, n)
+    z = np.exp(1j * _no_dc(omega, K, n) * Ts)
+    Aa, Ba, Ka = target_loop_ss(A, B, C, K, Ts)
+    LT = _freq(Aa, Ba, Ka, 0.0, z)[:, 0, 0]
     return grid_margins(LT)
 
 

@@ -8,9 +8,67 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["LtrReport", "ltr_report", "DEFAULT_Q2"]
+__all__ = ["LtrReport", "ltr_report", "choose_q2", "DEFAULT_Q2", "NOISE_BUDGET_N_PER_MM",
+           "observer_comparison"]
 
-DEFAULT_Q2 = tuple(10.0 ** k for k in range(-6, 9))
+#: Decades, plus a finer step around the chosen partial recovery.
+DEFAULT_Q2 = tuple(sorted(set([10.0 ** k for k in range(-6, 9)] + [1.5, 2.0, 2.5, 3.5, 5.0, 30.0])))
+
+#: The selection criterion's control-noise budget: RMS force per mm RMS of white position noise
+#: at the design sigma (0.5 mm): 5 N/mm is 2.5 N RMS, a quarter of the 10 N actuator range, so
+#: the sensor noise alone saturates the actuator in well under 0.01% of samples (4 sigma).
+NOISE_BUDGET_N_PER_MM = 5.0
+
+CRITERION = (f"criterion: the largest disk margin at the plant input among stable points with "
+             f"u N/mm <= {NOISE_BUDGET_N_PER_MM:g} (at the design sigma)")
+
+
+def choose_q2(rows, budget_N_per_mm: float = NOISE_BUDGET_N_PER_MM) -> float:
+    """The sweep's q^2 with the largest disk margin whose noise-to-control fits the budget."""
+    ok = [r for r in rows if r["stable"] and r["u_rms_N_per_mm"] <= budget_N_per_mm]
+    if not ok:
+        return float("nan")
+    return float(max(ok, key=lambda r: r["disk_margin"])["q2"])
+
+
+def observer_comparison(omega=None) -> list[dict]:
+    """Pole placement (the paper's K): loop margins at the plant input for several observers.
+
+    Rows: the previous placed observer (-10, -10, -12, -12 rad/s), the chosen one
+    (``PolePlacementDesign.observer_poles_c_radps``), and steady-state Kalman filters with
+    ``Q = q^2 Bd Bd^T`` (LTR towards the pole-placement loop) at the design sigma.
+    """
+    from control_loop.controllers import (PolePlacementDesign, design_model,
+                                          observer_gain_placement, pole_placement_gain)
+    from control_loop.kalman import steady_state_gain
+    from control_loop.ltr import (closed_loop_noise_to_control, default_grid,
+                                  gain_margin_by_eigenvalues, grid_margins,
+                                  loop_frequency_response, ltr_process_noise)
+
+    d = PolePlacementDesign()
+    m = design_model()
+    Ts = m.Ts_s
+    w = default_grid(Ts, 3000) if omega is None else omega
+    K = pole_placement_gain(m.A, m.B, np.exp(Ts * np.asarray(d.poles_c_radps)))
+    cands = [("placed -10,-10,-12,-12 (before)", (-10.0, -10.0, -12.0, -12.0), None),
+             ("placed " + ", ".join(f"{p.real:g}{p.imag:+g}j" if p.imag else f"{p.real:g}"
+                                    for p in np.asarray(d.observer_poles_c_radps, complex)),
+              d.observer_poles_c_radps, None)]
+    cands += [(f"Kalman q^2 = {q2:g}", None, q2) for q2 in (1.0, 100.0, 1e4)]
+    rows = []
+    for name, poles, q2 in cands:
+        if poles is not None:
+            M = observer_gain_placement(m.A, m.C, np.exp(Ts * np.asarray(poles, complex)))
+        else:
+            M = steady_state_gain(m.A, m.C, ltr_process_noise(m.B, q2), d.sigma_m ** 2).M
+        L, _ = loop_frequency_response(m.A, m.B, m.C, K, M, w, Ts)
+        g = grid_margins(L)
+        rows.append({"observer": name, "chosen": poles is not None and poles == d.observer_poles_c_radps,
+                     "gm_low": g.gain_margin_low, "gm_high": g.gain_margin_high,
+                     "gm_eig": gain_margin_by_eigenvalues(m.A, m.B, m.C, K, M, n=400),
+                     "pm_deg": g.phase_margin_deg, "disk_margin": g.disk_margin, "Ms": g.Ms,
+                     "u_rms_N_per_mm": closed_loop_noise_to_control(m.A, m.B, m.C, K, M) * 1e-3})
+    return rows
 
 
 @dataclass(frozen=True)
@@ -33,6 +91,10 @@ class LtrReport:
     angle_rows: tuple = ()
     angle_chosen_q2: float = float("nan")
     angle_explanation: str = ""
+    Ki: float = 0.0
+    criterion_q2: float = float("nan")
+    camera_point: dict = field(default_factory=dict)
+    pp_rows: tuple = ()
 
     def to_dict(self) -> dict:
         t = self.target
@@ -42,6 +104,11 @@ class LtrReport:
                        "pm_deg": t.phase_margin_deg, "disk_margin": t.disk_margin, "Ms": t.Ms},
             "sweep": [r for r in self.rows],
             "chosen_q2": self.chosen_q2,
+            "criterion": CRITERION,
+            "criterion_q2": self.criterion_q2,
+            "Ki": self.Ki,
+            "at_camera_sigma": self.camera_point,
+            "pole_placement_observers": list(self.pp_rows),
             "sigma_m": self.sigma_m,
             "rhp_zero_radps": self.rhp_zero_radps,
             "unstable_pole_radps": self.unstable_pole_radps,
@@ -69,7 +136,7 @@ class LtrReport:
         for r in rows:
             mark = " <- used" if np.isclose(r["q2"], chosen) else ""
             out.append(
-                f"{r['q2']:>8.0e} {r['recovery_error']:>8.3f} {r['recovery_error_band']:>7.3f} "
+                f"{r['q2']:>8.3g} {r['recovery_error']:>8.3f} {r['recovery_error_band']:>7.3f} "
                 f"{r['gm_low']:>6.3f}|{r['gm_low_eig']:<6.3f} {r['gm_high']:>6.3f}|{r['gm_high_eig']:<6.3f} "
                 f"{r['pm_deg']:>5.1f}|{r['pm_eig_deg']:<5.1f} {r['disk_margin']:>6.3f} {r['Ms']:>6.2f} "
                 f"{r['u_rms_N_per_mm']:>8.3f}{mark}")
@@ -86,13 +153,44 @@ class LtrReport:
                "",
                "1. The paper's loop: ball position only, design model eq. 35",
                *self._target_line(self.K, self.target),
+               "(with integral action the last gain is Ki, the target the integrator-augmented "
+               "loop)",
                f"Kalman filter: Q = q^2 Bd Bd^T, R = ({self.sigma_m * 1e3:.2f} mm)^2",
                "columns: recovery error max|L-LT|/|1+LT| over 0..Nyquist and over w <= 10 rad/s;",
                "GM = stable gain range, grid | closed-loop eigenvalue scan; PM grid | complex-gain",
                "eigenvalue scan; disk = balanced disk margin; u N/mm = RMS force per mm RMS of",
                "white position noise", ""]
         out += self._table(self.rows, self.chosen_q2)
+        r = next(r for r in self.rows if np.isclose(r["q2"], self.chosen_q2))
+        c = self.camera_point
+        out += ["", CRITERION + f" -> q^2 = {self.criterion_q2:g}",
+                f"chosen design: q^2 = {self.chosen_q2:g}, R = ({self.sigma_m * 1e3:.2f} mm)^2, "
+                f"Ki = {self.Ki:.2f} N/(m s): disk margin {r['disk_margin']:.3f}, Ms "
+                f"{r['Ms']:.2f}, PM {r['pm_deg']:.1f} deg, GM {r['gm_low']:.3f} .. "
+                f"{r['gm_high']:.3f}, {r['u_rms_N_per_mm']:.2f} N/mm"
+                + (f"; with the camera's per-frame sigma {c['sigma_m'] * 1e3:.1f} mm (R "
+                   f"{(self.sigma_m / c['sigma_m']) ** 2:.0f}x smaller, more recovery): disk "
+                   f"margin {c['disk_margin']:.3f}, Ms {c['Ms']:.2f}, "
+                   f"{c['u_rms_N_per_mm'] * c['sigma_m'] * 1e3:.2f} N RMS at "
+                   f"{c['sigma_m'] * 1e3:.1f} mm" if c else "")]
         out += ["", self.explanation]
+        if self.pp_rows:
+            out += ["", "Pole placement (the paper's K): the observer is ours; loop at the plant "
+                        "input (GM grid | eig)", ""]
+            hdr = (f"{'observer':<48} {'GM low':>13} {'GM high':>13} {'PM deg':>7} {'disk':>6} "
+                   f"{'Ms':>6} {'u N/mm':>7}")
+            out += [hdr, "-" * len(hdr)]
+            for p in self.pp_rows:
+                out.append(f"{p['observer']:<48} {p['gm_low']:>6.3f}|{p['gm_eig'][0]:<6.3f} "
+                           f"{p['gm_high']:>6.3f}|{p['gm_eig'][1]:<6.3f} {p['pm_deg']:>7.1f} "
+                           f"{p['disk_margin']:>6.3f} {p['Ms']:>6.2f} {p['u_rms_N_per_mm']:>7.2f}"
+                           + (" <- used" if p["chosen"] else ""))
+            out += ["", "Same criterion (largest disk margin within the noise budget), searched "
+                        "over placed pole sets: a slow, lightly damped pair near the plant's own "
+                        "ball/beam mode and a fast pair; the Kalman (LTR) observers approach the "
+                        "pole-placement loop only slowly (its target has disk margin "
+                        "0.65, Ms 2.04: the paper's -15 rad/s poles sit close to the +19 rad/s "
+                        "zero) while their noise gain grows fast."]
         if self.angle_K is not None:
             out += ["", "2. Not in the paper: the filter also reads the beam-angle encoder "
                         "(lqg-ltr-angle), linearised Lagrange model",
@@ -104,22 +202,34 @@ class LtrReport:
         return "\n".join(out)
 
 
-def ltr_report(q2_values=DEFAULT_Q2, design=None) -> LtrReport:
-    """Sweep q^2 for the LQG/LTR design of ``control_loop.controllers.LqgLtrDesign``."""
+def ltr_report(q2_values=DEFAULT_Q2, design=None, include_pp: bool = True) -> LtrReport:
+    """Sweep q^2 for the LQG/LTR design of ``control_loop.controllers.LqgLtrDesign``.
+
+    With ``integral_weight > 0`` the LQR target is the integrator-augmented loop
+    ``[K, Ki] (zI - Aa)^-1 Ba`` and the achieved loop includes the controller's integrator.
+    ``include_pp`` adds the pole-placement observer comparison.
+    """
     import control
 
-    from control_loop.controllers import LqgLtrDesign, design_model, lqr_gain
-    from control_loop.ltr import (default_grid, ltr_sweep, rhp_zero_sensitivity_bound,
-                                  target_margins)
+    from control_loop.controllers import LqgLtrDesign, design_model, lqg_ltr_gains, lqr_gain
+    from control_loop.ltr import (default_grid, ltr_point, ltr_sweep,
+                                  rhp_zero_sensitivity_bound, target_margins)
     from control_loop.paper import A_PAPER, B_PAPER, C_PAPER
 
     d = LqgLtrDesign() if design is None else design
     m = design_model()
-    K = lqr_gain(m.A, m.B, np.diag(d.Q_diag), d.R_lqr)
+    Kx, Ki = lqg_ltr_gains(m, d)
+    K = np.hstack([Kx, [[Ki]]]) if Ki else Kx
     omega = default_grid(m.Ts_s, 3000)
     q2s = sorted(set(list(q2_values) + [d.q2]))
     points = ltr_sweep(m.A, m.B, m.C, K, q2s, d.sigma_m ** 2, m.Ts_s, omega_rad_s=omega)
-    target = target_margins(m.A, m.B, K, m.Ts_s, omega)
+    target = target_margins(m.A, m.B, K, m.Ts_s, omega, C=m.C)
+    cam_sigma = 0.1e-3
+    cp = ltr_point(m.A, m.B, m.C, K, d.q2, cam_sigma ** 2, m.Ts_s, omega_rad_s=omega,
+                   check_eigen=False)
+    camera_point = {"sigma_m": cam_sigma, "disk_margin": cp.margins.disk_margin,
+                    "Ms": cp.margins.Ms, "pm_deg": cp.margins.phase_margin_deg,
+                    "u_rms_N_per_mm": cp.noise_to_control_N_per_mm, "stable": cp.stable}
     zc = np.asarray(control.ss(A_PAPER, B_PAPER, C_PAPER, 0).zeros())
     z_rhp = float(np.max(zc.real))
     pc = np.linalg.eigvals(A_PAPER)
@@ -143,8 +253,16 @@ def ltr_report(q2_values=DEFAULT_Q2, design=None) -> LtrReport:
         f"feedback loop reaches only Ms {best_ms:.2f} at best in this sweep. The large-q^2 "
         f"filter also cancels the sampling zero at {np.min(zd.real):.3f}, so the control rings "
         f"near the Nyquist rate and the force per mm of sensor noise keeps growing. The design "
-        f"uses a partial recovery, q^2 = {d.q2:g}: margins close to the sweep's plateau at a "
-        f"fraction of its noise gain.")
+        f"uses a partial recovery, q^2 = {d.q2:g}, chosen by the criterion below: the margins "
+        f"grow only slowly with q^2 past it while the noise gain keeps growing. The LQR "
+        f"weights Q = diag{tuple(d.Q_diag)}, R = {d.R_lqr:g} keep a heavy beam-angle weight: "
+        f"lighter angle weights (slower targets) reach disk margins of ~0.40 (Ms ~2.3) in "
+        f"this family, but the simulated dry-friction limit cycle doubles, since a soft beam "
+        f"loop lets the bearing stick longer. Integral action (weight {d.integral_weight:g} on "
+        f"the integral of the position error, Ki = {Ki:.2f}) removes the friction offset; "
+        f"it integrates the estimate's departure from a reference model of the nominal loop, "
+        f"so the square-wave steps do not wind it up, and freezes while saturated; it costs "
+        f"~0.03 of disk margin.")
     # 2. with the encoder
     from control_loop.controllers import LqgLtrAngleDesign, physical_design_model
 
@@ -167,6 +285,8 @@ def ltr_report(q2_values=DEFAULT_Q2, design=None) -> LtrReport:
         f"(ball velocity, {da.ball_velocity_sigma_mps:g} m/s per sample) sets the position-noise "
         f"floor of the force, and lets the filter accept a push on the ball.")
     return LtrReport(K=K, target=target, rows=rows, chosen_q2=d.q2, sigma_m=d.sigma_m,
+                     Ki=Ki, criterion_q2=choose_q2(rows), camera_point=camera_point,
+                     pp_rows=tuple(observer_comparison(omega)) if include_pp else (),
                      rhp_zero_radps=z_rhp, unstable_pole_radps=p_rhp, ms_bound=bound,
                      discrete_zeros=zd, explanation=explanation, angle_K=Ka, angle_target=ta,
                      angle_rows=arows, angle_chosen_q2=da.q2, angle_explanation=aexpl)

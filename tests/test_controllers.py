@@ -96,3 +96,61 @@ def test_predictor_form_tracks_too(model):
     assert x[0] == pytest.approx(0.1, abs=1e-6)
     with pytest.raises(ValueError, match="form"):
         ctl.build_controller("lqg-ltr", model, form="filtered")
+
+
+def test_chosen_pole_placement_observer(model):
+    from control_loop import ltr
+
+    d = ctl.PolePlacementDesign()
+    p_obs = np.exp(0.05 * np.asarray(d.observer_poles_c_radps, complex))
+    M = ctl.observer_gain_placement(model.A, model.C, p_obs)
+    assert M.dtype == float                              # conjugate pairs: a real gain
+    err = (np.eye(4) - M @ model.C) @ model.A
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(err)), np.sort_complex(p_obs),
+                               atol=1e-8)
+    K = ctl.pole_placement_gain(model.A, model.B, np.exp(0.05 * np.asarray(d.poles_c_radps)))
+    w = ltr.default_grid(0.05, 1500)
+    L, _ = ltr.loop_frequency_response(model.A, model.B, model.C, K, M, w, 0.05)
+    g = ltr.grid_margins(L)
+    M_old = ctl.observer_gain_placement(model.A, model.C, np.exp(0.05 * np.array(
+        [-10.0, -10.0, -12.0, -12.0])))
+    g_old = ltr.grid_margins(ltr.loop_frequency_response(model.A, model.B, model.C, K, M_old,
+                                                         w, 0.05)[0])
+    # The chosen observer (disk margin 0.323, Ms 3.41 on a 3000-point grid) beats the earlier
+    # -10/-12 rad/s one (0.207, 4.32) and stays inside the 5 N/mm noise budget (4.11).
+    assert g.disk_margin > 0.31 and g.disk_margin > g_old.disk_margin + 0.1
+    assert g.Ms < 3.5 < g_old.Ms
+    assert ltr.closed_loop_noise_to_control(model.A, model.B, model.C, K, M) * 1e-3 < 5.0
+    lo, hi = ltr.gain_margin_by_eigenvalues(model.A, model.B, model.C, K, M, n=400)
+    # Grid interpolation vs eigenvalue bisection: 1% on a 1500-point grid.
+    assert g.gain_margin_low == pytest.approx(lo, rel=1e-2)
+    assert g.gain_margin_high == pytest.approx(hi, rel=1e-2)
+
+
+def test_integral_with_reference_model_removes_input_offset(model):
+    c = ctl.build_controller("lqg-ltr", model, u_limit_N=None, gate_probability=None)
+    assert c.tracking == "prefilter+integral" and c.Ki > 0
+    x = np.zeros(4)
+    xi_max = 0.0
+    for _ in range(200):                     # exact model, no disturbance
+        out = c.step((model.C @ x).item(), None, 0.1)
+        x = model.A @ x + model.B.ravel() * out.u_N
+        xi_max = max(xi_max, abs(c.xi))
+    # The integrator sees only the departure from the reference model: it stays at rounding
+    # level during the step (no wind-up, no extra overshoot) and the step has no offset.
+    assert xi_max < 1e-9
+    assert x[0] == pytest.approx(0.1, abs=1e-6)
+    d_N = 0.3                                # constant force disturbance (friction-like)
+    for _ in range(600):
+        out = c.step((model.C @ x).item(), None, 0.1)
+        x = model.A @ x + model.B.ravel() * (out.u_N + d_N)
+    # Integral action: the offset is gone after 30 s (closed-loop integrator mode ~ 1 s).
+    assert x[0] == pytest.approx(0.1, abs=1e-4)
+    c0 = ctl.build_controller("lqg-ltr", model, u_limit_N=None, gate_probability=None,
+                              design=ctl.LqgLtrDesign(integral_weight=0.0))
+    x = np.zeros(4)
+    for _ in range(600):
+        out = c0.step((model.C @ x).item(), None, 0.1)
+        x = model.A @ x + model.B.ravel() * (out.u_N + d_N)
+    # Without it the same disturbance leaves a millimetre-scale offset.
+    assert abs(x[0] - 0.1) > 1e-3

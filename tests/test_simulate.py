@@ -54,14 +54,32 @@ def test_stable_with_drops_outliers_and_extra_latency(kind, modelled, bound_m):
         assert np.max(np.abs(log.position_m[window])) < bound_m
 
 
+@pytest.mark.parametrize("kind", ["lqg-ltr", "pole-placement"])
+def test_square_wave_with_faults_over_seeds(kind):
+    # The demo's fault case (latency known to the estimator, as `ballbeam demo --drop 0.1
+    # --outliers 0.02 --extra-latency 1` runs it), dry friction, three short seeds: the ball
+    # is never lost and the loop follows the first +0.1 m step (a limit cycle of a few cm
+    # remains: position-only loops with this friction).
+    faults = Faults(drop_probability=0.1, outlier_probability=0.02, extra_latency_samples=1)
+    for seed in range(3):
+        log = simulate(build_controller(kind, latency_samples=1), square_wave(duration_s=8.0),
+                       IdealSensor(0.5e-3, np.random.default_rng(10 + seed)),
+                       np.random.default_rng(20 + seed), params=PAPER_DRY, faults=faults)
+        assert not np.isfinite(log.hit_end_stop_s)
+        tail = log.position_m[log.t_s > 5.0]
+        assert abs(np.mean(tail) - 0.1) < 0.03
+
+
 def test_unmodelled_extra_latency_still_stable():
     sc = square_wave(duration_s=12.0)
     faults = Faults(extra_latency_samples=1)
     log = simulate(build_controller("lqg-ltr"), sc, IdealSensor(0.5e-3, np.random.default_rng(4)),
                    np.random.default_rng(5), params=PAPER, faults=faults)
-    tail = log.position_m[(log.t_s > 7.0) & (log.t_s < 10.0)]
-    # The filter does not know the extra sample: slower and more oscillatory, but bounded.
+    tail = log.position_m[(log.t_s > 8.0) & (log.t_s < 10.0)]
+    # The filter does not know the extra sample: slower and more oscillatory (2 cm off at 7 s
+    # in this run, with the integrator), but decaying and bounded.
     assert np.all(np.abs(tail - 0.1) < 0.02)
+    assert abs(log.position_m[(log.t_s > 9.0) & (log.t_s < 10.0)].mean() - 0.1) < 0.005
 
 
 def test_end_stop_when_loop_is_open():
