@@ -10,10 +10,18 @@ noise) of a ball rolling along a beam that tilts. Timed per frame with ``time.pe
 * SimpleBlobDetector on the whole image (bright blobs, area and circularity filters set from
   the expected radius), the usual script's detector.
 
-The machine is shared (2 cores); medians are what to compare, p99 shows the hiccups.
+Everything runs on one thread (``cv2.setNumThreads(1)``, and the BLAS limited to one thread
+before numpy loads), so that neither side gains from the other core. The machine is shared
+(2 cores); medians are what to compare, p99 shows the hiccups. The ratio column is the
+median of SimpleBlobDetector in this same run over the row's median.
 Run: ``python benchmarks/bench_vision_speed.py [--frames 200]``.
 """
 from __future__ import annotations
+
+import os
+
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")     # before numpy is imported
 
 import argparse
 import math
@@ -56,6 +64,7 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--seed", type=int, default=4)
     a = ap.parse_args(argv)
+    cv2.setNumThreads(1)
     rig = default_rig()
     ren = Renderer(rig, rng=np.random.default_rng(a.seed))
     n = a.frames
@@ -95,7 +104,8 @@ def main(argv=None) -> int:
 
     med_sbd = float(np.median(ms_sbd))
     print(f"{n} VGA frames ({rig.camera.width_px}x{rig.camera.height_px}), python {platform.python_version()}, "
-          f"OpenCV {cv2.__version__}, numpy {np.__version__}, {platform.machine()}")
+          f"OpenCV {cv2.__version__} ({cv2.getNumThreads()} thread), numpy {np.__version__}, {platform.machine()}, "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     hdr = f"{'method':<34} {'median ms':>9} {'p99 ms':>8} {'SBD/this':>9} {'found':>7}"
     print(hdr)
     print("-" * len(hdr))

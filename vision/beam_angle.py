@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -221,10 +222,8 @@ def _good(res: BeamAngle, params: BeamAngleParams) -> bool:
 
 
 def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_px, params) -> BeamAngle:
-    L = rig.beam.length_m
-    positions = L * (0.5 + params.span * (np.arange(params.stations) + 0.5) / params.stations - 0.5 * params.span)
-    band = params.band_px or rig.detection.search_margin_px
-    t = np.arange(-band, band + 0.5, 1.0)
+    positions, t = _stations(rig.beam.length_m, params.stations, params.span,
+                             float(params.band_px or rig.detection.search_margin_px))
     if prior_rad is None or not math.isfinite(prior_rad):
         angles = np.arange(-params.max_angle_rad, params.max_angle_rad + 1e-9, params.scan_step_rad)
         pts, nrm = _geometry_at(rig, angles, positions)
@@ -251,6 +250,16 @@ def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_p
             break
         prior_rad = res.angle_rad
     return res
+
+
+@lru_cache(maxsize=32)
+def _stations(L: float, stations: int, span: float, band: float) -> tuple[np.ndarray, np.ndarray]:
+    """Positions of the stations along the beam (m) and offsets across it (px), read-only."""
+    positions = L * (0.5 + span * (np.arange(stations) + 0.5) / stations - 0.5 * span)
+    t = np.arange(-band, band + 0.5, 1.0)
+    positions.setflags(write=False)
+    t.setflags(write=False)
+    return positions, t
 
 
 def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, params) -> BeamAngle:
@@ -291,7 +300,8 @@ def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, pa
         return NO_ANGLE
     # a real edge, not the strongest noise of each row: averaged over the rows (aligned on the
     # common offset) its step must stand above the rows' derivative noise / sqrt(rows)
-    noise = 1.4826 * _median(np.abs(D[use] - _median(D[use])))
+    Du = D[use]
+    noise = 1.4826 * _median(np.abs(Du - _median(Du)))
     coherent = abs(float(mean_d[j0]))
     if coherent < max(params.min_step, params.min_snr * noise / math.sqrt(max(int(use.sum()), 1))):
         return NO_ANGLE

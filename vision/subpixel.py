@@ -358,7 +358,9 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
             kap = float((wts * res * res).sum()) / max(int(good.sum()) - 3, 1)
             prior = (float(radius_prior_px) - r, kap / (radius_prior_sigma * radius_prior_px) ** 2)
         sol, res = _wls(Ait, e, wts, prior)
-        r_free = r + (_wls(A, e, wts)[0][0] if not centre_only else 0.0)
+        last = it == iterations - 1 + (1 if final_flat else 0)
+        if last:   # (only the last pass's is returned)
+            r_free = r + (_wls(A, e, wts)[0][0] if not centre_only else 0.0)
         if centre_only:
             sol = np.concatenate([[0.0], sol])
         dr, dx, dy = sol
@@ -367,7 +369,7 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         x, y, r = x + dx, y + dy, r + dr
         used = int(good.sum())
         prev_good = good.copy()
-        if it < iterations - 1 + (1 if final_flat else 0):
+        if not last:
             continue  # the covariance is only needed from the last pass
         kappa = float((wts * res * res).sum()) / max(used - 3, 1)
         cov = _inv3_lower_right(np.where(good, wts, 0.0), A)
