@@ -171,8 +171,10 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
 
 def _profiles(image: np.ndarray, pts: np.ndarray, nrm: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Bilinear samples ``pts + t * nrm``: (..., S, M) float32; NaN rows outside the image."""
-    mx = (pts[..., 0:1] + t * nrm[..., 0:1]).astype(np.float32)
-    my = (pts[..., 1:2] + t * nrm[..., 1:2]).astype(np.float32)
+    # in float32 from the start (the maps are float32 anyway): half the time of float64 then a cast
+    p32, n32, t32 = pts.astype(np.float32), nrm.astype(np.float32), t.astype(np.float32)
+    mx = p32[..., 0:1] + t32 * n32[..., 0:1]
+    my = p32[..., 1:2] + t32 * n32[..., 1:2]
     shp = mx.shape
     P = cv2.remap(image, mx.reshape(-1, shp[-1]), my.reshape(-1, shp[-1]), cv2.INTER_LINEAR,
                   borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(np.float32)
@@ -229,9 +231,12 @@ def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_p
         pts, nrm = _geometry_at(rig, angles, positions)
         P = _profiles(image, pts, nrm, t)
         D = np.diff(P, axis=-1)
-        with np.errstate(all="ignore"):
-            coh = np.abs(np.nanmean(D, axis=1))   # (A, M-1)
-        coh = np.where(np.isfinite(coh), coh, 0.0)
+        # rows are NaN whole (outside the image) or not at all: the mean over the rows inside
+        # (np.nanmean, without its overhead)
+        valid = ~np.isnan(D[..., 0])                         # (A, S)
+        cnt = valid.sum(axis=1)
+        coh = np.abs(np.where(valid[..., None], D, 0.0).sum(axis=1)) / np.maximum(cnt, 1)[:, None]
+        coh[cnt == 0] = 0.0                                  # (A, M-1)
         if edge_offset_px is not None and math.isfinite(edge_offset_px):
             tm = 0.5 * (t[1:] + t[:-1])
             coh = coh * (np.abs(tm - edge_offset_px) < 6.0)
