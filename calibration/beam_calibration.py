@@ -229,10 +229,12 @@ def calibrate_beam(*, beam: BeamGeometry, ball_at: Sequence[tuple[float, str | P
         for _, p in ball_at:
             if not Path(p).is_file():
                 raise FileNotFoundError(f"teach-in image {p} does not exist")
-        shape = read_grey(ball_at[0][1]).shape
-        if shape != (camera.height_px, camera.width_px):
-            raise CalibrationError(f"teach-in image {ball_at[0][1]}: {shape[1]}x{shape[0]} px, but the camera "
-                                   f"is {camera.width_px}x{camera.height_px}")
+        source = "the camera file" if camera_file is not None else f"the first teach-in image {ball_at[0][1]}"
+        for _, p in ball_at:
+            shape = read_grey(p).shape
+            if shape != (camera.height_px, camera.width_px):
+                raise CalibrationError(f"teach-in image {p}: {shape[1]}x{shape[0]} px, but {source} is "
+                                       f"{camera.width_px}x{camera.height_px}")
     res, settings, more = teach_in_from_images(
         ball_at, camera, beam, ends_px=ends_px, ball_plane=ball_plane, face_plane=face_plane,
         plane_rms_px=plane_rms, settings=settings, projective=projective)

@@ -202,6 +202,8 @@ def run_camera(args: argparse.Namespace) -> int:
     bad_output = _output_error(args.output)
     if bad_output is not None:
         return _fail("camera", bad_output)
+    if args.holdout_every < 0:
+        return _fail("camera", ValueError(f"--holdout-every {args.holdout_every}: must be 0 (none) or more"))
     try:
         spec = _pattern(args)
         res = calibrate_files(args.images, spec, name=args.name, distortion_model=args.distortion_model,
@@ -223,7 +225,7 @@ def run_beam(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from calibration.report import format_teach_in_report
-    from calibration.rig import BeamGeometry, VoltageMap, save_rig
+    from calibration.rig import BeamGeometry, VoltageMap, rig_from_dict, rig_to_dict, save_rig
     from calibration.beam_calibration import calibrate_beam
     from calibration.validate import CalibrationError, RigFileError
 
@@ -242,9 +244,14 @@ def run_beam(args: argparse.Namespace) -> int:
         beam = BeamGeometry(length_m=args.length,
                             pivot_from_left_m=args.length / 2 if args.pivot is None else args.pivot,
                             ball_centre_height_m=args.ball_height, ball_radius_m=args.ball_radius)
-        if not (beam.length_m > 0 and 0 <= beam.pivot_from_left_m <= beam.length_m
-                and beam.ball_centre_height_m >= 0 and beam.ball_radius_m > 0):
-            raise ValueError(f"non-physical beam geometry {beam}")
+        for ok, what in ((beam.length_m > 0, f"--length {args.length}: must be positive"),
+                         (0 <= beam.pivot_from_left_m <= beam.length_m,
+                          f"--pivot {beam.pivot_from_left_m}: must lie on the beam (0 .. --length {args.length})"),
+                         (beam.ball_centre_height_m >= 0, f"--ball-height {args.ball_height}: must not be negative"),
+                         (beam.ball_radius_m > 0, f"--ball-radius {args.ball_radius}: must be positive"),
+                         (args.volts_left != args.volts_right, "--volts-left and --volts-right must differ")):
+            if not ok:
+                raise ValueError(what)
         ends = None if args.left is None else (args.left, args.right)
         projective = {"auto": None, "similarity": False, "projective": True}[args.model]
         rig, res, notes = calibrate_beam(
@@ -258,6 +265,11 @@ def run_beam(args: argparse.Namespace) -> int:
     print(format_teach_in_report(res))
     for n in notes:
         print(f"  note: {n}")
+    try:
+        # what is written must load: the file's checks (e.g. a beam over 20 m) are the last word
+        rig_from_dict(rig_to_dict(rig), base_dir=Path(args.output).resolve().parent)
+    except RigFileError as exc:
+        return _fail("beam", RigFileError(f"the rig would not load, not written: {exc}"))
     try:
         save_rig(rig, args.output)
     except OSError as exc:

@@ -219,6 +219,8 @@ def calibrate_views(detections: Sequence[tuple[str, PatternDetection]], size_wh:
         Fewer than 3 usable views.
     """
     _flags(distortion_model)
+    if holdout_every < 0:
+        raise ValueError(f"holdout_every {holdout_every}: must be 0 (no hold-out) or more")
     views: dict[str, ViewResult] = {v.name: v for v in pre_rejected}
     order = [v.name for v in pre_rejected]
     good = []

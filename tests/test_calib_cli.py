@@ -115,3 +115,18 @@ def test_undecodable_image_and_unwritable_output_are_exit_code_2(tmp_path, capsy
                "--reference", str(ref), "-o", str(tmp_path / "nowhere" / "r.yaml")])
     assert rc == 2 and "nowhere is not an existing folder" in capsys.readouterr().err
     assert not (tmp_path / "nowhere").exists()
+
+
+def test_calibrate_beam_never_writes_a_rig_that_would_not_load(tmp_path, capsys):
+    ref = tmp_path / "ref.png"
+    cv2.imwrite(str(ref), np.full((48, 64), 90, np.uint8))
+    args = ["calibrate", "beam", "--left", "1,20", "--right", "60,20", "--reference", str(ref)]
+    rc = main([*args, "--length", "0.98", "--volts-left", "5", "--volts-right", "5",
+               "-o", str(tmp_path / "v.yaml")])
+    assert rc == 2 and "--volts-left and --volts-right must differ" in capsys.readouterr().err
+    rc = main([*args, "--length", "0.98", "--pivot", "1.2", "-o", str(tmp_path / "p.yaml")])
+    assert rc == 2 and "--pivot 1.2: must lie on the beam" in capsys.readouterr().err
+    # 25 m passes the command's own checks; the rig file's (metres expected) refuse it
+    rc = main([*args, "--length", "25", "-o", str(tmp_path / "l.yaml")])
+    assert rc == 2 and "would not load, not written: beam.length_m" in capsys.readouterr().err
+    assert not any(tmp_path.glob("*.yaml"))

@@ -48,6 +48,9 @@ def run(args: argparse.Namespace) -> int:
     if args.frames < 1:
         print("ballbeam render: error: --frames must be at least 1", file=sys.stderr)
         return 2
+    if args.seed < 0:
+        print("ballbeam render: error: --seed must not be negative", file=sys.stderr)
+        return 2
     from vision.synthetic.writer import write_scenario
 
     rig = None
