@@ -140,10 +140,13 @@ def _command_line(args: argparse.Namespace) -> str:
     words = parser.prog.split()
     positional = []
 
+    def num(v: float) -> str:   # short when that loses nothing ("%g" keeps 6 digits only)
+        return f"{v:g}" if float(f"{v:g}") == v else repr(v)
+
     def fmt(v) -> str:
         if isinstance(v, tuple):
-            return ",".join(f"{e:g}" if isinstance(e, float) else str(e) for e in v)
-        return f"{v:g}" if isinstance(v, float) else str(v)
+            return ",".join(num(e) if isinstance(e, float) else str(e) for e in v)
+        return num(v) if isinstance(v, float) else str(v)
 
     for a in parser._actions:
         if isinstance(a, argparse._HelpAction) or a.dest in ("func", "_parser"):
