@@ -60,7 +60,7 @@ def moving_blob_regions(images: Sequence[np.ndarray], polarity: str, min_diff: f
         k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
         x, y, w, h, area = stats[k]
         r = 0.5 * max(w, h)          # the blob may miss the ball's shaded side: use its extent
-        cx, cy = x + 0.5 * w, y + 0.5 * h
+        cx, cy = x + 0.5 * (w - 1), y + 0.5 * (h - 1)   # pixel centres at integer coordinates
         m = 2.0 * r + 12.0           # a local window: the detector's threshold adapts to it
         out.append(((int(cx - m), int(cy - m), int(np.ceil(cx + m)), int(np.ceil(cy + m))), float(r)))
     return out
