@@ -223,7 +223,7 @@ class DesignReport:
         w("Ball and beam: the paper's linear model and pole placement (Colon et al., COBEM 2013)")
         w(f"state [x', x'dot, alpha, alphadot], input belt force u (N), Ts = {self.Ts_s} s, u = -K x")
         w(f"model: Lagrange, rolling without slip; I_w = {p.I_w_kgm2:.5f} kg m^2, "
-          f"h = r = {p.r_roll_m} m, beam CG {1e3 * p.beam_cg_below_pivot_m:.2f} mm below the pivot")
+          f"h = {p.h_ball_m} m, r = {p.r_roll_m} m, beam CG {1e3 * p.beam_cg_below_pivot_m:.2f} mm below the pivot")
         w("")
         w(f"1. A, B: ours (nonlinear model linearised at x'=0, alpha=0) vs eq. 35; "
           f"rule: |paper| > {CHECK_ABOVE} within {100 * REL_TOL_AB:.0f}%")

@@ -26,8 +26,9 @@ def linearize(params: RigParams = PAPER, state0: ArrayLike | None = None, u0_N: 
     params : RigParams
         Rig parameters.
     state0 : (n,) array_like, optional
-        Operating point; default the origin (``x' = 0``, ``alpha = 0``, at rest), an equilibrium
-        of the friction-free model with ``u = 0``.
+        Operating point; default the 4-state origin (``x' = 0``, ``alpha = 0``, at rest), an
+        equilibrium of the friction-free Lagrange model with ``u = 0``. Give it for an ``rhs``
+        with another number of states (e.g. ``control_loop.newton.rhs``: 6).
     u0_N : float
         Input at the operating point (N).
     rhs : callable, optional
