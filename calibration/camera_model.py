@@ -139,6 +139,16 @@ class CameraModel:
             raise RigFileError(f"{where}.camera_matrix: focal lengths must be positive, got {k[0,0]}, {k[1,1]}")
         if dist.size not in (4, 5, 8, 12, 14):
             raise RigFileError(f"{where}.distortion_coefficients: expected 4, 5, 8, 12 or 14 values, got {dist.size}")
+        # ROS names the model; another one (e.g. "equidistant", a fisheye's 4 coefficients)
+        # read as OpenCV's pinhole model would be silently wrong
+        sizes = {"plumb_bob": (4, 5), "rational_polynomial": (8, 12, 14)}
+        model = d.get("distortion_model", "plumb_bob" if dist.size <= 5 else "rational_polynomial")
+        if model not in sizes:
+            raise RigFileError(f"{where}.distortion_model: {model!r} is not supported "
+                               f"(expected {' or '.join(sizes)}: OpenCV's pinhole model)")
+        if dist.size not in sizes[model]:
+            raise RigFileError(f"{where}.distortion_model: {model!r} does not take {dist.size} "
+                               f"distortion_coefficients (expected {' or '.join(map(str, sizes[model]))})")
         return CameraModel(
             width_px=w, height_px=h, fx_px=float(k[0, 0]), fy_px=float(k[1, 1]),
             cx_px=float(k[0, 2]), cy_px=float(k[1, 2]),

@@ -168,3 +168,15 @@ def test_pose_disagreeing_with_the_plane_map_refused():
     d = copy.deepcopy(BASE)
     d["detection"]["polarity_"] = "bright"
     _refused(d, r"detection\.polarity_: unknown key \(known: ")
+
+
+@pytest.mark.parametrize("model,n,key", [
+    ("equidistant", 4, r"camera\.distortion_model: 'equidistant' is not supported"),
+    ("rational_polynomial", 5, r"camera\.distortion_model: 'rational_polynomial' does not take 5"),
+])
+def test_distortion_model_must_match_the_coefficients(model, n, key):
+    # a fisheye's 4 coefficients read as k1 k2 p1 p2 would bend every ray the wrong way
+    cam = copy.deepcopy(BASE["camera"])
+    cam["distortion_model"] = model
+    cam["distortion_coefficients"] = {"rows": 1, "cols": n, "data": [0.0] * n}
+    _refused(_edit(("camera",), cam), key)
