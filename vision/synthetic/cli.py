@@ -34,8 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     p.add_argument("--scenario", default="square", choices=("square", "step", "stress", "calibration"),
                    help="what to render (default square)")
-    p.add_argument("--pattern", default="chessboard", choices=("chessboard", "charuco", "circles", "acircles"),
-                   help="calibration scenario: target kind (default chessboard 9x6, 25 mm)")
+    p.add_argument("--pattern", default=None, choices=("chessboard", "charuco", "circles", "acircles"),
+                   help="calibration scenario only: target kind (default chessboard 9x6, 25 mm)")
     p.add_argument("--rig", metavar="RIG.yaml",
                    help="render through this rig (it must carry its pose: plane.rvec_cam_rig, "
                         "plane.t_cam_rig_m); default: the simulated rig")
@@ -50,6 +50,10 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if args.seed < 0:
         print("ballbeam render: error: --seed must not be negative", file=sys.stderr)
+        return 2
+    if args.pattern is not None and args.scenario != "calibration":
+        print(f"ballbeam render: error: --pattern is for --scenario calibration (not {args.scenario})",
+              file=sys.stderr)
         return 2
     from vision.synthetic.writer import write_scenario
 
@@ -71,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
         summary = write_scenario(args.outdir, args.scenario, args.frames, args.seed,
                                  command=" ".join(["ballbeam"] + sys.argv[1:]),
                                  progress=None if args.quiet else sys.stderr, rig=rig,
-                                 pattern=args.pattern)
+                                 pattern=args.pattern or "chessboard")
     except OSError as exc:   # OUTDIR under a file, not writable, disk full, ...
         print(f"ballbeam render: error: {args.outdir}: cannot write there ({exc.strerror or exc})",
               file=sys.stderr)
