@@ -239,7 +239,7 @@ def _rotation(rvec: tuple) -> np.ndarray:
 
 
 def _ideal_to_plane(H: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    h = np.column_stack([xy, np.ones(len(xy))]) @ H.T
+    h = xy @ H[:, :2].T + H[:, 2]
     return h[:, :2] / h[:, 2:3]
 
 
@@ -301,18 +301,24 @@ def measurement_from_detection(rig: Rig, det: Detection, beam_angle_rad: float, 
     return det2, Measurement(t_s, p, float(v[0]), sigma_m, status, beam_angle_rad)
 
 
+@lru_cache(maxsize=16)
+def _depth_axis(rvec: tuple, tvec: tuple) -> tuple[float, float, float, float]:
+    """The rig's Z axis in camera coordinates (third column of R) and the camera centre's
+    rig Z, metres (cached: the rig's pose does not change)."""
+    R = _rotation(rvec)
+    C = -R.T @ np.asarray(tvec, dtype=np.float64)
+    return float(R[0, 2]), float(R[1, 2]), float(R[2, 2]), float(C[2])
+
+
 def _angular_radius2(rig: Rig, u: np.ndarray, radius_px: float) -> float:
     """(rho / D)^2 for the ball seen along normalised direction ``u``."""
     pl = rig.plane
     if pl.rvec_cam_rig is not None and pl.t_cam_rig_m is not None:
-        R = _rotation(tuple(pl.rvec_cam_rig))
-        t = np.asarray(pl.t_cam_rig_m, dtype=np.float64)
-        d = np.array([u[0], u[1], 1.0])
-        d /= np.linalg.norm(d)
-        C = -R.T @ t                 # camera centre, rig frame
-        dr = R.T @ d
-        if abs(dr[2]) > 1e-9:
-            D = -C[2] / dr[2]
+        r0, r1, r2, c2 = _depth_axis(tuple(pl.rvec_cam_rig), tuple(pl.t_cam_rig_m))
+        u0, u1 = float(u[0]), float(u[1])
+        dz = (r0 * u0 + r1 * u1 + r2) / math.sqrt(u0 * u0 + u1 * u1 + 1.0)  # rig Z of the unit ray
+        if abs(dz) > 1e-9:
+            D = -c2 / dz
             if D > 0:
                 return (rig.beam.ball_radius_m / D) ** 2
     if math.isfinite(radius_px):
