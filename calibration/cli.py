@@ -252,7 +252,12 @@ def run_beam(args: argparse.Namespace) -> int:
                           f"--pivot {beam.pivot_from_left_m}: must lie on the beam (0 .. --length {args.length})"),
                          (beam.ball_centre_height_m >= 0, f"--ball-height {args.ball_height}: must not be negative"),
                          (beam.ball_radius_m > 0, f"--ball-radius {args.ball_radius}: must be positive"),
-                         (args.volts_left != args.volts_right, "--volts-left and --volts-right must differ")):
+                         (args.volts_left != args.volts_right, "--volts-left and --volts-right must differ"),
+                         (args.plane_offset >= 0, f"--plane-offset {args.plane_offset}: must not be negative "
+                                                  "(the ball's centre is behind the beam's front face)"),
+                         (args.plane is None or args.model == "auto",
+                          f"--model {args.model} is the map without --plane; with --plane the beam line is "
+                          "fitted in the plane")):
             if not ok:
                 raise ValueError(what)
         ends = None if args.left is None else (args.left, args.right)

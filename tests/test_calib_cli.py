@@ -129,4 +129,6 @@ def test_calibrate_beam_never_writes_a_rig_that_would_not_load(tmp_path, capsys)
     # 25 m passes the command's own checks; the rig file's (metres expected) refuse it
     rc = main([*args, "--length", "25", "-o", str(tmp_path / "l.yaml")])
     assert rc == 2 and "would not load, not written: beam.length_m" in capsys.readouterr().err
+    rc = main([*args, "--length", "0.98", "--plane-offset", "-0.01", "-o", str(tmp_path / "o.yaml")])
+    assert rc == 2 and "--plane-offset -0.01: must not be negative" in capsys.readouterr().err
     assert not any(tmp_path.glob("*.yaml"))
