@@ -37,21 +37,6 @@ def smooth_sign(v: ArrayLike, v_reg: float) -> ArrayLike:
     return np.tanh(np.asarray(v) / v_reg)
 
 
-def coulomb(v: ArrayLike, f_c: float, v_reg: float) -> ArrayLike:
-    """Regularised Coulomb friction ``f_c tanh(v / v_reg)``.
-
-    Parameters
-    ----------
-    v : float or array
-        Relative velocity.
-    f_c : float
-        Coulomb level (force or torque), >= 0.
-    v_reg : float
-        Regularisation velocity, > 0.
-    """
-    return f_c * smooth_sign(v, v_reg)
-
-
 def stribeck(v: ArrayLike, f_c: float, f_s: float, v_s: float, v_reg: float) -> ArrayLike:
     """Regularised Coulomb + Stribeck friction.
 
