@@ -15,6 +15,11 @@ Reference tracking, two ways:
 * ``tracking="integral"``: an extra state ``xi(k+1) = xi(k) + Ts (y_hat - r)`` with gain ``Ki``
   (LQR on the augmented model or pole placement with one extra pole). Removes constant offsets;
   with dry friction it tends to hunt.
+* ``tracking="prefilter+integral"`` (the LQG/LTR default): the prefilter, plus an integrator of
+  ``C (x_hat - x_ref)``, where ``x_ref`` is a reference model (the design model under the same
+  K and prefilter). On the design model ``x_hat = x_ref`` and the integrator stays at zero, so
+  the steps are shaped by the prefilter alone; only what the model does not explain (dry
+  friction, model errors) is integrated. ``u = Nu r - K (x_hat - Nx r) - Ki xi``.
 
 Anti-windup: the estimator is always fed the *saturated* force (so the observer never winds
 up), and the integrator is frozen while the actuator is saturated in the direction that would
@@ -247,7 +252,7 @@ def design_model(Ts_s: float | None = None) -> DesignModel:
 
 @dataclass(frozen=True)
 class PolePlacementDesign:
-    """Section 5.1: state feedback by pole placement, with a placed current-form observer.
+    """Section 5.1: state feedback by pole placement (the paper's poles), with our observer.
 
     Attributes
     ----------
@@ -255,21 +260,35 @@ class PolePlacementDesign:
         Continuous-time closed-loop poles; discrete ``exp(Ts p)`` = the paper's
         0.9512, 0.7788, 0.4724, 0.4724.
     observer_poles_c_radps : tuple
-        Observer error poles, rad/s. The paper does not give them. -10/-12 rad/s: faster than
-        the dominant -1 and -5 rad/s poles, slow enough that the observer does not turn 1 mm
-        of sensor noise into more than ~2.5 N RMS of force (see ``ltr``'s noise measure).
+        Observer error poles, rad/s, used when ``observer="placed"``. The paper does not give
+        them. These maximise the disk margin at the plant input (loop = the paper's K with
+        this observer) within the 5 N/mm noise budget, from a scripted search over real and
+        complex pole sets: a slow, lightly damped pair near the plant's own ball-on-beam mode
+        (-4 +/- 5.3j) and a fast pair (-8.8 +/- 20.6j): disk margin 0.323, Ms 3.41, 4.1 N/mm
+        (the earlier -10, -10, -12, -12 rad/s: 0.207, Ms 4.32).
+    observer : "kalman" or "placed"
+        "kalman" (default): a time-varying Kalman filter with ``Q = kalman_q2 Bd Bd^T`` and
+        each frame's own sigma - the same estimator the loop needs anyway with a known
+        latency, and one that widens its covariance after dropped frames. Why not the
+        best-margin placed observer: in the simulation with dry friction the placed observer,
+        whose gain ignores that the camera's noise (~0.08 mm) is far below its design, leaves
+        the beam stuck longer; with the camera (seed 0) its limit cycle is 86 mm p-p against
+        12 mm for the Kalman filter, which at the camera's sigma recovers further (effective
+        q^2 ~ 40 at 0.5 mm) while its linear disk margin is 0.23-0.26 (``ballbeam design
+        --ltr``). The earlier -10/-12 rad/s placed observer lost the ball (311 mm).
     sigma_m : float
-        Nominal sensor noise used only by the innovation gate, m.
-    latency_q2 : float
-        With a known latency the current gain cannot be placed (see ``build_controller``); the
-        observer is then a (time-varying) Kalman filter on the augmented model with
-        ``Q = latency_q2 Bd Bd^T``; it also sets the gate's covariance without latency.
+        Nominal sensor noise, m: the Kalman filter's R when a frame brings no sigma, and the
+        gate's covariance with the placed observer.
+    kalman_q2 : float
+        The Kalman observer's ``Q = kalman_q2 Bd Bd^T`` (N^2) - and, with the placed observer,
+        the process noise under which its error covariance (for the gate) is propagated.
     """
 
     poles_c_radps: tuple = (-1.0, -5.0, -15.0, -15.0)
     observer_poles_c_radps: tuple = (-4.0 + 5.3j, -4.0 - 5.3j, -8.8 + 20.6j, -8.8 - 20.6j)
     sigma_m: float = 0.5e-3
-    latency_q2: float = 1.0
+    kalman_q2: float = 1.0
+    observer: str = "kalman"
 
 
 @dataclass(frozen=True)
@@ -280,18 +299,35 @@ class LqgLtrDesign:
     ----------
     Q_diag : tuple
         LQR state weights on ``[x', x'dot, alpha, alphadot]`` (1/m^2, s^2/m^2, 1/rad^2, ...).
-        Position first; some velocity weight damps the response, and a heavy angle weight
-        stiffens the beam against its bearing's dry friction (a smaller limit cycle in the
-        simulation with friction: 11 mm p-p against 46 mm with angle weight 1).
     R_lqr : float
         LQR weight on the force, 1/N^2.
     q2 : float
-        LTR fictitious process-noise intensity, ``Q = q2 Bd Bd^T`` (N^2). Chosen from the sweep
-        of ``ballbeam design --ltr``: a partial recovery - further up the margins improve
-        little while the control noise per mm of sensor noise keeps growing.
+        LTR fictitious process-noise intensity, ``Q = q2 Bd Bd^T`` (N^2): a partial recovery,
+        the point of the sweep of ``ballbeam design --ltr`` with the largest disk margin at the
+        plant input whose control noise stays within 5 N per mm RMS of sensor noise at
+        ``sigma_m`` (2.5 N RMS at 0.5 mm, a quarter of the actuator range).
     sigma_m : float
         Sensor noise the filter is designed for, m (R = sigma_m^2; the runtime uses each
-        frame's own sigma).
+        frame's own sigma, so with the camera's ~0.1 mm the filter recovers further: the
+        report gives the margins at both).
+    integral_weight : float
+        LQR weight on the integral of the position error (augmented model, ``integral_augment``);
+        0 = prefilter only. The integrator runs on the estimate's departure from a reference
+        model of the nominal loop (``tracking="prefilter+integral"``), so it does not wind up
+        on the square-wave steps and only removes what the model does not explain (dry
+        friction, eq. 35's A[1,0]): the steady-state error under friction drops from ~1 cm
+        to a few mm.
+
+    How the weights were chosen (scripted search, numbers from ``ballbeam design --ltr`` and
+    the simulation): maximise the worst disk margin at the plant input over the two sensor
+    sigmas (0.5 mm ideal, 0.1 mm camera) subject to the noise budget above, the square-wave
+    goals with the ideal sensor and no dry friction (overshoot < 10%, 2% settling < 4 s),
+    staying bounded with one *unmodelled* sample of latency, and, among those, the smallest
+    dry-friction limit cycle. The earlier target Q = diag(1, 0.3, 10, 0), R = 0.01 had disk
+    margin 0.278 (Ms 3.75) at q^2 = 3; this one 0.319 (Ms 3.55) at 0.5 mm, 0.36 at 0.1 mm.
+    Softer targets reach ~0.40 but double the friction limit cycle (a soft beam loop lets the
+    bearing stick longer); stiffer ones with a strong integrator lose the ball with an
+    unmodelled extra sample of latency.
     """
 
     Q_diag: tuple = (1.0, 1.5, 8.0, 0.25)
@@ -383,14 +419,15 @@ def build_controller(kind: str, model: DesignModel | None = None, u_limit_N: flo
     if kind == "pole-placement":
         d = design if isinstance(design, PolePlacementDesign) else PolePlacementDesign()
         K = pole_placement_gain(m.A, m.B, np.exp(m.Ts_s * np.asarray(d.poles_c_radps)))
-        Qn = ltr_process_noise(m.B, d.latency_q2)
-        if latency_samples == 0:
+        Qn = ltr_process_noise(m.B, d.kalman_q2)
+        if latency_samples == 0 and d.observer == "placed":
             M = observer_gain_placement(m.A, m.C,
                                         np.exp(m.Ts_s * np.asarray(d.observer_poles_c_radps, complex)))
         else:
-            # With delay states the dual pair is not observable (the oldest output feeds
-            # nothing), so the current gain cannot be placed; use a Kalman filter on the
-            # augmented model instead. Time-varying, not its constant steady-state gain: with
+            # The default (see PolePlacementDesign.observer). Also the only choice with a
+            # known latency: with delay states the dual pair is not observable (the oldest
+            # output feeds nothing), so the current gain cannot be placed; a Kalman filter
+            # on the augmented model is used. Time-varying, not its constant steady-state gain: with
             # dropped frames a constant gain lets the unstable mode's error grow between
             # frames until the ball is lost.
             M = None

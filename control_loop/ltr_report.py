@@ -34,9 +34,11 @@ def choose_q2(rows, budget_N_per_mm: float = NOISE_BUDGET_N_PER_MM) -> float:
 def observer_comparison(omega=None) -> list[dict]:
     """Pole placement (the paper's K): loop margins at the plant input for several observers.
 
-    Rows: the previous placed observer (-10, -10, -12, -12 rad/s), the chosen one
-    (``PolePlacementDesign.observer_poles_c_radps``), and steady-state Kalman filters with
-    ``Q = q^2 Bd Bd^T`` (LTR towards the pole-placement loop) at the design sigma.
+    Rows: the previous placed observer (-10, -10, -12, -12 rad/s), the best-disk-margin placed
+    one (``PolePlacementDesign.observer_poles_c_radps``), and steady-state Kalman filters with
+    ``Q = q^2 Bd Bd^T`` (LTR towards the pole-placement loop); the default observer is the
+    time-varying Kalman filter with ``kalman_q2`` (its steady state at 0.5 mm and, for the
+    camera's per-frame sigma, at 0.1 mm).
     """
     from control_loop.controllers import (PolePlacementDesign, design_model,
                                           observer_gain_placement, pole_placement_gain)
@@ -50,20 +52,24 @@ def observer_comparison(omega=None) -> list[dict]:
     Ts = m.Ts_s
     w = default_grid(Ts, 3000) if omega is None else omega
     K = pole_placement_gain(m.A, m.B, np.exp(Ts * np.asarray(d.poles_c_radps)))
-    cands = [("placed -10,-10,-12,-12 (before)", (-10.0, -10.0, -12.0, -12.0), None),
-             ("placed " + ", ".join(f"{p.real:g}{p.imag:+g}j" if p.imag else f"{p.real:g}"
-                                    for p in np.asarray(d.observer_poles_c_radps, complex)),
-              d.observer_poles_c_radps, None)]
-    cands += [(f"Kalman q^2 = {q2:g}", None, q2) for q2 in (1.0, 100.0, 1e4)]
+    pl = ", ".join(f"{p.real:g}{p.imag:+g}j" if p.imag else f"{p.real:g}"
+                   for p in np.asarray(d.observer_poles_c_radps, complex))
+    cands = [("placed -10,-10,-12,-12 (before)", (-10.0, -10.0, -12.0, -12.0), None, d.sigma_m),
+             (f"placed {pl} (best disk margin)", d.observer_poles_c_radps, None, d.sigma_m)]
+    cands += [(f"Kalman q^2 = {q2:g}, R = ({s * 1e3:.1f} mm)^2", None, q2, s)
+              for q2, s in ((d.kalman_q2, d.sigma_m), (d.kalman_q2, 0.1e-3), (100.0, d.sigma_m),
+                            (1e4, d.sigma_m))]
     rows = []
-    for name, poles, q2 in cands:
+    for name, poles, q2, sig in cands:
         if poles is not None:
             M = observer_gain_placement(m.A, m.C, np.exp(Ts * np.asarray(poles, complex)))
+            chosen = d.observer == "placed" and poles == d.observer_poles_c_radps
         else:
-            M = steady_state_gain(m.A, m.C, ltr_process_noise(m.B, q2), d.sigma_m ** 2).M
+            M = steady_state_gain(m.A, m.C, ltr_process_noise(m.B, q2), sig ** 2).M
+            chosen = d.observer == "kalman" and q2 == d.kalman_q2 and sig == d.sigma_m
         L, _ = loop_frequency_response(m.A, m.B, m.C, K, M, w, Ts)
         g = grid_margins(L)
-        rows.append({"observer": name, "chosen": poles is not None and poles == d.observer_poles_c_radps,
+        rows.append({"observer": name, "chosen": chosen,
                      "gm_low": g.gain_margin_low, "gm_high": g.gain_margin_high,
                      "gm_eig": gain_margin_by_eigenvalues(m.A, m.B, m.C, K, M, n=400),
                      "pm_deg": g.phase_margin_deg, "disk_margin": g.disk_margin, "Ms": g.Ms,
@@ -185,12 +191,18 @@ class LtrReport:
                            f"{p['gm_high']:>6.3f}|{p['gm_eig'][1]:<6.3f} {p['pm_deg']:>7.1f} "
                            f"{p['disk_margin']:>6.3f} {p['Ms']:>6.2f} {p['u_rms_N_per_mm']:>7.2f}"
                            + (" <- used" if p["chosen"] else ""))
-            out += ["", "Same criterion (largest disk margin within the noise budget), searched "
-                        "over placed pole sets: a slow, lightly damped pair near the plant's own "
-                        "ball/beam mode and a fast pair; the Kalman (LTR) observers approach the "
-                        "pole-placement loop only slowly (its target has disk margin "
-                        "0.65, Ms 2.04: the paper's -15 rad/s poles sit close to the +19 rad/s "
-                        "zero) while their noise gain grows fast."]
+            out += ["", "Placed poles: the largest disk margin within the noise budget, from a "
+                        "search over real and complex sets (a slow, lightly damped pair near the "
+                        "plant's ball-on-beam mode and a fast pair). Kalman (LTR) observers "
+                        "approach the pole-placement loop only slowly (its target: disk margin "
+                        "0.65, Ms 2.04; the paper's -15 rad/s poles sit close to the +19 rad/s "
+                        "zero). Used: the time-varying Kalman filter with q^2 = 1 and each "
+                        "frame's sigma - in the simulation with dry friction and the camera it "
+                        "leaves a 12 mm limit cycle where the best-margin placed observer leaves "
+                        "86 mm (controllers.PolePlacementDesign): a smaller linear margin, and "
+                        "a noise gain 20% over the 5 N/mm budget at 0.5 mm (3 N RMS with the "
+                        "ideal sensor, 2 N with the camera), traded for a filter that follows "
+                        "the beam's sticking."]
         if self.angle_K is not None:
             out += ["", "2. Not in the paper: the filter also reads the beam-angle encoder "
                         "(lqg-ltr-angle), linearised Lagrange model",
@@ -254,15 +266,16 @@ def ltr_report(q2_values=DEFAULT_Q2, design=None, include_pp: bool = True) -> Lt
         f"filter also cancels the sampling zero at {np.min(zd.real):.3f}, so the control rings "
         f"near the Nyquist rate and the force per mm of sensor noise keeps growing. The design "
         f"uses a partial recovery, q^2 = {d.q2:g}, chosen by the criterion below: the margins "
-        f"grow only slowly with q^2 past it while the noise gain keeps growing. The LQR "
-        f"weights Q = diag{tuple(d.Q_diag)}, R = {d.R_lqr:g} keep a heavy beam-angle weight: "
-        f"lighter angle weights (slower targets) reach disk margins of ~0.40 (Ms ~2.3) in "
-        f"this family, but the simulated dry-friction limit cycle doubles, since a soft beam "
-        f"loop lets the bearing stick longer. Integral action (weight {d.integral_weight:g} on "
-        f"the integral of the position error, Ki = {Ki:.2f}) removes the friction offset; "
-        f"it integrates the estimate's departure from a reference model of the nominal loop, "
-        f"so the square-wave steps do not wind it up, and freezes while saturated; it costs "
-        f"~0.03 of disk margin.")
+        f"grow only slowly with q^2 past it while the noise gain keeps growing. LQR weights "
+        f"Q = diag{tuple(d.Q_diag)}, R = {d.R_lqr:g}, integral weight {d.integral_weight:g} "
+        f"(Ki = {Ki:.2f}): from a scripted search maximising the disk margin at both sensor "
+        f"sigmas within the noise budget, the square-wave goals, and boundedness with one "
+        f"unmodelled sample of latency, then the smallest dry-friction limit cycle "
+        f"(controllers.LqgLtrDesign). Softer targets reach disk margins of ~0.40 in this family "
+        f"but double the friction limit cycle; the integrator (on the estimate's departure from "
+        f"a reference model, so the steps do not wind it up) removes most of the friction "
+        f"offset; the augmented LQR also changes K, and with the same weights and no "
+        f"integrator the disk margin would be 0.215, not 0.319.")
     # 2. with the encoder
     from control_loop.controllers import LqgLtrAngleDesign, physical_design_model
 

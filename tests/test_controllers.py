@@ -154,3 +154,15 @@ def test_integral_with_reference_model_removes_input_offset(model):
         x = model.A @ x + model.B.ravel() * (out.u_N + d_N)
     # Without it the same disturbance leaves a millimetre-scale offset.
     assert abs(x[0] - 0.1) > 1e-3
+
+
+def test_pole_placement_default_observer_is_the_kalman_filter(model):
+    c = ctl.build_controller("pole-placement", model)
+    d = ctl.PolePlacementDesign()
+    assert d.observer == "kalman" and c.estimator.fixed_gain is None
+    # The paper's poles stay: the state feedback is the Ackermann gain for exp(Ts p).
+    K = ctl.pole_placement_gain(model.A, model.B, np.exp(0.05 * np.asarray(d.poles_c_radps)))
+    np.testing.assert_allclose(c.K, K)
+    placed = ctl.build_controller("pole-placement", model,
+                                  design=ctl.PolePlacementDesign(observer="placed"))
+    assert placed.estimator.fixed_gain is not None

@@ -126,13 +126,50 @@ def test_full_recovery_with_the_encoder():
 
 
 def test_report_runs_and_marks_choice():
-    from control_loop.ltr_report import ltr_report
+    from control_loop.controllers import LqgLtrDesign
+    from control_loop.ltr_report import NOISE_BUDGET_N_PER_MM, ltr_report
 
-    rep = ltr_report(q2_values=(1e-2, 1e2, 1e6))
+    d = LqgLtrDesign()
+    rep = ltr_report(q2_values=(1e-2, 1.0, d.q2, 3.5, 1e2, 1e6), include_pp=False)
     text = rep.to_text()
-    assert "<- used" in text and "19.07" in text
+    assert "<- used" in text and "19.07" in text and "chosen design: q^2 = 2.5" in text
     assert rep.ms_bound == pytest.approx(1.37, abs=0.01)
+    # The stated criterion picks the design's q^2: the largest disk margin within the budget.
+    assert rep.criterion_q2 == d.q2
+    chosen = next(r for r in rep.rows if r["q2"] == d.q2)
+    assert chosen["u_rms_N_per_mm"] <= NOISE_BUDGET_N_PER_MM
+    above = next(r for r in rep.rows if r["q2"] == 3.5)
+    assert above["u_rms_N_per_mm"] > NOISE_BUDGET_N_PER_MM
+    # Better than the earlier design (q^2 = 3 on Q = diag(1, 0.3, 10, 0): disk margin 0.278,
+    # Ms 3.75); still far from the Ms >= 1.37 bound (partial recovery).
+    assert chosen["disk_margin"] > 0.30 and chosen["Ms"] < 3.7
+    # Grid and eigenvalue scans agree with the integrator in the loop too (1%, 3000 points).
+    assert chosen["gm_low"] == pytest.approx(chosen["gm_low_eig"], rel=1e-2)
+    assert chosen["gm_high"] == pytest.approx(chosen["gm_high_eig"], rel=1e-2)
+    assert chosen["pm_deg"] == pytest.approx(chosen["pm_eig_deg"], abs=0.5)
     # Position only: in-band recovery error stays O(1) at every q^2.
     assert min(r["recovery_error_band"] for r in rep.rows) > 0.5
-    d = rep.to_dict()
-    assert d["with_encoder"]["sweep"][-1]["recovery_error"] < 1e-3
+    dd = rep.to_dict()
+    assert dd["with_encoder"]["sweep"][-1]["recovery_error"] < 1e-3
+    assert dd["at_camera_sigma"]["disk_margin"] > chosen["disk_margin"]
+
+
+def test_integral_controller_ss_matches_the_runtime_controller(model):
+    from control_loop.controllers import build_controller
+
+    c = build_controller("lqg-ltr", model, u_limit_N=None, gate_probability=None)
+    assert c.Ki > 0
+    M = c.estimator.steady.M
+    Ac, Bc, Cc, Dc = ltr.controller_ss(model.A, model.B, model.C, np.hstack([c.K, [[c.Ki]]]), M,
+                                       TS)
+    assert Ac.shape == (5, 5)
+    rng = np.random.default_rng(3)
+    xc = np.zeros(5)
+    for _ in range(50):
+        y = rng.normal(0, 1e-3)
+        u_ss = -(Cc @ xc + Dc[:, 0] * y).item()
+        xc = Ac @ xc + Bc[:, 0] * y
+        u_rt = c.step(y, None, 0.0).u_N
+        # Same controller, two realisations: the runtime Kalman filter starts at the DARE
+        # covariance and stays there to ~1e-6 (Joseph-form updates), hence 1e-4.
+        assert u_rt == pytest.approx(u_ss, rel=1e-4, abs=1e-9)
