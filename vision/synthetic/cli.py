@@ -16,7 +16,7 @@ x_px, y_px: projection of the ball's centre, pixel origin at the centre of pixel
 """
 
 EPILOG = """\
-example:
+examples:
   ballbeam render sample_frames --frames 60 --seed 1 --scenario square
   ballbeam render /tmp/stress --frames 24 --seed 2 --scenario stress
   ballbeam render /tmp/calib --frames 15 --seed 3 --scenario calibration
@@ -41,6 +41,20 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "plane.t_cam_rig_m); default: the simulated rig")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=run)
+
+
+def _command_line(args: argparse.Namespace) -> str:
+    """The command that reproduces this run (from the parsed options, not ``sys.argv``, which
+    belongs to someone else when ``main(argv)`` is called from Python)."""
+    import shlex
+
+    words = ["ballbeam", "render", args.outdir, "--frames", str(args.frames), "--seed", str(args.seed),
+             "--scenario", args.scenario]
+    if args.pattern is not None:
+        words += ["--pattern", args.pattern]
+    if args.rig:
+        words += ["--rig", args.rig]
+    return " ".join(shlex.quote(w) for w in words)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -73,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
             return 2
     try:
         summary = write_scenario(args.outdir, args.scenario, args.frames, args.seed,
-                                 command=" ".join(["ballbeam"] + sys.argv[1:]),
+                                 command=_command_line(args),
                                  progress=None if args.quiet else sys.stderr, rig=rig,
                                  pattern=args.pattern or "chessboard")
     except OSError as exc:   # OUTDIR under a file, not writable, disk full, ...
