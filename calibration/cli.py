@@ -64,7 +64,7 @@ def _pattern(args: argparse.Namespace):
     if args.pattern is None:
         return None
     if args.size is None or args.spacing is None:
-        raise SystemExit("ballbeam calibrate: --pattern needs --size and --spacing")
+        raise ValueError("--pattern needs --size and --spacing")
     c, r = parse_size(args.size)
     return PatternSpec(args.pattern, c, r, args.spacing, args.marker, args.dictionary)
 
