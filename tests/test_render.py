@@ -55,7 +55,9 @@ def test_pixel_convention_disc_at_10_7():
     assert truth.x_px == pytest.approx(10.0, abs=1e-9)
     assert truth.y_px == pytest.approx(7.0, abs=1e-9)
     assert img.shape == (200, 320)
-    # brightest at (row 7, col 10), and symmetric about it (a half-pixel slip breaks both)
+    # brightest at (row 7, col 10): with the flat ball the maximum is a plateau, so this only
+    # says (7, 10) is on it; the symmetry about it is what a half-pixel slip breaks (the ramp
+    # pixels 5 px out, 103 DN each, become 0 and 208), and the centroid below
     assert np.unravel_index(np.argmax(img), img.shape) == (7, 10) or img[7, 10] == img.max()
     assert abs(int(img[7, 5]) - int(img[7, 15])) <= 1 and abs(int(img[2, 10]) - int(img[12, 10])) <= 1
     # intensity centroid: AA ramp error ~0.01 px, quantisation ~1e-3 px
