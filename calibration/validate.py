@@ -78,12 +78,11 @@ def require_matrix(d: dict, key: str, where: str, rows: int, cols: int | None) -
         data = require_list(v, "data", here, length=r * c)
         m = data.reshape(r, c)
     elif isinstance(v, (list, tuple)) and v and all(isinstance(row, (list, tuple)) for row in v):
-        try:
-            m = np.asarray(v, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise RigFileError(f"{here}: expected a matrix of numbers") from None
-        if m.ndim != 2:
+        if not all(isinstance(e, (int, float)) and not isinstance(e, bool) for row in v for e in row):
+            raise RigFileError(f"{here}: expected a matrix of numbers, got {v!r}")
+        if len({len(row) for row in v}) != 1:
             raise RigFileError(f"{here}: rows of unequal length")
+        m = np.asarray(v, dtype=np.float64)
     else:
         raise RigFileError(f"{here}: expected a matrix ({{rows, cols, data}} or nested list), got {v!r}")
     if m.shape[0] != rows or (cols is not None and m.shape[1] != cols):

@@ -180,3 +180,10 @@ def test_distortion_model_must_match_the_coefficients(model, n, key):
     cam["distortion_model"] = model
     cam["distortion_coefficients"] = {"rows": 1, "cols": n, "data": [0.0] * n}
     _refused(_edit(("camera",), cam), key)
+
+
+def test_matrix_of_strings_refused():
+    # YAML reads '1' (quoted) as a string; numpy would have turned it into 1.0 without a word
+    H = [list(row) for row in BASE["plane"]["plane_from_image"]]
+    H[0][0] = str(H[0][0])
+    _refused(_edit(("plane", "plane_from_image"), H), r"plane\.plane_from_image: expected a matrix of numbers")
