@@ -220,12 +220,13 @@ def rig_from_dict(d: Any, base_dir: Path | None = None) -> Rig:
     if fmt != FORMAT:
         raise RigFileError(f"format: expected {FORMAT!r}, got {fmt!r}")
     ver = require(d, "version", "rig")
-    if ver != VERSION:
+    if isinstance(ver, bool) or ver != VERSION:
         raise RigFileError(f"version: unknown rig file version {ver!r} (this ballbeam reads {VERSION})")
 
     cam_d = require(d, "camera", "rig")
     camera_file = ""
     if isinstance(cam_d, dict) and "file" in cam_d:
+        _check_keys(cam_d, "camera", {"file"})   # a reference, or the camera itself: not both
         if not isinstance(cam_d["file"], str) or not cam_d["file"]:
             raise RigFileError(f"camera.file: expected a file name, got {cam_d['file']!r}")
         camera_file = str(cam_d["file"])

@@ -187,3 +187,9 @@ def test_matrix_of_strings_refused():
     H = [list(row) for row in BASE["plane"]["plane_from_image"]]
     H[0][0] = str(H[0][0])
     _refused(_edit(("plane", "plane_from_image"), H), r"plane\.plane_from_image: expected a matrix of numbers")
+
+
+def test_camera_reference_with_other_keys_refused():
+    # {file: ..., fx...}: which one counts? Neither is guessed
+    _refused(_edit(("camera",), {"file": "camera.yaml", "image_width": 640}), r"camera\.image_width: unknown key")
+    _refused(_edit(("version",), True), r"version: unknown rig file version True")
