@@ -31,16 +31,21 @@ def test_tracks_square_wave_without_friction(kind):
     assert not np.isfinite(log.hit_end_stop_s)
 
 
-# LQG/LTR with the latency in its model; pole placement with its placed observer, the extra
-# sample unmodelled (its latency-aware variant saturates after pushes: see PolePlacementDesign).
+# LQG/LTR and pole placement (its default Kalman observer) with the latency in their model, as
+# the demo runs them; the best-margin placed observer with the extra sample unmodelled (the
+# Kalman one loses the ball in this case: unmodelled latency plus faults, see the report).
 # Bound after a push: the position-only loops limit-cycle by several cm with this friction;
 # the encoder variant returns more slowly but closer (2-3 mm at 6 s in this run).
-@pytest.mark.parametrize("kind, modelled, bound_m", [
-    ("lqg-ltr", 1, 0.08), ("pole-placement", 0, 0.08), ("lqg-ltr-angle", 1, 0.03)])
-def test_stable_with_drops_outliers_and_extra_latency(kind, modelled, bound_m):
+@pytest.mark.parametrize("kind, modelled, observer, bound_m", [
+    ("lqg-ltr", 1, None, 0.08), ("pole-placement", 1, None, 0.08),
+    ("pole-placement", 0, "placed", 0.08), ("lqg-ltr-angle", 1, None, 0.03)])
+def test_stable_with_drops_outliers_and_extra_latency(kind, modelled, observer, bound_m):
+    from control_loop.controllers import PolePlacementDesign
+
     sc = disturbance(duration_s=20.0, push_times_s=(5.0, 14.0), push_dv_mps=0.1)
     faults = Faults(drop_probability=0.1, outlier_probability=0.02, extra_latency_samples=1)
-    ctrl = build_controller(kind, latency_samples=modelled)
+    design = None if observer is None else PolePlacementDesign(observer=observer)
+    ctrl = build_controller(kind, latency_samples=modelled, design=design)
     log = simulate(ctrl, sc, IdealSensor(0.5e-3, np.random.default_rng(2)),
                    np.random.default_rng(3), params=PAPER_DRY, faults=faults)
     assert not np.isfinite(log.hit_end_stop_s)
