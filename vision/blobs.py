@@ -62,11 +62,20 @@ def find_blobs(mask: np.ndarray, min_area_px: float = 1.0, max_area_px: float = 
     -------
     list of Blob, largest first
     """
-    # 16-bit labels when they cannot overflow (8-connected components of an H x W mask are at
-    # most ceil(H/2) ceil(W/2)): OpenCV's labelling with statistics is ~3x faster with them
-    small = ((mask.shape[0] + 1) // 2) * ((mask.shape[1] + 1) // 2) < 65535
+    # label only the bounding box of the foreground (usually the ball and a few specks: a
+    # fraction of the image), with 16-bit labels when they cannot overflow (8-connected
+    # components of an H x W mask are at most ceil(H/2) ceil(W/2)): the same components,
+    # several times faster than OpenCV's labelling with statistics on the whole mask
+    bx, by, bw, bh = cv2.boundingRect(mask)
+    if bw == 0 or bh == 0:
+        return []
+    # even origin: the labelling scans 2 x 2 blocks, and the same block grid as the whole mask's
+    # numbers the components in the same order (ties in area stay in the same order)
+    bw, bh, bx, by = bw + bx % 2, bh + by % 2, bx - bx % 2, by - by % 2
+    sub = mask[by:by + bh, bx:bx + bw]
+    small = ((bh + 1) // 2) * ((bw + 1) // 2) < 65535
     n, labels, stats, cents = cv2.connectedComponentsWithStatsWithAlgorithm(
-        mask, 8, cv2.CV_16U if small else cv2.CV_32S, cv2.CCL_DEFAULT)
+        sub, 8, cv2.CV_16U if small else cv2.CV_32S, cv2.CCL_DEFAULT)
     if n <= 1:
         return []
     areas = stats[1:, cv2.CC_STAT_AREA]
@@ -79,7 +88,8 @@ def find_blobs(mask: np.ndarray, min_area_px: float = 1.0, max_area_px: float = 
     for i in keep:
         x, y, w, h = (int(v) for v in stats[i, :4])
         crop = (labels[y:y + h, x:x + w] == i).astype(np.uint8)
-        out.append(_measure(crop, x, y, w, h, float(stats[i, cv2.CC_STAT_AREA]), cents[i]))
+        out.append(_measure(crop, x + bx, y + by, w, h, float(stats[i, cv2.CC_STAT_AREA]),
+                            (cents[i][0] + bx, cents[i][1] + by)))
     return out
 
 
