@@ -35,7 +35,8 @@ How a frame is made (and why it is fast)
 * Motion blur: the exposure is sampled at ``n`` sub-instants centred on the mid-exposure time
   stamp (state extrapolated with its velocities), ``n`` chosen so that successive sub-positions
   (of the ball, of the beam's ends) are at most half an edge ramp apart (w/2: 0.5 px without
-  lens blur, 1 px with the default); coverages and radiances are averaged over them. Streaks
+  lens blur, 1 px with the default), up to 24 sub-instants for the ball and 12 for the beam
+  (streaks beyond 24 w / 12 w px are sampled more coarsely); coverages and radiances are averaged over them. Streaks
   shorter than 0.3 w (ball) / 0.4 w (beam ends) are drawn at the mid-exposure instant: they
   would widen the edge ramp by < 10 % of its variance. Sampling never moves a streak's centre.
   Where a moving ball meets a moving front face the product of time averages stands for the
@@ -126,7 +127,8 @@ class GroundTruth:
         Fraction of the disc not hidden by an occluder (the beam's front rail, which always
         hides the ball's bottom ~2 mm, is not counted).
     blur_px : float
-        Length of the ball's motion streak over the exposure, pixels.
+        Length of the ball's motion streak over the exposure, pixels (its speed in the plane
+        times ``f / depth``: foreshortening and the lens are neglected).
     frame_fault : str
         "ok", "dropped", or "corrupt:<kind>".
     lamp_factor : float
