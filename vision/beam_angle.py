@@ -158,6 +158,15 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
             _GEOM_CACHE.clear()
         hit = _GEOM_CACHE[key] = (rig, grid, pts, nrm)
     _, grid, pts, nrm = hit
+    if angles.size == 1:   # the tracking path: scalar arithmetic
+        u1 = (float(angles.ravel()[0]) - grid[0]) / _GEOM_STEP_RAD
+        i1 = math.floor(u1) if math.isfinite(u1) else -1
+        if 0 <= i1 < len(grid) - 1:
+            f1 = u1 - i1
+            p = pts[i1] + f1 * (pts[i1 + 1] - pts[i1])
+            n = nrm[i1] + f1 * (nrm[i1 + 1] - nrm[i1])
+            n /= np.sqrt((n * n).sum(axis=-1))[..., None]
+            return p[None], n[None]
     u = (angles - grid[0]) / _GEOM_STEP_RAD
     i = np.floor(u).astype(np.intp)
     if i.min() < 0 or i.max() >= len(grid) - 1:
@@ -292,13 +301,13 @@ def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, pa
     jj = np.argmax(win, axis=1)
     peak = win[np.arange(len(win)), jj]
     # parabola through the peak and its neighbours (edges of the window: no shift)
-    jc = np.clip(jj, 1, win.shape[1] - 2)
+    jc = np.minimum(np.maximum(jj, 1), win.shape[1] - 2)     # (np.clip: 10x the overhead)
     ym, y0, yp = (win[np.arange(len(win)), jc - 1], win[np.arange(len(win)), jc],
                   win[np.arange(len(win)), jc + 1])
     den = ym - 2 * y0 + yp
     with np.errstate(all="ignore"):
         shift = np.where(den < 0, 0.5 * (ym - yp) / den, 0.0)
-    shift = np.clip(shift, -0.5, 0.5)
+    shift = np.minimum(np.maximum(shift, -0.5), 0.5)
     off = tm[lo + jc] + shift
     use &= (jj == jc) & np.isfinite(peak)
     if use.sum() < params.min_rows:

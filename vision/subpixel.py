@@ -477,13 +477,11 @@ def profile_radius(image: np.ndarray, x_px: float, y_px: float, r_lo: float, r_h
     by a parabola. A size check that does not lean on a radius prior: a smaller glint or a
     larger blob shows its own radius here. NaN when the peak is at the range's ends.
     """
-    H, W = image.shape
-    th = np.arange(n_rays) * (2 * math.pi / n_rays)
-    rad = np.arange(max(r_lo, 0.5), r_hi + 1e-9, step_px)
+    rad, ox, oy = _profile_offsets(float(r_lo), float(r_hi), float(step_px), int(n_rays))
     if len(rad) < 5:
         return math.nan
-    mapx = (x_px + np.outer(np.cos(th), rad)).astype(np.float32)
-    mapy = (y_px + np.outer(np.sin(th), rad)).astype(np.float32)
+    mapx = (x_px + ox).astype(np.float32)
+    mapy = (y_px + oy).astype(np.float32)
     P = cv2.remap(image, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
     g = np.abs(P[:, 2:] - P[:, :-2]).mean(axis=0)
     j = int(np.argmax(g))
@@ -491,4 +489,16 @@ def profile_radius(image: np.ndarray, x_px: float, y_px: float, r_lo: float, r_h
         return math.nan
     den = g[j - 1] - 2 * g[j] + g[j + 1]
     sh = 0.5 * (g[j - 1] - g[j + 1]) / den if den < 0 else 0.0
-    return float(rad[1 + j] + step_px * float(np.clip(sh, -1, 1)))
+    return float(rad[1 + j] + step_px * min(max(float(sh), -1.0), 1.0))
+
+
+@lru_cache(maxsize=256)
+def _profile_offsets(r_lo: float, r_hi: float, step_px: float, n_rays: int
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Radii and (n_rays, len(radii)) x and y offsets of :func:`profile_radius`'s samples."""
+    th = np.arange(n_rays) * (2 * math.pi / n_rays)
+    rad = np.arange(max(r_lo, 0.5), r_hi + 1e-9, step_px)
+    ox, oy = np.outer(np.cos(th), rad), np.outer(np.sin(th), rad)
+    for a in (rad, ox, oy):
+        a.setflags(write=False)
+    return rad, ox, oy
