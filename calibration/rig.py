@@ -356,6 +356,21 @@ def _dump(d: dict) -> str:
     return yaml.dump(d, Dumper=_Dumper, sort_keys=False, default_flow_style=False, width=100)
 
 
+def _read_yaml(path: Path, what: str) -> Any:
+    """The YAML document in ``path``: ``FileNotFoundError`` when it is absent, ``RigFileError``
+    naming the file when it is a folder, not text or not YAML."""
+    if not path.exists():
+        raise FileNotFoundError(f"{what} {path} does not exist")
+    if not path.is_file():
+        raise RigFileError(f"{path}: is not a file")
+    try:
+        return yaml.safe_load(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise RigFileError(f"{path}: not a text file (is it an image?)") from None
+    except yaml.YAMLError as exc:
+        raise RigFileError(f"{path}: not valid YAML: {exc}") from None
+
+
 def save_rig(rig: Rig, path: str | Path) -> Path:
     """Write a rig file (YAML with a commented header). Returns the path."""
     path = Path(path)
@@ -375,14 +390,7 @@ def load_rig(path: str | Path) -> Rig:
         When it is not valid; the message names the key.
     """
     path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"rig file {path} does not exist")
-    if not path.is_file():
-        raise RigFileError(f"{path}: is not a file")
-    try:
-        d = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise RigFileError(f"{path}: not valid YAML: {exc}") from None
+    d = _read_yaml(path, "rig file")
     try:
         return rig_from_dict(d, base_dir=path.parent)
     except RigFileError as exc:
@@ -403,14 +411,7 @@ def save_camera(camera: CameraModel, path: str | Path, extra: dict | None = None
 def load_camera(path: str | Path) -> CameraModel:
     """Read a ROS camera_info style YAML file; raises ``RigFileError`` naming the key."""
     path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"camera file {path} does not exist")
-    if not path.is_file():
-        raise RigFileError(f"{path}: is not a file")
-    try:
-        d = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise RigFileError(f"{path}: not valid YAML: {exc}") from None
+    d = _read_yaml(path, "camera file")
     try:
         return CameraModel.from_ros_dict(d, "camera")
     except RigFileError as exc:

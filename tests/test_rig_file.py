@@ -193,3 +193,12 @@ def test_camera_reference_with_other_keys_refused():
     # {file: ..., fx...}: which one counts? Neither is guessed
     _refused(_edit(("camera",), {"file": "camera.yaml", "image_width": 640}), r"camera\.image_width: unknown key")
     _refused(_edit(("version",), True), r"version: unknown rig file version True")
+
+
+def test_binary_file_refused_naming_it(tmp_path):
+    png = tmp_path / "frame.png"
+    cv2.imwrite(str(png), np.zeros((4, 6), np.uint8))
+    with pytest.raises(RigFileError, match=r"frame\.png: not a text file"):
+        load_rig(png)
+    with pytest.raises(RigFileError, match=r"frame\.png: not a text file"):
+        load_camera(png)
