@@ -228,7 +228,8 @@ def calibrate_beam(*, beam: BeamGeometry, ball_at: Sequence[tuple[float, str | P
     if ball_at:
         for _, p in ball_at:
             if not Path(p).is_file():
-                raise FileNotFoundError(f"teach-in image {p} does not exist")
+                raise FileNotFoundError(f"teach-in image {p} "
+                                        + ("is not a file" if Path(p).exists() else "does not exist"))
         source = "the camera file" if camera_file is not None else f"the first teach-in image {ball_at[0][1]}"
         for _, p in ball_at:
             shape = read_grey(p).shape

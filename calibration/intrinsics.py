@@ -328,7 +328,7 @@ def read_grey(path: str | Path) -> np.ndarray:
     """
     p = Path(path)
     if not p.is_file():
-        raise FileNotFoundError(f"image {p} does not exist")
+        raise FileNotFoundError(f"image {p} " + ("is not a file" if p.exists() else "does not exist"))
     im = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
     if im is None:
         raise ValueError(f"image {p}: cannot be decoded as an image")
@@ -343,7 +343,8 @@ def calibrate_files(paths: Sequence[str | Path], spec: PatternSpec, **kwargs) ->
     """
     missing = [str(p) for p in paths if not Path(p).is_file()]
     if missing:
-        raise FileNotFoundError(f"image {missing[0]} does not exist"
+        raise FileNotFoundError(f"image {missing[0]} "
+                                + ("is not a file" if Path(missing[0]).exists() else "does not exist")
                                 + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""))
     images, unreadable = [], []
     for p in paths:
