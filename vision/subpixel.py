@@ -186,24 +186,40 @@ def _edges_choose(P: np.ndarray, step: float, d0: float, sigmas: tuple, e_lo: fl
     return sg, _best_edges(res, proj, Rdiff, e, step)
 
 
-@lru_cache(maxsize=1024)
-def _rays(n: int, shape_key: bytes | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-    """Ray directions (cos, sin), the circle's design matrix (1, cos, sin) and the expected
-    silhouette's relative radius along each ray (1 for a circle) and its mean radius, pixels
-    (NaN for a circle); read-only, cached (the tracker asks for the same few again and again)."""
+@lru_cache(maxsize=64)
+def _circle(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Directions (cos, sin) of ``n`` rays and the circle's design matrix (1, cos, sin), read-only."""
     th = np.arange(n) * (2 * math.pi / n)
     c, s = np.cos(th), np.sin(th)
     A = np.column_stack([np.ones(n), c, s])
+    for arr in (c, s, A):
+        arr.setflags(write=False)
+    return c, s, A
+
+
+@lru_cache(maxsize=4096)
+def _rays(n: int, shape_key: bytes | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """Ray directions (cos, sin), the circle's design matrix (1, cos, sin), the expected
+    silhouette's relative radius along each ray (1 for a circle) and its mean radius, pixels
+    (NaN for a circle); read-only, cached (the tracker asks for the same few again and again)."""
+    c, s, A = _circle(n)
     if shape_key is not None:
-        Si = np.linalg.inv(np.frombuffer(shape_key, dtype=np.float64).reshape(2, 2))
-        rk = 1.0 / np.sqrt(Si[0, 0] * c * c + 2 * Si[0, 1] * c * s + Si[1, 1] * s * s)
+        (a, b), (_, d) = np.frombuffer(shape_key, dtype=np.float64).reshape(2, 2).tolist()
+        det = a * d - b * b                     # S^-1 = [[d, -b], [-b, a]] / det
+        rk = np.sqrt(det / (d * c * c - 2 * b * c * s + a * s * s))
         rmean = float(rk.mean())
         rel = rk / rmean
+        rel.setflags(write=False)
     else:
-        rel, rmean = np.ones(n), math.nan
-    for arr in (c, s, A, rel):
-        arr.setflags(write=False)
+        rel, rmean = _ones(n), math.nan
     return c, s, A, rel, rmean
+
+
+@lru_cache(maxsize=64)
+def _ones(n: int) -> np.ndarray:
+    o = np.ones(n)
+    o.setflags(write=False)
+    return o
 
 
 @lru_cache(maxsize=1024)
