@@ -127,7 +127,7 @@ def _pattern_reflectance(spec: PatternSpec, x: np.ndarray, y: np.ndarray,
 
 def render_target(camera: CameraModel, spec: PatternSpec, rvec: ArrayLike, tvec: ArrayLike, *,
                   photometry: Photometry = Photometry(), rng: np.random.Generator | None = None,
-                  blur_px: float = 0.5, light_gradient: float = 0.35, background: float = 0.25,
+                  blur_px: float | None = None, light_gradient: float = 0.35, background: float = 0.25,
                   white: float = 0.85, black: float = 0.05
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Render a calibration target at a pose through ``camera``.
@@ -142,8 +142,9 @@ def render_target(camera: CameraModel, spec: PatternSpec, rvec: ArrayLike, tvec:
         Sensor settings (noise needs ``rng``; ``noise=False`` gives a noise-free image).
     rng : numpy.random.Generator or None
         Noise and the direction of the lighting gradient; None: no noise, fixed gradient.
-    blur_px : float
-        Gaussian optical blur sigma, pixels (0: none).
+    blur_px : float, optional
+        Gaussian optical blur sigma, pixels (0: none); default ``photometry.psf_sigma_px``, the
+        lens blur of the ball scene (0.5 px).
     light_gradient : float
         Relative change of the light across the image (uneven lamp).
     background, white, black : float
@@ -183,8 +184,9 @@ def render_target(camera: CameraModel, spec: PatternSpec, rvec: ArrayLike, tvec:
     g = ((xs / W - 0.5) * np.cos(ang) + (ys / H - 0.5) * np.sin(ang))
     hot = np.exp(-(((xs - 0.35 * W) / (0.6 * W)) ** 2 + ((ys - 0.3 * H) / (0.6 * H)) ** 2))
     E = E * (1.0 + light_gradient * g) * (0.85 + 0.3 * hot)
-    if blur_px > 0:
-        E = cv2.GaussianBlur(E, (0, 0), blur_px)
+    blur = photometry.psf_sigma_px if blur_px is None else blur_px
+    if blur > 0:
+        E = cv2.GaussianBlur(E, (0, 0), blur)
     level = tone(photometry, E)
     if photometry.noise and rng is not None:
         level = level + noise_sigma_dn(photometry, E) * rng.standard_normal(E.shape)
