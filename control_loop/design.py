@@ -92,6 +92,8 @@ class DesignReport:
     ----------
     params : RigParams
         Parameters of the nonlinear model that was linearised.
+    Ts_s : float
+        Sampling period of the discretisation (``params.Ts_s``), s.
     A_model, B_model : (4, 4), (4, 1) ndarray
         Jacobians of ``control_loop.lagrange.rhs`` at the origin.
     A, B, C : ndarray
