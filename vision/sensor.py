@@ -170,8 +170,16 @@ def silhouette_px2(rig: Rig, x_px: float, y_px: float) -> np.ndarray | None:
     return M @ M.T
 
 
-def silhouette_table_px2(rig: Rig, step_px: float = 4.0) -> tuple[np.ndarray, np.ndarray] | None:
+def silhouette_table_px2(rig: Rig, step_px: float = 4.0, rows: slice | None = None
+                         ) -> tuple[np.ndarray, np.ndarray] | None:
     """:func:`silhouette_px2` at every point of a ``step_px`` grid over the image, vectorised.
+
+    Parameters
+    ----------
+    rig : Rig
+    step_px : float
+    rows : slice, optional
+        Only these rows of the grid (default: all, ``ceil((H - 1) / step) + 2`` of them).
 
     Returns
     -------
@@ -185,7 +193,9 @@ def silhouette_table_px2(rig: Rig, step_px: float = 4.0) -> tuple[np.ndarray, np
         return None
     nx = int(math.ceil((cam.width_px - 1) / step_px)) + 2
     ny = int(math.ceil((cam.height_px - 1) / step_px)) + 2
-    gx, gy = np.meshgrid(step_px * np.arange(nx), step_px * np.arange(ny))
+    jj = np.arange(ny)[rows if rows is not None else slice(None)]
+    ny = len(jj)
+    gx, gy = np.meshgrid(step_px * np.arange(nx), step_px * jj)
     pts = np.column_stack([gx.ravel(), gy.ravel()]).astype(np.float64)
     und = cam.undistort_px(pts)
     R = _rotation(tuple(pl.rvec_cam_rig))
@@ -401,18 +411,31 @@ class BallSensor:
         return S
 
     def _table_at(self, x_px: float, y_px: float) -> tuple[np.ndarray | None, float] | None:
-        """(conic or None, radius) from the 4 px table, or None outside the table."""
-        if self._table is None:
-            S, rad = silhouette_table_px2(self.rig, 4.0)
-            S.setflags(write=False)
-            self._table = (S, rad, np.isfinite(S).all(axis=(2, 3)))
+        """(conic or None, radius) from the 4 px table, or None outside the table.
+
+        The table is filled a band of 8 grid rows (32 px) at a time, when first needed: the
+        ball stays near the beam, so a run computes a few bands, not the whole image.
+        """
         if not (math.isfinite(x_px) and math.isfinite(y_px)):
             return None
         i, j = int(round(x_px / 4)), int(round(y_px / 4))
-        S, rad, ok = self._table
-        if 0 <= j < S.shape[0] and 0 <= i < S.shape[1]:
-            return (S[j, i] if ok[j, i] else None), float(rad[j, i])
-        return None
+        if self._table is None:
+            cam = self.rig.camera
+            nx = int(math.ceil((cam.width_px - 1) / 4.0)) + 2
+            ny = int(math.ceil((cam.height_px - 1) / 4.0)) + 2
+            self._table = (np.full((ny, nx, 2, 2), np.nan), np.full((ny, nx), np.nan),
+                           np.zeros((ny, nx), bool), np.zeros((ny + 7) // 8, bool))
+        S, rad, ok, done = self._table
+        if not (0 <= j < S.shape[0] and 0 <= i < S.shape[1]):
+            return None
+        b = j // 8
+        if not done[b]:
+            rows = slice(8 * b, min(8 * b + 8, S.shape[0]))
+            Sb, rb = silhouette_table_px2(self.rig, 4.0, rows)
+            S[rows], rad[rows] = Sb, rb
+            ok[rows] = np.isfinite(Sb).all(axis=(2, 3))
+            done[b] = True
+        return (S[j, i].copy() if ok[j, i] else None), float(rad[j, i])
 
     def reset(self) -> None:
         """Forget the track (the next frame is searched in full) and the previous frame."""
