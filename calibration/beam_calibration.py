@@ -17,7 +17,7 @@ from calibration.patterns import PatternSpec
 from calibration.plane_pose import ScenePlane
 from calibration.rig import BeamGeometry, DetectionSettings, Rig, VoltageMap
 from calibration.teach_in import TeachInResult, TeachPoint, build_rig, fit_teach_in, nominal_camera
-from calibration.validate import CalibrationError
+from calibration.validate import CalibrationError, CalibrationUsageError
 
 
 def ball_contrast(image: np.ndarray, x_px: float, y_px: float, radius_px: float) -> float:
@@ -203,7 +203,7 @@ def calibrate_beam(*, beam: BeamGeometry, ball_at: Sequence[tuple[float, str | P
     else:
         first = ball_at[0][1] if ball_at else reference_image
         if first is None:
-            raise CalibrationError("without --camera, give a teach-in image or --reference to know the image size")
+            raise CalibrationUsageError("without --camera, give a teach-in image or --reference to know the image size")
         h, w = read_grey(first).shape
         camera = nominal_camera(w, h)
     ball_plane = face_plane = None
@@ -211,12 +211,12 @@ def calibrate_beam(*, beam: BeamGeometry, ball_at: Sequence[tuple[float, str | P
     notes: list[str] = []
     if plane_image is not None:
         if camera_file is None:
-            raise CalibrationError("--plane needs --camera (the plane pose needs the lens intrinsics)")
+            raise CalibrationUsageError("--plane needs --camera (the plane pose needs the lens intrinsics)")
         if pattern is None:
-            raise CalibrationError("--plane needs the pattern (--pattern, --size, --spacing)")
+            raise CalibrationUsageError("--plane needs the pattern (--pattern, --size, --spacing)")
         img = read_grey(plane_image)
         if img.shape != (camera.height_px, camera.width_px):
-            raise CalibrationError(f"plane image {plane_image}: {img.shape[1]}x{img.shape[0]} px, but the camera "
+            raise CalibrationUsageError(f"plane image {plane_image}: {img.shape[1]}x{img.shape[0]} px, but the camera "
                                    f"file is for {camera.width_px}x{camera.height_px}")
         pose = pattern_pose(camera, detect_pattern(img, pattern))
         ball_plane = ball_plane_from_pattern(pose, plane_offset_m)
@@ -234,7 +234,7 @@ def calibrate_beam(*, beam: BeamGeometry, ball_at: Sequence[tuple[float, str | P
         for _, p in ball_at:
             shape = read_grey(p).shape
             if shape != (camera.height_px, camera.width_px):
-                raise CalibrationError(f"teach-in image {p}: {shape[1]}x{shape[0]} px, but {source} is "
+                raise CalibrationUsageError(f"teach-in image {p}: {shape[1]}x{shape[0]} px, but {source} is "
                                        f"{camera.width_px}x{camera.height_px}")
     res, settings, more = teach_in_from_images(
         ball_at, camera, beam, ends_px=ends_px, ball_plane=ball_plane, face_plane=face_plane,

@@ -172,10 +172,11 @@ def _fail(what: str, exc: Exception) -> int:
     """Report an error; exit code 1 when the calibration itself failed (too few views, no
     ball found...), 2 for bad input (arguments, a missing or undecodable image, a rig or camera
     file that does not validate, an output file that cannot be written)."""
-    from calibration.validate import CalibrationError
+    from calibration.validate import CalibrationError, CalibrationUsageError
 
     print(f"ballbeam calibrate {what}: error: {exc}", file=sys.stderr)
-    return 1 if isinstance(exc, CalibrationError) else 2
+    failed = isinstance(exc, CalibrationError) and not isinstance(exc, CalibrationUsageError)
+    return 1 if failed else 2
 
 
 def _output_error(path: str) -> OSError | None:

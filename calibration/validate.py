@@ -15,6 +15,10 @@ class CalibrationError(ValueError):
     """Inputs that cannot be calibrated (too few views, collinear teach-in points, ...)."""
 
 
+class CalibrationUsageError(CalibrationError):
+    """Options or inputs that do not go together (a usage error: the CLI exits with 2)."""
+
+
 def require(d: Any, key: str, where: str) -> Any:
     """Return ``d[key]``, or raise naming ``where.key`` when ``d`` is not a mapping or lacks it."""
     if not isinstance(d, dict):

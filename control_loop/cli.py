@@ -38,9 +38,12 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    from calibration.validate import RigFileError
+
     try:
         return int(args.func(args) or 0)
-    except FileNotFoundError as exc:
+    except (OSError, RigFileError) as exc:
+        # bad input: a missing or unreadable file, a rig or camera file that does not validate
         print(f"ballbeam {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

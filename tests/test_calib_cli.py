@@ -54,7 +54,7 @@ def test_plane_without_camera_refused(tmp_path, capsys):
     rc = main(["calibrate", "beam", "--length", "0.98", "--plane", str(img), "--pattern", "chessboard",
                "--size", "9x6", "--spacing", "0.02", "--left", "1,2", "--right", "60,2", "--reference", str(img),
                "-o", str(tmp_path / "r.yaml")])
-    assert rc == 1 and "--plane needs --camera" in capsys.readouterr().err
+    assert rc == 2 and "--plane needs --camera" in capsys.readouterr().err  # a usage error
 
 
 def test_calibrate_beam_end_points_writes_a_loadable_rig(tmp_path, capsys):
