@@ -222,7 +222,7 @@ def _ones(n: int) -> np.ndarray:
     return o
 
 
-@lru_cache(maxsize=1024)
+@lru_cache(maxsize=512)     # ~30 kB each: 15 MB at most
 def _ray_offsets(n: int, shape_key: bytes | None, r: float, d0: float, step: float, m: int
                  ) -> tuple[np.ndarray, np.ndarray]:
     """Sample offsets from the centre, (n, m) x and y, pixels: ``m`` samples from ``d0`` every
