@@ -149,17 +149,19 @@ def _best_edges(res: np.ndarray, proj: np.ndarray, Rdiff: np.ndarray, e: np.ndar
     n, e_n = res.shape
     i = res.argmin(axis=1)
     ic = np.minimum(np.maximum(i, 1), e_n - 2)
-    k = np.arange(n)
-    r0, r1, r2 = res[k, ic - 1], res[k, ic], res[k, ic + 1]
+    # flat indices (one index array, not two: a third of the fancy-indexing overhead)
+    f = res.ravel()
+    b = ic + e_n * np.arange(n)
+    r0, r1, r2 = f[b - 1], f[b], f[b + 1]
     den = r0 - 2 * r1 + r2
     pos = den > 0
     sh = np.where(pos, 0.5 * (r0 - r2) / np.where(pos, den, 1.0), 0.0)
     best = e[ic] + step * np.minimum(np.maximum(sh, -1.0), 1.0)
     # step height at the best grid point: (R^-1 Q^T p)[inside] - (...)[outside]
-    height = np.einsum("ij,ij->i", Rdiff[ic], proj[k, ic])
+    height = np.einsum("ij,ij->i", Rdiff[ic], proj.reshape(n * e_n, -1)[b])
     # an optimum on the grid's border is another edge or none: flag with NaN
     best[(i == 0) | (i == e_n - 1)] = np.nan
-    return best, height, res[k, i]
+    return best, height, f[b + (i - ic)]
 
 
 def _edges_choose(P: np.ndarray, step: float, d0: float, sigmas: tuple, e_lo: float, e_n: int
@@ -339,56 +341,60 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         ok = np.isfinite(e)
         if flat:
             ok &= prev_good
-        if ok.sum() < max(6, min_ray_fraction * n):
+        if np.count_nonzero(ok) < max(6, min_ray_fraction * n):
             return _FAIL
         con_med = float(_median(ah[ok]))
         good = ok & (ah > max(min_contrast, min_ray_fraction * con_med))
-        if good.sum() < max(6, min_ray_fraction * n):
+        if np.count_nonzero(good) < max(6, min_ray_fraction * n):
             return _FAIL
         e = np.where(good, e, 0.0)
         if it == 0 and radius_prior_px and robust_start:
             # many rays may see something else (an occluder's straight edge, the beam): find the
             # centre that most edge points agree with before any least squares
             shift, inl = _consensus_centre(c, s, r * rel + e, good, r, max(0.6, 0.05 * r))
-            if inl is not None and inl.sum() >= max(6, min_ray_fraction * n):
+            if inl is not None and np.count_nonzero(inl) >= max(6, min_ray_fraction * n):
                 e = np.where(good, e - (shift[0] * c + shift[1] * s), 0.0)
                 x, y = x + shift[0], y + shift[1]
                 good = inl
         wts = np.where(good, ah * ah, 0.0)
         centre_only = bool(radius_prior_px) and it < iterations - 1 and not flat
-        Ait = A[:, 1:] if centre_only else A
-        sol, res = _wls(Ait, e, wts)
+        # design matrix and observations side by side: one Gram matrix per weighting gives
+        # the normal equations of every solve (see _gram)
+        Ae = np.column_stack([A[:, 1:] if centre_only else A, e])
+        sol, res = _wls(Ae, wts)
         # outliers: a few Tukey-reweighted passes, then rays beyond 3 robust sigmas are dropped
         for _ in range(2):
             sig = max(1.4826 * float(_median(np.abs(res[good]))), 0.05)
             u = res / (4.685 * sig)
             tw = np.where(np.abs(u) < 1, (1 - u * u) ** 2, 0.0)
-            sol, res = _wls(Ait, e, wts * tw)
+            sol, res = _wls(Ae, wts * tw)
         sig = 1.4826 * _median(np.abs(res[good])) + 0.01
         good &= np.abs(res) < max(3.0 * sig, 0.15)
-        if good.sum() < max(6, min_ray_fraction * n):
+        if np.count_nonzero(good) < max(6, min_ray_fraction * n):
             return _FAIL
         wts = np.where(good, ah * ah, 0.0)
+        G = _gram(Ae, wts)
         prior = None
         if radius_prior_px and not centre_only:
-            kap = float((wts * res * res).sum()) / max(int(good.sum()) - 3, 1)
+            kap = float(wts @ (res * res)) / max(np.count_nonzero(good) - 3, 1)
             prior = (float(radius_prior_px) - r, kap / (radius_prior_sigma * radius_prior_px) ** 2)
-        sol, res = _wls(Ait, e, wts, prior)
+        sol = _solve_gram(G, prior)
+        res = Ae @ np.array([-v for v in sol] + [1.0])
         last = it == iterations - 1 + (1 if final_flat else 0)
         if last:   # (only the last pass's is returned)
-            r_free = r + (_wls(A, e, wts)[0][0] if not centre_only else 0.0)
+            r_free = r + (_solve_gram(G)[0] if not centre_only else 0.0)
         if centre_only:
-            sol = np.concatenate([[0.0], sol])
+            sol = [0.0] + sol
         dr, dx, dy = sol
         if abs(dx) > hw or abs(dy) > hw:
             return _FAIL
         x, y, r = x + dx, y + dy, r + dr
-        used = int(good.sum())
+        used = np.count_nonzero(good)
         prev_good = good.copy()
         if not last:
             continue  # the covariance is only needed from the last pass
-        kappa = float((wts * res * res).sum()) / max(used - 3, 1)
-        cov = _inv3_lower_right(np.where(good, wts, 0.0), A)
+        kappa = float(wts @ (res * res)) / max(used - 3, 1)
+        cov = _inv3_lower_right(G if not centre_only else _gram(np.column_stack([A, e]), wts))
         if cov is None:
             return _FAIL
         cov = kappa * cov
@@ -440,48 +446,58 @@ def _consensus_centre(c: np.ndarray, s: np.ndarray, dist: np.ndarray, good: np.n
     return np.array([cx[b], cy[b]]), inl
 
 
-def _wls(A: np.ndarray, e: np.ndarray, wts: np.ndarray, prior: tuple[float, float] | None = None
-         ) -> tuple[np.ndarray, np.ndarray]:
-    """Weighted least squares of ``A p = e`` (plus ``p[0] = prior[0]`` with weight ``prior[1]``)."""
-    Aw = A.T * wts
-    N = Aw @ A
-    b = Aw @ e
+def _gram(Ae: np.ndarray, wts: np.ndarray) -> list:
+    """``Ae^T diag(wts) Ae`` as nested lists, for ``Ae = [A | e]`` (n, k + 1): the normal matrix
+    ``A^T W A`` (first k rows and columns), ``A^T W e`` (last column) and ``e^T W e``."""
+    return ((Ae.T * wts) @ Ae).tolist()
+
+
+def _solve_gram(G: list, prior: tuple[float, float] | None = None) -> list:
+    """Weighted least squares from a Gram matrix (:func:`_gram`), plus ``p[0] = prior[0]`` with
+    weight ``prior[1]``; k = 2 or 3 unknowns, closed form (np.linalg's overhead dominates at
+    this size), a 1e-9 ridge on the diagonal."""
+    k = len(G) - 1
+    N = [row[:k] for row in G[:k]]
+    b = [row[k] for row in G[:k]]
     if prior is not None:
-        N[0, 0] += prior[1]
+        N[0][0] += prior[1]
         b[0] += prior[1] * prior[0]
-    N.flat[::N.shape[0] + 1] += 1e-9
-    sol = _solve_small(N, b)
-    return sol, e - A @ sol
+    if k == 2:
+        a, c, d = N[0][0] + 1e-9, N[0][1], N[1][1] + 1e-9
+        det = a * d - c * c
+        return [(d * b[0] - c * b[1]) / det, (a * b[1] - c * b[0]) / det]
+    if k == 3:
+        (a, bb, c), (_, d, e_), (_, _, f) = N
+        a, d, f = a + 1e-9, d + 1e-9, f + 1e-9
+        x, y, z = b
+        A11, A12, A13 = d * f - e_ * e_, c * e_ - bb * f, bb * e_ - c * d
+        A22, A23, A33 = a * f - c * c, bb * c - a * e_, a * d - bb * bb
+        det = a * A11 + bb * A12 + c * A13
+        return [(A11 * x + A12 * y + A13 * z) / det, (A12 * x + A22 * y + A23 * z) / det,
+                (A13 * x + A23 * y + A33 * z) / det]
+    Nn = np.array(N) + 1e-9 * np.eye(k)
+    return np.linalg.solve(Nn, np.array(b)).tolist()
 
 
-def _inv3_lower_right(w: np.ndarray, A: np.ndarray) -> np.ndarray | None:
-    """The (x, y) block of ``(A^T diag(w) A)^-1`` for the (n, 3) circle design matrix, (2, 2);
-    None when singular (closed form: np.linalg.inv's overhead dominates at this size)."""
-    (a, bb, c), (_, d, e_), (_, _, f) = ((A.T * w) @ A).tolist()
+def _wls(Ae: np.ndarray, wts: np.ndarray, prior: tuple[float, float] | None = None
+         ) -> tuple[list, np.ndarray]:
+    """Weighted least squares of ``A p = e`` with ``Ae = [A | e]`` (plus ``p[0] = prior[0]``
+    with weight ``prior[1]``): the solution and the unweighted residuals ``e - A p``."""
+    sol = _solve_gram(_gram(Ae, wts), prior)
+    return sol, Ae @ np.array([-v for v in sol] + [1.0])
+
+
+def _inv3_lower_right(G: list) -> np.ndarray | None:
+    """The (x, y) block of ``(A^T diag(w) A)^-1`` for the (n, 3) circle design matrix, (2, 2),
+    from the Gram matrix of ``[A | e]`` (:func:`_gram`); None when singular (closed form:
+    np.linalg.inv's overhead dominates at this size)."""
+    (a, bb, c, _), (_, d, e_, _), (_, _, f, _) = G[:3]
     A11, A12, A13 = d * f - e_ * e_, c * e_ - bb * f, bb * e_ - c * d
     A22, A23, A33 = a * f - c * c, bb * c - a * e_, a * d - bb * bb
     det = a * A11 + bb * A12 + c * A13
     if not (abs(det) > 1e-300) or not math.isfinite(det):
         return None
     return np.array([[A22, A23], [A23, A33]]) / det
-
-
-def _solve_small(N: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Solve a 2x2 or 3x3 symmetric system by Cramer's rule (np.linalg.solve's overhead dominates
-    at this size); larger ones go to numpy."""
-    if N.shape == (2, 2):
-        a, c, d = N[0, 0], N[0, 1], N[1, 1]
-        det = a * d - c * c
-        return np.array([(d * b[0] - c * b[1]) / det, (a * b[1] - c * b[0]) / det])
-    if N.shape == (3, 3):
-        (a, bb, c), (_, d, e_), (_, _, f) = N.tolist()
-        x, y, z = b.tolist()
-        A11, A12, A13 = d * f - e_ * e_, c * e_ - bb * f, bb * e_ - c * d
-        A22, A23, A33 = a * f - c * c, bb * c - a * e_, a * d - bb * bb
-        det = a * A11 + bb * A12 + c * A13
-        return np.array([A11 * x + A12 * y + A13 * z, A12 * x + A22 * y + A23 * z,
-                         A13 * x + A23 * y + A33 * z]) / det
-    return np.linalg.solve(N, b)
 
 
 def profile_radius(image: np.ndarray, x_px: float, y_px: float, r_lo: float, r_hi: float,
