@@ -186,12 +186,13 @@ def _profiles(image: np.ndarray, pts: np.ndarray, nrm: np.ndarray, t: np.ndarray
     my = p32[..., 1:2] + t32 * n32[..., 1:2]
     shp = mx.shape
     P = cv2.remap(image, mx.reshape(-1, shp[-1]), my.reshape(-1, shp[-1]), cv2.INTER_LINEAR,
-                  borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(np.float32)
+                  borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(np.float32).reshape(shp)
     H, W = image.shape
+    if mx.min() >= 0 and my.min() >= 0 and mx.max() <= W - 1 and my.max() <= H - 1:
+        return P     # (the usual case, tracking: every row inside)
     # rows are straight segments and the image is convex: a row is inside when both its ends are
     ends_x, ends_y = mx[..., [0, -1]], my[..., [0, -1]]
     inside = ((ends_x >= 0) & (ends_x <= W - 1) & (ends_y >= 0) & (ends_y <= H - 1)).all(axis=-1)
-    P = P.reshape(shp)
     P[~inside] = np.nan
     return P
 
@@ -233,7 +234,7 @@ def _good(res: BeamAngle, params: BeamAngleParams) -> bool:
 
 
 def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_px, params) -> BeamAngle:
-    positions, t = _stations(rig.beam.length_m, params.stations, params.span,
+    positions, t, tm = _stations(rig.beam.length_m, params.stations, params.span,
                              float(params.band_px or rig.detection.search_margin_px))
     if prior_rad is None or not math.isfinite(prior_rad):
         angles = np.arange(-params.max_angle_rad, params.max_angle_rad + 1e-9, params.scan_step_rad)
@@ -256,7 +257,7 @@ def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_p
     res = NO_ANGLE
     for _ in range(2):
         res = _fit(image, rig, prior_rad, positions, t, exclude_xy, exclude_radius_px,
-                   edge_offset_px if not res.ok else res.edge_offset_px, params)
+                   edge_offset_px if not res.ok else res.edge_offset_px, params, tm)
         if not res.ok:
             return res
         # rows a little off the perpendicular still cross the edge where it is: one pass is exact
@@ -267,98 +268,109 @@ def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_p
 
 
 @lru_cache(maxsize=32)
-def _stations(L: float, stations: int, span: float, band: float) -> tuple[np.ndarray, np.ndarray]:
-    """Positions of the stations along the beam (m) and offsets across it (px), read-only."""
+def _stations(L: float, stations: int, span: float, band: float
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions of the stations along the beam (m), offsets across it (px) and the offsets of
+    the profile derivative's samples (between those), read-only."""
     positions = L * (0.5 + span * (np.arange(stations) + 0.5) / stations - 0.5 * span)
     t = np.arange(-band, band + 0.5, 1.0)
-    positions.setflags(write=False)
-    t.setflags(write=False)
-    return positions, t
+    tm = 0.5 * (t[1:] + t[:-1])
+    for arr in (positions, t, tm):
+        arr.setflags(write=False)
+    return positions, t, tm
 
 
-def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, params) -> BeamAngle:
+def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, params, tm=None) -> BeamAngle:
     pts, nrm = _geometry_at(rig, np.array([angle]), positions)
     pts, nrm = pts[0], nrm[0]
     P = _profiles(image, pts, nrm, t)
     D = np.diff(P, axis=-1)
-    tm = 0.5 * (t[1:] + t[:-1])
-    use = np.isfinite(D).all(axis=1)
+    tm = 0.5 * (t[1:] + t[:-1]) if tm is None else tm
+    use = ~np.isnan(D[:, 0])       # rows are NaN whole (outside the image) or not at all
     if exclude_xy is not None and exclude_r > 0:
         # distance from the ball centre to each row's segment (rows are short: use the centre point
         # and the along-row distance)
         rel = np.asarray(exclude_xy)[None, :] - pts
         along = np.abs(rel[:, 0] * nrm[:, 1] - rel[:, 1] * nrm[:, 0])
         use &= along > exclude_r
-    if use.sum() < params.min_rows:
+    n_use = np.count_nonzero(use)
+    if n_use < params.min_rows:
         return NO_ANGLE
-    mean_d = D[use].mean(axis=0)
+    mean_d = D[use].sum(axis=0) / n_use
     if edge_offset is not None and math.isfinite(edge_offset):
         mean_d = mean_d * (np.abs(tm - edge_offset) < 6.0)
     j0 = int(np.argmax(np.abs(mean_d)))
     sign = 1.0 if mean_d[j0] >= 0 else -1.0
     lo, hi = max(0, j0 - 6), min(len(tm), j0 + 7)
     win = sign * D[:, lo:hi]
+    nw = win.shape[1]
     jj = np.argmax(win, axis=1)
-    peak = win[np.arange(len(win)), jj]
+    # flat indices into the window (one index array: a third of the fancy-indexing overhead)
+    wf = win.ravel()
+    base = nw * np.arange(len(win))
+    peak = wf[base + jj]
     # parabola through the peak and its neighbours (edges of the window: no shift)
-    jc = np.minimum(np.maximum(jj, 1), win.shape[1] - 2)     # (np.clip: 10x the overhead)
-    ym, y0, yp = (win[np.arange(len(win)), jc - 1], win[np.arange(len(win)), jc],
-                  win[np.arange(len(win)), jc + 1])
+    jc = np.minimum(np.maximum(jj, 1), nw - 2)     # (np.clip: 10x the overhead)
+    b = base + jc
+    ym, y0, yp = wf[b - 1], wf[b], wf[b + 1]
     den = ym - 2 * y0 + yp
-    with np.errstate(all="ignore"):
-        shift = np.where(den < 0, 0.5 * (ym - yp) / den, 0.0)
+    neg = den < 0
+    shift = np.where(neg, 0.5 * (ym - yp) / np.where(neg, den, -1.0), 0.0)
     shift = np.minimum(np.maximum(shift, -0.5), 0.5)
     off = tm[lo + jc] + shift
     use &= (jj == jc) & np.isfinite(peak)
-    if use.sum() < params.min_rows:
+    n_use = np.count_nonzero(use)
+    if n_use < params.min_rows:
         return NO_ANGLE
     # a real edge, not the strongest noise of each row: averaged over the rows (aligned on the
     # common offset) its step must stand above the rows' derivative noise / sqrt(rows)
     Du = D[use]
     noise = 1.4826 * _median(np.abs(Du - _median(Du)))
     coherent = abs(float(mean_d[j0]))
-    if coherent < max(params.min_step, params.min_snr * noise / math.sqrt(max(int(use.sum()), 1))):
+    if coherent < max(params.min_step, params.min_snr * noise / math.sqrt(max(n_use, 1))):
         return NO_ANGLE
     # and most rows must see it: the median row's step above 3 noise sigmas (noise alone
     # gives ~2 over a 13-sample window); one or two rows crossing the ball do not make a beam
-    if _median(peak[use]) < params.min_row_snr * noise:
+    med_peak = _median(peak[use])
+    if med_peak < params.min_row_snr * noise:
         return NO_ANGLE
-    use &= peak > 0.3 * _median(peak[use])
-    if use.sum() < params.min_rows:
+    use &= peak > 0.3 * med_peak
+    if np.count_nonzero(use) < params.min_rows:
         return NO_ANGLE
-    edge_img = pts + off[:, None] * nrm
-    XY = image_to_plane(rig, edge_img[use])
+    edge_img = pts[use] + off[use, None] * nrm[use]
+    XY = image_to_plane(rig, edge_img)
     w = peak[use] ** 2
     X, Y = XY[:, 0], XY[:, 1]
     keep = np.ones(len(X), bool)
+    a, b_ = _line(X, Y, w)
     for _ in range(2):
-        sol, res = _line(X[keep], Y[keep], w[keep])
-        r_all = Y - (sol[0] + sol[1] * X)
+        r_all = Y - (a + b_ * X)
         mad = 1.4826 * _median(np.abs(r_all[keep])) + 1e-5
         new = np.abs(r_all) < max(3 * mad, 2e-4)
-        if new.sum() < params.min_rows or (new == keep).all():
+        if np.count_nonzero(new) < params.min_rows or (new == keep).all():
             break
         keep = new
-    sol, res = _line(X[keep], Y[keep], w[keep])
-    n = int(keep.sum())
+        a, b_ = _line(X[keep], Y[keep], w[keep])
+    Xk, Yk = X[keep], Y[keep]
+    res = Yk - (a + b_ * Xk)
+    n = len(Xk)
     s2 = float(res @ res) / max(n - 2, 1)
-    Xc = X[keep] - X[keep].mean()
+    Xc = Xk - Xk.sum() / n
     sig_b = math.sqrt(s2 / max(float(Xc @ Xc), 1e-12))
-    ang = -math.atan(sol[1])
-    return BeamAngle(ang, sig_b / (1 + sol[1] ** 2), n, float(_median(off[use][keep])))
+    ang = -math.atan(b_)
+    return BeamAngle(ang, sig_b / (1 + b_ ** 2), n, float(_median(off[use][keep])))
 
 
-def _line(X, Y, w):
-    """Weighted least-squares line Y = a + b X; returns (a, b) and the unweighted residuals.
+def _line(X, Y, w) -> tuple[float, float]:
+    """Weighted least-squares line Y = a + b X; returns (a, b).
 
     Closed form (the normal equations of two unknowns, around the weighted mean of X so that
     they stay well conditioned): np.linalg.lstsq's overhead dominates at this size.
     """
-    sw = w.sum()
+    sw = float(w.sum())
     xm = float(w @ X) / sw
     ym = float(w @ Y) / sw
     Xc = X - xm
     sxx = float(w @ (Xc * Xc))
     b = float(w @ (Xc * (Y - ym))) / sxx if sxx > 0 else 0.0
-    a = ym - b * xm
-    return np.array([a, b]), Y - (a + b * X)
+    return ym - b * xm, b
