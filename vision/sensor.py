@@ -281,34 +281,50 @@ def measurement_from_detection(rig: Rig, det: Detection, beam_angle_rad: float, 
         return replace(det, beam_angle_rad=beam_angle_rad), Measurement(
             t_s, math.nan, math.nan, math.nan, det.status, beam_angle_rad)
     cam = rig.camera
-    und = cam.undistort_px(np.array([[det.x_px, det.y_px], [det.x_px + 0.5, det.y_px],
-                                     [det.x_px, det.y_px + 0.5]]))
+    x, y = float(det.x_px), float(det.y_px)
+    (ux0, uy0), (ux1, uy1), (ux2, uy2) = cam.undistort_px(
+        np.array([[x, y], [x + 0.5, y], [x, y + 0.5]])).tolist()
     # perspective: the silhouette's centre lies (rho/D)^2 (1 + |u|^2) further out than the
-    # projection of the sphere's centre, u the normalised image coordinate
-    u = np.array([(und[0, 0] - cam.cx_px) / cam.fx_px, (und[0, 1] - cam.cy_px) / cam.fy_px])
+    # projection of the sphere's centre, u the normalised image coordinate (scalar arithmetic:
+    # numpy's overhead dominates on three points)
+    u = ((ux0 - cam.cx_px) / cam.fx_px, (uy0 - cam.cy_px) / cam.fy_px)
     s2 = _angular_radius2(rig, u, det.radius_px)
-    k = 1.0 - s2 * (1.0 + float(u @ u))
-    ideal_c = np.array([cam.cx_px + k * u[0] * cam.fx_px, cam.cy_px + k * u[1] * cam.fy_px])
-    shift = ideal_c - und[0]
-    XY = _ideal_to_plane(rig.plane.H, und + shift)
-    pos = plane_to_position(rig, XY, a)
-    J = np.array([(pos[1] - pos[0]) / 0.5, (pos[2] - pos[0]) / 0.5])
+    k = 1.0 - s2 * (1.0 + u[0] * u[0] + u[1] * u[1])
+    sx = cam.cx_px + k * u[0] * cam.fx_px - ux0
+    sy = cam.cy_px + k * u[1] * cam.fy_px - uy0
+    (h00, h01, h02), (h10, h11, h12), (h20, h21, h22) = rig.plane.H.tolist()
+    XY = []
+    for px, py in ((ux0 + sx, uy0 + sy), (ux1 + sx, uy1 + sy), (ux2 + sx, uy2 + sy)):
+        w = h20 * px + h21 * py + h22
+        XY.append(((h00 * px + h01 * py + h02) / w, (h10 * px + h11 * py + h12) / w))
+    pos = plane_to_position(rig, np.array(XY), a).tolist()
+    J0, J1 = (pos[1] - pos[0]) / 0.5, (pos[2] - pos[0]) / 0.5
     cxx, cxy, cyy = det.cov_px2
-    C = np.array([[cxx, cxy], [cxy, cyy]]) * sigma_inflation ** 2
-    var = float(J @ C @ J)
+    f2 = sigma_inflation ** 2
+    cxx, cxy, cyy = cxx * f2, cxy * f2, cyy * f2
+    var = J0 * J0 * cxx + 2.0 * J0 * J1 * cxy + J1 * J1 * cyy
     # angle's share: d position / d alpha = -(X sin a + Y cos a)
-    dpda = float(XY[0, 0] * math.sin(a) + XY[0, 1] * math.cos(a))
+    dpda = XY[0][0] * math.sin(a) + XY[0][1] * math.cos(a)
     var += (dpda * sigma_angle_rad) ** 2 if math.isfinite(sigma_angle_rad) else 0.0
     sigma_m = math.sqrt(max(var, 0.0)) if math.isfinite(var) else math.nan
     # along-beam pixel direction: gradient of position in pixels
-    g = J / max(np.linalg.norm(J), 1e-300)
-    sig_px = math.sqrt(max(float(g @ C @ g), 0.0)) if math.isfinite(cxx) else math.nan
+    nJ = max(math.hypot(J0, J1), 1e-300)
+    g0, g1 = J0 / nJ, J1 / nJ
+    sig_px = (math.sqrt(max(g0 * g0 * cxx + 2.0 * g0 * g1 * cxy + g1 * g1 * cyy, 0.0))
+              if math.isfinite(cxx) else math.nan)
     p = float(pos[0])
     v, out = position_to_voltage(rig, np.array([p]))
     status = Status.OUT_OF_RANGE if bool(out[0]) else Status.OK
     det2 = replace(det, beam_angle_rad=beam_angle_rad, sigma_px=sig_px,
                    note=det.note if status is Status.OK else "ball centre beyond the beam's ends")
     return det2, Measurement(t_s, p, float(v[0]), sigma_m, status, beam_angle_rad)
+
+
+def _same_middle_row(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two images of the same shape have the same middle row (a quick first test for a
+    repeated frame: the sensor's noise makes two real frames differ in every row)."""
+    r = a.shape[0] // 2
+    return a[r].tobytes() == b[r].tobytes()
 
 
 @lru_cache(maxsize=16)
@@ -481,8 +497,8 @@ class BallSensor:
 
         if self.params.reject_repeated_frames:
             prev, self._previous = self._previous, img
-            if prev is not None and prev.shape == img.shape and np.array_equal(img[::8, ::8], prev[::8, ::8]) \
-                    and np.array_equal(img, prev):
+            if prev is not None and prev.shape == img.shape and _same_middle_row(img, prev) \
+                    and np.array_equal(img[::8, ::8], prev[::8, ::8]) and np.array_equal(img, prev):
                 det = Detection(Status.BAD_FRAME, note="same image as the previous frame (dropped by the grabber?)")
                 return det, Measurement(t_s, math.nan, math.nan, math.nan, Status.BAD_FRAME)
         tr = self._track
