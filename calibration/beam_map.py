@@ -48,6 +48,58 @@ def plane_to_position(rig: Rig, XY_m: np.ndarray, beam_angle_rad: float | np.nda
     return along + rig.beam.pivot_from_left_m
 
 
+def plane_to_position_and_angle(rig: Rig, XY_m: np.ndarray, max_angle_rad: float = 0.6
+                                ) -> tuple[np.ndarray, np.ndarray]:
+    """Position and beam angle from the ball centre alone, without measuring the beam.
+
+    The ball's centre rides at the fixed height ``h`` above the beam's axis, and the axis
+    turns about the pivot, so in the plane ``X + iY = exp(-i alpha) (x + i h)``, with ``x`` the
+    distance from the pivot along the beam: ``|x| = sqrt(X^2 + Y^2 - h^2)`` whatever the
+    angle, and ``alpha = arg(x + i h) - arg(X + i Y)``. Of the two signs of ``x`` the one with
+    the smaller ``|alpha|`` is taken (the other solution is the beam turned by about pi).
+
+    Near the pivot the distance is poorly conditioned: ``dx/dY = Y / x``, so an error in the
+    centre's height counts ``h / |x|`` times (x 1 at 18 mm from the pivot with h = 18 mm,
+    x 9 at 2 mm). Use it when the beam's angle is not available; the sensor propagates the
+    conditioning into its sigma.
+
+    Parameters
+    ----------
+    rig : Rig
+    XY_m : (N, 2) float array
+        Ball centres in the rig plane, metres.
+    max_angle_rad : float
+        A solution whose angle exceeds this (a point nowhere the ball can be) gives NaN.
+
+    Returns
+    -------
+    position_m : (N,) array
+        Distance from the left end, metres (NaN where no solution: the point is closer to the
+        pivot than ``h``, by more than 1 mm, or the angle would exceed ``max_angle_rad``).
+    beam_angle_rad : (N,) array
+        The angle this position implies (paper convention: right end down is positive).
+    """
+    XY = np.asarray(XY_m, dtype=np.float64).reshape(-1, 2)
+    h = float(rig.beam.ball_centre_height_m)
+    X, Y = XY[:, 0], XY[:, 1]
+    r2 = X * X + Y * Y - h * h
+    s = np.sqrt(np.maximum(r2, 0.0))
+    phi = np.arctan2(Y, X)
+    a_pos = _wrap(np.arctan2(h, s) - phi)
+    a_neg = _wrap(np.arctan2(h, -s) - phi)
+    use_pos = np.abs(a_pos) <= np.abs(a_neg)
+    x = np.where(use_pos, s, -s)
+    a = np.where(use_pos, a_pos, a_neg)
+    bad = (np.hypot(X, Y) < h - 1e-3) | (np.abs(a) > max_angle_rad)
+    x = np.where(bad, np.nan, x)
+    a = np.where(bad, np.nan, a)
+    return x + rig.beam.pivot_from_left_m, a
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
 def position_to_plane(rig: Rig, position_m: np.ndarray, beam_angle_rad: float | np.ndarray) -> np.ndarray:
     """Ball centre (X, Y) in the plane for a position from the left end and a beam angle."""
     x = np.asarray(position_m, dtype=np.float64) - rig.beam.pivot_from_left_m

@@ -6,6 +6,7 @@ from calibration.beam_map import (
     image_to_plane,
     plane_to_image,
     plane_to_position,
+    plane_to_position_and_angle,
     position_to_plane,
     position_to_voltage,
 )
@@ -47,6 +48,24 @@ def test_position_round_trip(angle):
     pos = np.array([0.0, 0.2, 0.49, 0.9])
     XY = position_to_plane(rig, pos, angle)
     assert np.allclose(plane_to_position(rig, XY, angle), pos, atol=1e-12)
+
+
+@pytest.mark.parametrize("angle", [-0.25, -0.03, 0.0, 0.11, 0.3])
+def test_position_and_angle_from_the_ball_alone(angle):
+    # exact inverse of position_to_plane on both sides of the pivot, the pivot itself included
+    rig = _rig()
+    pos = np.array([0.0, 0.1, 0.47, 0.49, 0.5, 0.9, 0.98])
+    p, a = plane_to_position_and_angle(rig, position_to_plane(rig, pos, angle))
+    assert np.allclose(p, pos, atol=1e-9)
+    assert np.allclose(a, angle, atol=1e-9)
+
+
+def test_position_and_angle_refuses_impossible_points():
+    rig = _rig()
+    h = rig.beam.ball_centre_height_m
+    # closer to the pivot than the ball can be (by 5 mm), and a point needing a 0.8 rad beam
+    p, a = plane_to_position_and_angle(rig, np.array([[0.0, h - 0.005], [0.3, -0.3]]))
+    assert np.all(np.isnan(p)) and np.all(np.isnan(a))
 
 
 def test_positive_angle_puts_right_end_down():
