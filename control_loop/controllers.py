@@ -328,6 +328,17 @@ class LqgLtrDesign:
     Softer targets reach ~0.40 but double the friction limit cycle (a soft beam loop lets the
     bearing stick longer); stiffer ones with a strong integrator lose the ball with an
     unmodelled extra sample of latency.
+
+    The trade-off measured again (2026-12-15, ideal sensor at the camera's 0.1 mm, dry
+    friction, 8 seeds, as ``benchmarks/bench_controllers.py`` runs them): this design's limit
+    cycle is 23 mm median against 11 mm for pole placement. Stiffer beam loops, e.g.
+    Q = diag(10, 3, 20, 0.25), R = 0.003, q^2 = 0.7, integral weight 0.2, bring it to 14 mm
+    (disk margin 0.265, still above pole placement's 0.234) and halve the swing under faults,
+    but with one *unmodelled* sample of latency they oscillate by 4-7 cm where this design
+    stays within 2-13 mm; Q = diag(10, 1.5, 8, 0.25), R = 0.008, q^2 = 1 sits between (20 mm,
+    13-20 mm). No position-only design in the searches reached pole placement's limit cycle:
+    the paper's "LQG/LTR limit-cycles less" is not reproduced by this friction model. The
+    robust default is kept; the limit-cycle goal (< 5 mm) is met only by ``lqg-ltr-angle``.
     """
 
     Q_diag: tuple = (1.0, 1.5, 8.0, 0.25)
