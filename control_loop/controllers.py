@@ -272,8 +272,9 @@ class PolePlacementDesign:
         latency, and one that widens its covariance after dropped frames. Why not the
         best-margin placed observer: in the simulation with dry friction the placed observer,
         whose gain ignores that the camera's noise (~0.08 mm) is far below its design, leaves
-        the beam stuck longer; with the camera (seed 0) its limit cycle is 86 mm p-p against
-        12 mm for the Kalman filter, which at the camera's sigma recovers further (effective
+        the beam stuck longer; at the camera's noise (ideal sensor 0.1 mm, 8 seeds) its limit
+        cycle is 53 mm p-p median against 11 mm for the Kalman filter, which at the camera's
+        sigma recovers further (effective
         q^2 ~ 40 at 0.5 mm) while its linear disk margin is 0.23-0.26 (``ballbeam design
         --ltr``). The earlier -10/-12 rad/s placed observer lost the ball (311 mm).
     sigma_m : float

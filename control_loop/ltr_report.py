@@ -197,9 +197,10 @@ class LtrReport:
                         "approach the pole-placement loop only slowly (its target: disk margin "
                         "0.65, Ms 2.04; the paper's -15 rad/s poles sit close to the +19 rad/s "
                         "zero). Used: the time-varying Kalman filter with q^2 = 1 and each "
-                        "frame's sigma - in the simulation with dry friction and the camera it "
-                        "leaves a 12 mm limit cycle where the best-margin placed observer leaves "
-                        "86 mm (controllers.PolePlacementDesign): a smaller linear margin, and "
+                        "frame's sigma - in the simulation with dry friction (8 seeds, sensor noise "
+                        "0.1 mm) it leaves an 11 mm limit cycle (median) where the best-margin "
+                        "placed observer leaves 53 mm (controllers.PolePlacementDesign): a "
+                        "smaller linear margin, and "
                         "a noise gain 20% over the 5 N/mm budget at 0.5 mm (3 N RMS with the "
                         "ideal sensor, 2 N with the camera), traded for a filter that follows "
                         "the beam's sticking."]
