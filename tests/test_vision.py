@@ -224,6 +224,39 @@ def test_sensor_bad_frames():
     assert s.measure(Frame(colour, 0.2, 4))[1].status is Status.OK
 
 
+def test_repeated_frame_test_looks_past_the_middle_row():
+    rig = make_rig()
+    s = BallSensor(rig)
+    img = draw_scene(rig, 0.4, 0.0, noise=2.0)
+    assert s.measure(Frame(img, 0.1, 0))[1].status is Status.OK
+    # the same middle row (the quick first test) but another frame elsewhere: not a repeat
+    other = draw_scene(rig, 0.4, 0.0, noise=2.0, rng=np.random.default_rng(5))
+    other[H // 2] = img[H // 2]
+    assert s.measure(Frame(other, 0.15, 1))[1].status is Status.OK
+    assert s.measure(Frame(other.copy(), 0.2, 2))[1].status is Status.BAD_FRAME
+
+
+def test_circle_least_squares_helpers_match_lapack():
+    from vision.subpixel import _gram, _solve_gram, _wls
+    rng = np.random.default_rng(3)
+    th = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    A = np.column_stack([np.ones(40), np.cos(th), np.sin(th)])
+    e = rng.normal(size=40)
+    w = rng.uniform(0.5, 2.0, size=40)
+    sw = np.sqrt(w)
+    for cols in (slice(0, 3), slice(1, 3)):
+        Ae = np.column_stack([A[:, cols], e])
+        ref = np.linalg.lstsq(A[:, cols] * sw[:, None], e * sw, rcond=None)[0]
+        sol, res = _wls(Ae, w)
+        # closed form vs LAPACK on a well-conditioned system (plus a 1e-9 ridge): ~1e-12
+        assert np.allclose(sol, ref, atol=1e-9) and np.allclose(res, e - A[:, cols] @ ref, atol=1e-9)
+    # the radius prior is a pseudo-observation p[0] = 0.3 of weight 50
+    Ae = np.column_stack([A, e])
+    Ap = np.vstack([A * sw[:, None], [np.sqrt(50.0), 0, 0]])
+    ref = np.linalg.lstsq(Ap, np.append(e * sw, np.sqrt(50.0) * 0.3), rcond=None)[0]
+    assert np.allclose(_solve_gram(_gram(Ae, w), (0.3, 50.0)), ref, atol=1e-9)
+
+
 def test_sensor_encoder_and_level_angle_sources():
     from dataclasses import replace
 
