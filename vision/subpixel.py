@@ -46,13 +46,15 @@ from scipy.special import ndtr
 
 
 def _median(a) -> float:
-    """Median of a 1-D array (np.partition: a tenth of np.median's overhead on small arrays)."""
-    a = np.asarray(a).ravel()
+    """Median of a 1-D array (a partition of a copy: a tenth of np.median's overhead on small
+    arrays)."""
+    a = np.array(a, copy=True).ravel()
     k = len(a) // 2
     if len(a) % 2:
-        return float(np.partition(a, k)[k])
-    p = np.partition(a, (k - 1, k))
-    return 0.5 * float(p[k - 1] + p[k])
+        a.partition(k)
+        return float(a[k])
+    a.partition((k - 1, k))
+    return 0.5 * float(a[k - 1] + a[k])
 
 
 @dataclass(frozen=True)
@@ -137,9 +139,18 @@ def _edges(P: np.ndarray, step: float, d0: float, sigma: float, e_lo: float, e_n
     """Best edge offset, step height (inside minus outside level) and residual per ray."""
     n, m = P.shape
     Q, Rdiff, e = _bases(m, step, round(d0, 6), sigma, round(e_lo, 6), e_n, model)
-    proj = (P @ Q).reshape(n, e_n, len(model))              # (n, E, k)
-    res = np.einsum("ij,ij->i", P, P)[:, None] - np.einsum("ijk,ijk->ij", proj, proj)
-    return _best_edges(res, proj, Rdiff, e, step)
+    PQ = P @ Q
+    # squared norms of the projections: the (n, E k) squares summed in blocks of k by a product
+    res = np.einsum("ij,ij->i", P, P)[:, None] - np.square(PQ) @ _block_sum(e_n, len(model))
+    return _best_edges(res, PQ.reshape(n, e_n, len(model)), Rdiff, e, step)
+
+
+@lru_cache(maxsize=64)
+def _block_sum(e_n: int, k: int) -> np.ndarray:
+    """(E k, E) matrix summing consecutive blocks of ``k`` columns, read-only."""
+    B = np.kron(np.eye(e_n), np.ones((k, 1)))
+    B.setflags(write=False)
+    return B
 
 
 def _best_edges(res: np.ndarray, proj: np.ndarray, Rdiff: np.ndarray, e: np.ndarray, step: float
@@ -178,8 +189,9 @@ def _edges_choose(P: np.ndarray, step: float, d0: float, sigmas: tuple, e_lo: fl
     best = None
     for sg in sigmas:
         Q, Rdiff, e = _bases(m, step, round(d0, 6), sg, round(e_lo, 6), e_n, _ROBUST)
-        proj = (P @ Q).reshape(n, e_n, len(_ROBUST))
-        res = pp - np.einsum("ijk,ijk->ij", proj, proj)
+        PQ = P @ Q
+        proj = PQ.reshape(n, e_n, len(_ROBUST))
+        res = pp - np.square(PQ) @ _block_sum(e_n, len(_ROBUST))
         rmin = res.min(axis=1)
         tot = float(np.partition(rmin, h - 1)[:h].sum()) if h < n else float(rmin.sum())
         if best is None or tot < best[0]:
@@ -347,7 +359,7 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         good = ok & (ah > max(min_contrast, min_ray_fraction * con_med))
         if np.count_nonzero(good) < max(6, min_ray_fraction * n):
             return _FAIL
-        e = np.where(good, e, 0.0)
+        e[~good] = 0.0
         if it == 0 and radius_prior_px and robust_start:
             # many rays may see something else (an occluder's straight edge, the beam): find the
             # centre that most edge points agree with before any least squares
@@ -356,23 +368,28 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
                 e = np.where(good, e - (shift[0] * c + shift[1] * s), 0.0)
                 x, y = x + shift[0], y + shift[1]
                 good = inl
-        wts = np.where(good, ah * ah, 0.0)
+        ah2 = ah * ah
+        wts = ah2 * good
         centre_only = bool(radius_prior_px) and it < iterations - 1 and not flat
         # design matrix and observations side by side: one Gram matrix per weighting gives
         # the normal equations of every solve (see _gram)
-        Ae = np.column_stack([A[:, 1:] if centre_only else A, e])
+        k = 2 if centre_only else 3
+        Ae = np.empty((n, k + 1))
+        Ae[:, :k] = A[:, 3 - k:]
+        Ae[:, k] = e
         sol, res = _wls(Ae, wts)
         # outliers: a few Tukey-reweighted passes, then rays beyond 3 robust sigmas are dropped
         for _ in range(2):
             sig = max(1.4826 * float(_median(np.abs(res[good]))), 0.05)
             u = res / (4.685 * sig)
-            tw = np.where(np.abs(u) < 1, (1 - u * u) ** 2, 0.0)
+            u2 = u * u
+            tw = np.where(u2 < 1, (1 - u2) ** 2, 0.0)
             sol, res = _wls(Ae, wts * tw)
         sig = 1.4826 * _median(np.abs(res[good])) + 0.01
         good &= np.abs(res) < max(3.0 * sig, 0.15)
         if np.count_nonzero(good) < max(6, min_ray_fraction * n):
             return _FAIL
-        wts = np.where(good, ah * ah, 0.0)
+        wts = ah2 * good
         G = _gram(Ae, wts)
         prior = None
         if radius_prior_px and not centre_only:
@@ -390,7 +407,8 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
             return _FAIL
         x, y, r = x + dx, y + dy, r + dr
         used = np.count_nonzero(good)
-        prev_good = good.copy()
+        if final_flat:
+            prev_good = good.copy()
         if not last:
             continue  # the covariance is only needed from the last pass
         kappa = float(wts @ (res * res)) / max(used - 3, 1)
