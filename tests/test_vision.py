@@ -161,6 +161,21 @@ def test_beam_angle_from_the_image(angle):
     assert abs(a2.angle_rad - angle) < 1.5e-3
 
 
+def test_scan_profiles_cached_maps_sample_as_the_direct_ones():
+    from vision.beam_angle import _geometry_at, _profiles, _scan_profiles
+    rig = make_rig()
+    img = draw_scene(rig, 0.3, 0.1, noise=3.0, rng=np.random.default_rng(4))
+    angles = np.arange(-0.35, 0.36, 0.05)
+    positions = np.linspace(-0.1, 1.1, 9)
+    t = np.arange(-160.0, 160.5)        # long rows past the ends: a third leave the image (NaN)
+    direct = _profiles(img, *_geometry_at(rig, angles, positions), t)
+    for _ in range(2):                  # computing the maps, then from the cache
+        cached = _scan_profiles(img, rig, angles, positions, t)
+        assert np.isnan(cached[..., 0]).any() and not np.isnan(cached[..., 0]).all()
+        # the same samples, bit for bit (the same float maps through the same remap)
+        assert np.array_equal(cached, direct, equal_nan=True)
+
+
 # --- metres, volts, sigma -----------------------------------------------------------------------
 def test_measurement_maps_to_position_and_clamps():
     rig = make_rig()

@@ -197,6 +197,39 @@ def _profiles(image: np.ndarray, pts: np.ndarray, nrm: np.ndarray, t: np.ndarray
     return P
 
 
+_SCAN_CACHE: dict = {}
+
+
+def _scan_profiles(image: np.ndarray, rig: Rig, angles: np.ndarray, positions: np.ndarray,
+                   t: np.ndarray) -> np.ndarray:
+    """:func:`_profiles` for the scan without a prior: its angles are fixed, so the sample maps
+    (and which rows leave the image) depend on the rig and the image size alone; they are
+    computed once and each frame is one remap (the same samples: OpenCV's fixed-point maps,
+    ``cv2.convertMaps``, would round 3 % of them differently).
+    """
+    key = (id(rig), angles.tobytes(), positions.tobytes(), t.tobytes(), image.shape)
+    hit = _SCAN_CACHE.get(key)
+    if hit is None or hit[0] is not rig:
+        pts, nrm = _geometry_at(rig, angles, positions)
+        p32, n32, t32 = pts.astype(np.float32), nrm.astype(np.float32), t.astype(np.float32)
+        mx = p32[..., 0:1] + t32 * n32[..., 0:1]
+        my = p32[..., 1:2] + t32 * n32[..., 1:2]
+        shp = mx.shape
+        m1, m2 = mx.reshape(-1, shp[-1]), my.reshape(-1, shp[-1])
+        H, W = image.shape
+        ends_x, ends_y = mx[..., [0, -1]], my[..., [0, -1]]
+        outside = ~((ends_x >= 0) & (ends_x <= W - 1) & (ends_y >= 0) & (ends_y <= H - 1)).all(axis=-1)
+        if len(_SCAN_CACHE) > 8:
+            _SCAN_CACHE.clear()
+        hit = _SCAN_CACHE[key] = (rig, m1, m2, outside if outside.any() else None, shp)
+    _, m1, m2, outside, shp = hit
+    P = cv2.remap(image, m1, m2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                  borderValue=0).astype(np.float32).reshape(shp)
+    if outside is not None:
+        P[outside] = np.nan
+    return P
+
+
 def measure_beam_angle(image: np.ndarray, rig: Rig, prior_rad: float | None = None, *,
                        exclude_xy: tuple[float, float] | None = None, exclude_radius_px: float = 0.0,
                        edge_offset_px: float | None = None,
@@ -238,8 +271,7 @@ def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_p
                              float(params.band_px or rig.detection.search_margin_px))
     if prior_rad is None or not math.isfinite(prior_rad):
         angles = np.arange(-params.max_angle_rad, params.max_angle_rad + 1e-9, params.scan_step_rad)
-        pts, nrm = _geometry_at(rig, angles, positions)
-        P = _profiles(image, pts, nrm, t)
+        P = _scan_profiles(image, rig, angles, positions, t)
         D = np.diff(P, axis=-1)
         # rows are NaN whole (outside the image) or not at all: the mean over the rows inside
         # (np.nanmean, without its overhead)
