@@ -189,9 +189,8 @@ def _edges_choose(P: np.ndarray, step: float, d0: float, sigmas: tuple, e_lo: fl
     best = None
     for sg in sigmas:
         Q, Rdiff, e = _bases(m, step, round(d0, 6), sg, round(e_lo, 6), e_n, _ROBUST)
-        PQ = P @ Q
-        proj = PQ.reshape(n, e_n, len(_ROBUST))
-        res = pp - np.square(PQ) @ _block_sum(e_n, len(_ROBUST))
+        proj = (P @ Q).reshape(n, e_n, len(_ROBUST))
+        res = pp - np.einsum("ijk,ijk->ij", proj, proj)
         rmin = res.min(axis=1)
         tot = float(np.partition(rmin, h - 1)[:h].sum()) if h < n else float(rmin.sum())
         if best is None or tot < best[0]:
