@@ -99,6 +99,8 @@ _SIGMAS = (0.55, 0.8, 1.15, 1.65, 2.4)
 _ROBUST = (0, 1, 2, 3)   # levels and slopes on both sides
 _HWF = 2.0
 _IN_FRAC = 0.3
+_RNG_SIGMAS = 1.0   # once the edge width is known: the edge search reaches at least this many widths
+_IN_SIGMAS = 2.0    # ... and the window inside the ball at least this many (a soft edge's inner flank)
 _FLAT = (0, 2)           # levels only: more efficient, for the final pass on rays known good
 
 
@@ -320,14 +322,18 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
         rng_e = half_width_px + (first_extra_px if it == 0 and iterations > 1 else 0.0)
         if flat:
             rng_e = flat_half_width_px
-        rng_e = min(rng_e, 0.45 * r)
         # the edge width is chosen in the first iteration (from the rays' residuals)
         choose = edge_sigma_px is None and it == 0
+        if not (flat or choose):
+            rng_e = max(rng_e, _RNG_SIGMAS * sig_e)   # a soft edge's optimum wanders further
+        rng_e = min(rng_e, 0.45 * r)
         sigmas = _SIGMAS if choose else (sig_e,)
         hw = rng_e + (1.5 if flat else _HWF) * max(sigmas) + 0.5
         # inside the ball the window stops short of the middle: a lit sphere's shading curves
-        # (a blurred edge of a small ball would otherwise reach across half the ball)
-        hw_in = min(hw, rng_e + _IN_FRAC * r)
+        # (a blurred edge of a small ball would otherwise reach across half the ball); once the
+        # edge width is known, at least _IN_SIGMAS widths of the inner flank (a soft edge's
+        # inner levels are otherwise confounded with the step)
+        hw_in = min(hw, rng_e + max(_IN_FRAC * r, 0.0 if choose else _IN_SIGMAS * sig_e))
         e_n = int(round(2 * rng_e / step_px)) + 1
         e_lo = -step_px * (e_n // 2)
         n_in = int(round(hw_in / step_px))
