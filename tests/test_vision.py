@@ -328,13 +328,18 @@ def test_sensor_rendered_missing_ball_and_glint_while_tracking(renderer):
     assert m.status is Status.OK and abs(m.position_m - 0.406) < 6e-4
 
 
-def test_sensor_without_a_visible_beam_says_no_angle():
+def test_sensor_without_a_visible_beam_takes_the_angle_from_the_ball():
     rig = make_rig()
     s = BallSensor(rig)
-    # the beam drawn in the backdrop's grey: no edge to measure the angle on
+    # the beam drawn in the backdrop's grey: no edge to measure the angle on; the ball's height
+    # above the pivot gives position and angle (vision.angle_free)
     img = draw_scene(rig, 0.45, 0.0, bg=40.0, beam=40.0, noise=2.0)
     det, m = s.measure(Frame(img, 0.0, 0))
-    assert m.status is Status.NO_ANGLE and not m.valid and math.isfinite(det.x_px)
+    assert m.status is Status.OK and m.valid and "ball's height" in det.note
+    # 40 mm from the pivot an error in the centre's height counts h / 40 mm = 0.45 times: the
+    # noise-2 fit's ~0.05 px (0.1 mm) -> well under 0.3 mm; the angle to 1 mrad per 0.04 mm
+    assert abs(m.position_m - 0.45) < 3e-4 and abs(m.beam_angle_rad) < 5e-3
+    assert abs(m.position_m - 0.45) < 3 * m.sigma_m and m.sigma_m < 5e-4
     # with an encoder angle given, such a frame is fine (another noise draw: not a repeat)
     img2 = draw_scene(rig, 0.45, 0.0, bg=40.0, beam=40.0, noise=2.0, rng=np.random.default_rng(8))
     _, m = s.measure(Frame(img2, 0.05, 1), encoder_angle_rad=0.0)

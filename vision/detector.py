@@ -57,6 +57,10 @@ class DetectorParams:
         When nothing passes, a second look with the blob circularity gate times
         ``relaxed_circularity`` (a partly occluded ball), accepting only edge fits that use at
         least ``relaxed_min_rays`` of the rays.
+    refit_shift_px : float
+        A sub-pixel fit that failed the gates or scored below ``min_score`` and moved farther
+        than this from the blob's centroid is repeated from its own result (see
+        :func:`_refine_candidate`).
     radius_prior_sigma : float
         Relative standard deviation of the expected radius in the sub-pixel fit (small when the
         radius comes from a calibrated pose: the fit then relies on it where the edge is weak).
@@ -73,6 +77,7 @@ class DetectorParams:
     relaxed_circularity: float = 0.5
     min_score: float = 0.25
     relaxed_min_rays: float = 0.45
+    refit_shift_px: float = 1.0
 
 
 def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: float | None = None,
@@ -99,9 +104,11 @@ def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: floa
         nearer ones preferred. The search region is the gate's bounding box unless ``region``.
     gate_px : float, optional
         Gate radius (default ``2 * radius + 10``).
-    beam_segment : (2, 2) array, optional
-        Image of the ball-centre line (left end, right end), pixels. Candidates farther than
-        ``beam_margin_px`` (default ``settings.search_margin_px``) from it are rejected.
+    beam_segment : (2, 2) or (K, 2, 2) array, optional
+        Image of the ball-centre line (left end, right end), pixels; or K such lines (the line
+        at several angles, when the beam's angle is unknown: the nearest counts). Candidates
+        farther than ``beam_margin_px`` (default ``settings.search_margin_px``) from it are
+        rejected.
     radius_at : callable (x_px, y_px) -> float, optional
         Expected radius at an image point (the sensor's, from the rig's geometry); used for the
         gates and as the sub-pixel fit's radius prior at each candidate.
@@ -151,7 +158,7 @@ def _select(up, region, r_exp, settings, params, predicted_xy, gate, beam_segmen
         if r_here > 0:
             score *= math.exp(-0.5 * ((r / r_here - 1.0) / 0.25) ** 2)
         if beam_segment is not None:
-            dist = _distance_to_segment(x, y, np.asarray(beam_segment, dtype=np.float64))
+            dist = _distance_to_segments(x, y, np.asarray(beam_segment, dtype=np.float64))
             if dist > margin:
                 continue
             score *= math.exp(-0.5 * (dist / margin) ** 2)
@@ -167,29 +174,9 @@ def _select(up, region, r_exp, settings, params, predicted_xy, gate, beam_segmen
     for score, x, y, r, r_here in scored[:params.max_candidates]:
         if r_here > 0 and abs(r / r_here - 1.0) > params.radius_tolerance:
             continue  # (the blob of a shaded ball is its cap: smaller, within the tolerance)
-        fit = refine_disc(up, x, y, r, half_width_px=params.refine_half_width_px,
-                          first_extra_px=max(3.0, 0.45 * max(r, r_here)), radius_prior_px=r_here or None,
-                          radius_prior_sigma=params.radius_prior_sigma,
-                          shape_px2=shape_at(x, y) if shape_at is not None else None)
-        if not fit.ok:
-            continue
-        if r_here > 0 and abs(fit.radius_px / r_here - 1.0) > params.radius_tolerance:
-            continue
-        # the blob of a shaded ball is its bright cap: its centroid can sit half a radius off
-        if math.hypot(fit.x_px - x, fit.y_px - y) > max(3.0, 0.6 * max(r, r_here)):
-            continue
-        if relaxed and fit.rays_used < params.relaxed_min_rays * fit.rays_total:
-            continue
-        q = score * min(1.0, fit.rays_used / (0.6 * fit.rays_total))
-        if r_here > 0:
-            # size from the edge itself (the blob of a shaded ball is only its bright cap, and the
-            # fit leans on the radius prior): a smaller glint or a bigger blob is not the ball
-            rp = profile_radius(up, fit.x_px, fit.y_px, 0.5 * r_here, 1.5 * r_here)
-            if not math.isfinite(rp) or abs(rp / r_here - 1.0) > params.radius_tolerance / 2:
-                continue
-            q *= math.exp(-0.5 * ((rp / r_here - 1.0) / 0.1) ** 2)
-            q /= math.exp(-0.5 * ((r / r_here - 1.0) / 0.25) ** 2)
-        refined.append((q, fit))
+        best = _refine_candidate(up, x, y, r, r_here, score, params, shape_at, relaxed)
+        if best is not None:
+            refined.append(best)
     if not refined:
         if not relaxed and params.relaxed_circularity < 1.0:
             # a partly hidden ball (a finger, a cable) is not round as a blob: look again with a
@@ -212,6 +199,58 @@ def _select(up, region, r_exp, settings, params, predicted_xy, gate, beam_segmen
         if far and q2 >= params.ambiguity_ratio * q:
             status, note = Status.AMBIGUOUS, f"two balls: ({fit.x_px:.1f}, {fit.y_px:.1f}) and ({fit2.x_px:.1f}, {fit2.y_px:.1f})"
     return detection_from_fit(fit, status, q, note)
+
+
+def _quality(up: np.ndarray, fit: DiscFit, x: float, y: float, r: float, r_here: float, score: float,
+             params: DetectorParams, relaxed: bool) -> float | None:
+    """A candidate's quality after its sub-pixel fit (None: the fit is not the ball)."""
+    if not fit.ok:
+        return None
+    if r_here > 0 and abs(fit.radius_px / r_here - 1.0) > params.radius_tolerance:
+        return None
+    # the blob of a shaded ball is its bright cap: its centroid can sit half a radius off
+    if math.hypot(fit.x_px - x, fit.y_px - y) > max(3.0, 0.6 * max(r, r_here)):
+        return None
+    if relaxed and fit.rays_used < params.relaxed_min_rays * fit.rays_total:
+        return None
+    q = score * min(1.0, fit.rays_used / (0.6 * fit.rays_total))
+    if r_here > 0:
+        # size from the edge itself (the blob of a shaded ball is only its bright cap, and the
+        # fit leans on the radius prior): a smaller glint or a bigger blob is not the ball
+        rp = profile_radius(up, fit.x_px, fit.y_px, 0.5 * r_here, 1.5 * r_here)
+        if not math.isfinite(rp) or abs(rp / r_here - 1.0) > params.radius_tolerance / 2:
+            return None
+        q *= math.exp(-0.5 * ((rp / r_here - 1.0) / 0.1) ** 2)
+        q /= math.exp(-0.5 * ((r / r_here - 1.0) / 0.25) ** 2)
+    return q
+
+
+def _refine_candidate(up: np.ndarray, x: float, y: float, r: float, r_here: float, score: float,
+                      params: DetectorParams, shape_at, relaxed: bool) -> tuple[float, DiscFit] | None:
+    """Sub-pixel fit of a blob and its quality (:func:`_quality`), or None: not the ball.
+
+    The blob of a shaded ball is its bright cap, its centroid up to half a radius from the
+    centre: a fit started there may settle on a compromise (a wrong edge width, few rays) when
+    the edge is soft and faint, and then fails the gates or scores below ``min_score``. Only
+    then, and when the fit moved more than ``refit_shift_px`` (so it is a new start), it is
+    started again from its own result, within a pixel or two of the centre, where it converges;
+    the better of the two is kept. A candidate that passes at once is never refitted, so a
+    look-alike (a round glint) gains nothing.
+    """
+    kw = dict(half_width_px=params.refine_half_width_px, first_extra_px=max(3.0, 0.45 * max(r, r_here)),
+              radius_prior_px=r_here or None, radius_prior_sigma=params.radius_prior_sigma)
+    fit = refine_disc(up, x, y, r, shape_px2=shape_at(x, y) if shape_at is not None else None, **kw)
+    q = _quality(up, fit, x, y, r, r_here, score, params, relaxed)
+    if q is not None and q >= params.min_score:
+        return q, fit
+    if not fit.ok or math.hypot(fit.x_px - x, fit.y_px - y) <= params.refit_shift_px:
+        return None if q is None else (q, fit)
+    x2, y2 = fit.x_px, fit.y_px
+    fit2 = refine_disc(up, x2, y2, fit.radius_px, shape_px2=shape_at(x2, y2) if shape_at is not None else None, **kw)
+    q2 = _quality(up, fit2, x, y, r, r_here, score, params, relaxed)
+    if q2 is not None and (q is None or q2 > q):
+        return q2, fit2
+    return None if q is None else (q, fit)
 
 
 def detection_from_fit(fit: DiscFit, status: Status, score: float, note: str = "") -> Detection:
@@ -264,6 +303,13 @@ def _candidates(up: np.ndarray, region: tuple[int, int, int, int], r_exp: float,
             elif b.circularity > out[dup][0].circularity:
                 out[dup] = (b, x, y, r)
     return out
+
+
+def _distance_to_segments(x: float, y: float, seg: np.ndarray) -> float:
+    """Distance from (x, y) to a segment (2, 2), or to the nearest of K segments (K, 2, 2)."""
+    if seg.ndim == 2:
+        return _distance_to_segment(x, y, seg)
+    return min(_distance_to_segment(x, y, sg) for sg in seg)
 
 
 def _distance_to_segment(x: float, y: float, seg: np.ndarray) -> float:

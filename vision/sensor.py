@@ -35,6 +35,7 @@ import numpy as np
 
 from calibration.beam_map import plane_to_image, plane_to_position, position_to_plane, position_to_voltage
 from calibration.rig import Rig
+from vision.angle_free import beam_fan_px, measurement_without_angle
 from vision.beam_angle import BeamAngle, BeamAngleParams, measure_beam_angle
 from vision.detector import DetectorParams, detection_from_fit, find_ball
 from vision.subpixel import profile_radius, refine_disc
@@ -61,14 +62,17 @@ class SensorParams:
         The band searched extends this far beyond the ends (so that ``out_of_range`` is seen).
     max_angle_age_frames : int
         When the beam angle cannot be measured, the last measured one serves for this many
-        frames (its sigma growing by ``angle_drift_rad`` a frame); then the status is
-        ``no_angle``.
+        frames (its sigma growing by ``angle_drift_rad`` a frame); then the position and the
+        angle come from the ball's height (:mod:`vision.angle_free`).
     angle_drift_rad : float
         Assumed drift of the beam angle per frame without a measurement.
     reject_repeated_frames : bool
         A frame identical to the previous one is ``bad_frame`` (a grabber that drops a frame
         delivers the last buffer again; a real sensor's noise never repeats). Turn off for
         noise-free synthetic frames of a still scene.
+    max_sigma_without_angle_m : float
+        Without any beam angle, a position from the ball's height less certain than this (within
+        a few cm of the pivot) is not given: status ``no_angle``.
     """
 
     detector: DetectorParams = DetectorParams()
@@ -80,6 +84,7 @@ class SensorParams:
     max_angle_age_frames: int = 3
     angle_drift_rad: float = 0.01
     reject_repeated_frames: bool = True
+    max_sigma_without_angle_m: float = 0.005
 
 
 def expected_radius_px(rig: Rig, position_m: float | None = None, beam_angle_rad: float = 0.0) -> float:
@@ -392,6 +397,7 @@ class BallSensor:
         self._previous: np.ndarray | None = None
         self._track = _Track()
         self._seg_cache: dict[float, np.ndarray] = {}
+        self._fan: np.ndarray | None = None
 
     def radius_at(self, x_px: float, y_px: float) -> float:
         """Expected apparent (mean) radius at an image point: from the pose when the rig has one
@@ -504,12 +510,13 @@ class BallSensor:
         tr = self._track
         pred = None if tr.xy is None else tr.xy + tr.v * (1 + tr.coast)
         angle, sig_a = self._angle(img, encoder_angle_rad, pred)
-        det = self._find(img, angle, pred)
-        det, meas = measurement_from_detection(self.rig, det, angle, t_s, sig_a, self.params.sigma_inflation)
-        self._update(det)
-        if not math.isfinite(sig_a) and meas.status in (Status.OK, Status.OUT_OF_RANGE):
-            det = replace(det, status=Status.NO_ANGLE, note="beam angle not measured in this frame")
-            meas = replace(meas, status=Status.NO_ANGLE, beam_angle_rad=math.nan)
+        found = self._find(img, angle if math.isfinite(sig_a) else None, pred)
+        if math.isfinite(sig_a):
+            det, meas = measurement_from_detection(self.rig, found, angle, t_s, sig_a, self.params.sigma_inflation)
+        else:   # no angle at all: the ball's height gives the position and the angle
+            det, meas = measurement_without_angle(self.rig, found, t_s, self.params.sigma_inflation,
+                                                  self.params.max_sigma_without_angle_m)
+        self._update(found)
         return det, meas
 
     # --- steps ------------------------------------------------------------------------------
@@ -541,7 +548,16 @@ class BallSensor:
             return tr.last_angle, self.params.angle_drift_rad * tr.angle_age
         return 0.0, math.nan
 
-    def _find(self, img: np.ndarray, angle: float, pred) -> Detection:
+    def _band(self, angle: float | None) -> np.ndarray:
+        """The ball-centre line's image at this angle, or over all angles (None: unknown)."""
+        if angle is not None:
+            return beam_segment_px(self.rig, angle, self.params.overshoot_m)
+        if self._fan is None:
+            self._fan = beam_fan_px(self.rig, self.params.beam.max_angle_rad, self.params.overshoot_m,
+                                    0.5 * self.rig.detection.search_margin_px)
+        return self._fan
+
+    def _find(self, img: np.ndarray, angle: float | None, pred) -> Detection:
         rig, P = self.rig, self.params
         s = rig.detection
         r = self.radius_px
@@ -565,7 +581,7 @@ class BallSensor:
                                 / r_here - 1) < 0.5 * P.detector.radius_tolerance):
                     tr.edge_sigma = fit.edge_sigma_px
                     return detection_from_fit(fit, Status.OK, fit.rays_used / fit.rays_total)
-            seg = beam_segment_px(rig, angle, P.overshoot_m)     # only when the fast path failed
+            seg = self._band(angle)     # only when the fast path failed
             gate = (P.gate_px or 1.5 * r + 6) * (1 + tr.coast)
             det = find_ball(img, s, radius_px=r, predicted_xy=(float(pred[0]), float(pred[1])),
                             gate_px=gate, beam_segment=seg, beam_margin_px=margin,
@@ -573,10 +589,10 @@ class BallSensor:
             if det.status is Status.OK:
                 return det
         if pred is None:
-            seg = beam_segment_px(rig, angle, P.overshoot_m)
+            seg = self._band(angle)
         m = margin + 2 * r + 2
-        x0, y0 = np.floor(seg.min(axis=0) - m).astype(int)
-        x1, y1 = np.ceil(seg.max(axis=0) + m).astype(int) + 1
+        x0, y0 = np.floor(seg.reshape(-1, 2).min(axis=0) - m).astype(int)
+        x1, y1 = np.ceil(seg.reshape(-1, 2).max(axis=0) + m).astype(int) + 1
         return find_ball(img, s, radius_px=r, region=(x0, y0, x1, y1), beam_segment=seg,
                          beam_margin_px=margin, radius_at=self.radius_at, shape_at=self.shape_at, params=P.detector)
 

@@ -1,0 +1,188 @@
+"""The ball's position when the beam's angle is not measured: from the ball's centre alone.
+
+The ball's centre rides at the height ``h`` above the beam's axis, which turns about the pivot,
+so its distance from the pivot is ``sqrt(X^2 + Y^2 - h^2)`` whatever the angle, and the angle
+follows (:func:`calibration.beam_map.plane_to_position_and_angle`). This module maps a
+detection's pixel centre into the plane of the ball's centre (with the same perspective
+correction as :func:`vision.sensor.measurement_from_detection`: a sphere's silhouette centre
+lies a little further from the principal point than the projection of its centre), then
+through that map, and propagates the centre's pixel covariance through the map's Jacobian.
+
+Conditioning: ``dx/dX = X / x`` and ``dx/dY = Y / x`` (``x`` the distance from the pivot), so
+near the pivot an error in the centre's height counts ``|Y| / |x|`` times: at ``h = 18 mm``,
+x 1 at 18 mm from the pivot, x 9 at 2 mm. Closer still the map is not linear: ``x^2 = X^2 +
+Y^2 - h^2`` is smooth, ``x`` its square root, so ``sigma_m`` is half the spread of
+``sqrt(x^2 +/- sigma(x^2))`` (the linear figure far from the pivot, ``sqrt(sigma(x^2)) / 2``
+at it); and where the other root (the ball on the other side of the pivot, the beam turned
+the other way) also gives a believable angle, ``sigma_m >= |x|``. The centre's covariance
+gets a floor of ``centre_bias_px`` (a lit sphere's shading and the edge model bias the centre
+by a few hundredths of a pixel, which the fit's residuals do not show). A position less
+certain than ``max_sigma_m`` is not given (status ``no_angle``).
+
+Also here: :func:`beam_fan_px`, the images of the ball-centre line over the range of angles,
+to search for the ball when its angle is unknown.
+
+Not for: measuring the beam's angle (``vision.beam_angle``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import cv2
+import numpy as np
+
+from calibration.beam_map import plane_to_image, plane_to_position_and_angle, position_to_plane, position_to_voltage
+from calibration.rig import Rig
+from vision.types import Detection, Measurement, Status
+
+#: note of a measurement whose angle came from the ball's position
+NOTE_ANGLE_FROM_BALL = "beam angle not measured in this frame: taken from the ball's height"
+
+
+def ball_centre_plane(rig: Rig, xy_px: np.ndarray, radius_px: float = math.nan) -> np.ndarray:
+    """Image points of a ball's silhouette centre -> its centre in the plane (X, Y), metres.
+
+    Parameters
+    ----------
+    rig : Rig
+    xy_px : (N, 2) float array
+        Silhouette centres, distorted pixels.
+    radius_px : float
+        The ball's apparent radius (only used when the rig has no pose, for the perspective
+        correction's ``rho / D``).
+
+    Returns
+    -------
+    (N, 2) float64 array, metres, in the plane of the ball's centre
+    """
+    cam, pl = rig.camera, rig.plane
+    und = cam.undistort_px(np.asarray(xy_px, dtype=np.float64).reshape(-1, 2))
+    u = np.column_stack([(und[:, 0] - cam.cx_px) / cam.fx_px, (und[:, 1] - cam.cy_px) / cam.fy_px])
+    uu = (u * u).sum(axis=1)
+    # (rho / D)^2 along each ray: D from the pose, else from the apparent radius
+    if pl.rvec_cam_rig is not None and pl.t_cam_rig_m is not None:
+        R, _ = cv2.Rodrigues(np.asarray(pl.rvec_cam_rig, dtype=np.float64).reshape(3, 1))
+        cz = float((-R.T @ np.asarray(pl.t_cam_rig_m, dtype=np.float64))[2])
+        dz = (u @ R[:2, 2] + R[2, 2]) / np.sqrt(1.0 + uu)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            D = np.where(np.abs(dz) > 1e-9, -cz / dz, np.nan)
+        s2 = np.where(D > 0, (rig.beam.ball_radius_m / D) ** 2, 0.0)
+    else:
+        s2 = np.full(len(u), (radius_px / cam.fx_px) ** 2 if math.isfinite(radius_px) else 0.0)
+    k = 1.0 - s2 * (1.0 + uu)
+    ideal = np.column_stack([cam.cx_px + k * u[:, 0] * cam.fx_px, cam.cy_px + k * u[:, 1] * cam.fy_px])
+    h = np.column_stack([ideal, np.ones(len(ideal))]) @ pl.H.T
+    return h[:, :2] / h[:, 2:3]
+
+
+def measurement_without_angle(rig: Rig, det: Detection, t_s: float, sigma_inflation: float = 1.0,
+                              max_sigma_m: float = 0.005, max_angle_rad: float = 0.6,
+                              plausible_angle_rad: float = 0.35, centre_bias_px: float = 0.05
+                              ) -> tuple[Detection, Measurement]:
+    """Position, implied beam angle and sigma of a detection, without a beam angle.
+
+    Parameters
+    ----------
+    rig : Rig
+    det : Detection
+        With status ok (others give a Measurement with NaN position and the same status).
+    t_s : float
+    sigma_inflation : float
+        Factor on the detection's covariance.
+    max_sigma_m : float
+        A position less certain than this (near the pivot) is not given: status ``no_angle``.
+    max_angle_rad : float
+        A centre implying a larger angle is nowhere the ball can be: status ``no_angle``.
+    plausible_angle_rad : float
+        The beam's range: the other root counts (in ``sigma_m``) when its angle is within it.
+    centre_bias_px : float
+        Floor of the centre's standard deviation, pixels (see the module docstring).
+
+    Returns
+    -------
+    (Detection, Measurement)
+        Status ok or out_of_range with ``beam_angle_rad`` the implied angle, the note
+        :data:`NOTE_ANGLE_FROM_BALL`, and ``sigma_m`` from the centre's covariance through the
+        map (``sigma_px`` along the beam); or ``no_angle`` (NaN position) with the reason.
+    """
+    if det.status is not Status.OK:
+        return det, Measurement(t_s, math.nan, math.nan, math.nan, det.status)
+    x, y, e = float(det.x_px), float(det.y_px), 0.5
+    XY = ball_centre_plane(rig, np.array([[x, y], [x + e, y], [x - e, y], [x, y + e], [x, y - e]]),
+                           det.radius_px)
+    pos, ang = plane_to_position_and_angle(rig, XY[:1], max_angle_rad)
+    p, a = float(pos[0]), float(ang[0])
+    if not (math.isfinite(p) and math.isfinite(a)):
+        return _no_angle(det, t_s, "beam angle not measured, and the ball's centre fits no beam angle")
+    # d(X, Y)/d(pixel) by central differences (the plane map is smooth), then the gradient of
+    # x^2 = X^2 + Y^2 - h^2: 2 (X, Y)
+    J = np.column_stack([(XY[1] - XY[2]) / (2 * e), (XY[3] - XY[4]) / (2 * e)])   # (2, 2)
+    cxx, cxy, cyy = (v * sigma_inflation ** 2 for v in det.cov_px2)
+    C = np.array([[cxx, cxy], [cxy, cyy]])
+    b2 = centre_bias_px ** 2
+    g2 = 2.0 * XY[0] @ J                              # d(x^2)/d pixel, m^2/px
+    var2 = float(g2 @ (C + b2 * np.eye(2)) @ g2)
+    sigma_m = _root_spread(float(XY[0] @ XY[0]) - rig.beam.ball_centre_height_m ** 2, var2)
+    xp = p - rig.beam.pivot_from_left_m
+    if abs(_other_root_angle(rig, XY[0], xp)) <= plausible_angle_rad:
+        sigma_m = max(sigma_m, abs(xp))               # (the ball may be on the other side)
+    if not sigma_m <= max_sigma_m:
+        return _no_angle(det, t_s, f"beam angle not measured, and the ball's height gives the position only "
+                                   f"to {1e3 * sigma_m:.1f} mm here (near the pivot)")
+    # along-beam pixel direction: that of the beam's image at the implied angle
+    t = plane_to_image(rig, position_to_plane(rig, np.array([p - 0.005, p + 0.005]), a))
+    d = t[1] - t[0]
+    d = d / max(float(np.hypot(*d)), 1e-300)
+    sig_px = math.sqrt(max(float(d @ C @ d), 0.0)) if np.all(np.isfinite(C)) else math.nan
+    v, out = position_to_voltage(rig, np.array([p]))
+    status = Status.OUT_OF_RANGE if bool(out[0]) else Status.OK
+    note = NOTE_ANGLE_FROM_BALL if status is Status.OK else "ball centre beyond the beam's ends"
+    det2 = replace(det, status=status, beam_angle_rad=a, sigma_px=sig_px, note=note)
+    return det2, Measurement(t_s, p, float(v[0]), sigma_m, status, a)
+
+
+def _root_spread(x2: float, var_x2: float) -> float:
+    """Half the spread of ``sqrt(x2 +/- sigma)``, sigma = sqrt(var_x2) (NaN if not finite)."""
+    if not (math.isfinite(x2) and math.isfinite(var_x2) and var_x2 >= 0):
+        return math.nan
+    sd = math.sqrt(var_x2)
+    return 0.5 * (math.sqrt(max(x2 + sd, 0.0)) - math.sqrt(max(x2 - sd, 0.0)))
+
+
+def _other_root_angle(rig: Rig, XY: np.ndarray, x_m: float) -> float:
+    """The beam angle of the other solution (distance ``-x`` from the pivot) for centre ``XY``."""
+    h = rig.beam.ball_centre_height_m
+    a = math.atan2(h, -x_m) - math.atan2(float(XY[1]), float(XY[0]))
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _no_angle(det: Detection, t_s: float, note: str) -> tuple[Detection, Measurement]:
+    return (replace(det, status=Status.NO_ANGLE, note=note),
+            Measurement(t_s, math.nan, math.nan, math.nan, Status.NO_ANGLE))
+
+
+def beam_fan_px(rig: Rig, max_angle_rad: float, overshoot_m: float = 0.0, spacing_px: float = 20.0
+                ) -> np.ndarray:
+    """Images of the ball-centre line for angles over ``+/- max_angle_rad``, (K, 2, 2) pixels.
+
+    Adjacent lines' ends are at most ``spacing_px`` apart, so a point within ``m`` of the
+    line at its true angle is within ``m + spacing_px / 2`` of one of them.
+
+    Parameters
+    ----------
+    rig : Rig
+    max_angle_rad : float
+    overshoot_m : float
+        The lines extend this far beyond the beam's ends.
+    spacing_px : float
+    """
+    ends = np.array([-overshoot_m, rig.beam.length_m + overshoot_m])
+
+    def seg(a: float) -> np.ndarray:
+        return plane_to_image(rig, position_to_plane(rig, ends, a))
+
+    s0, s1 = seg(-max_angle_rad), seg(max_angle_rad)
+    span = float(np.max(np.hypot(*(s1 - s0).T)))       # arc chord: a lower bound of the arc
+    k = max(2, int(math.ceil(1.2 * span / spacing_px)) + 1)
+    return np.stack([seg(a) for a in np.linspace(-max_angle_rad, max_angle_rad, k)])
