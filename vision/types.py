@@ -25,7 +25,8 @@ class Status(str, Enum):
     BAD_FRAME = "bad_frame"
     WRONG_SIZE = "wrong_size"
     #: the ball was found but the beam's angle could not be measured (and no recent or encoder
-    #: angle is known): the position is given at angle 0 and must not be used
+    #: angle is known), and the ball's height gives the position too poorly (near the pivot,
+    #: see vision.angle_free): no position
     NO_ANGLE = "no_angle"
 
 
