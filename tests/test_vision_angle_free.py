@@ -106,3 +106,13 @@ def test_sensor_tilted_beam_out_of_sight():
     # 240 mm from the pivot: the centre's ~0.05 px error -> ~0.1 mm along, 0.5 mrad in angle
     assert abs(m.position_m - 0.25) < 5e-4 and abs(m.beam_angle_rad - 0.15) < 3e-3
     assert abs(m.position_m - 0.25) < 3 * m.sigma_m
+
+
+def test_centre_a_little_closer_to_the_pivot_than_h():
+    # the centre measured 0.1 px below the circle of radius h about the pivot (x^2 < 0): the
+    # position is the pivot's, and sigma is not 0 (about sqrt(2 h sigma_Y) / 2, ~0.5 mm here)
+    rig = make_rig()
+    xy = silhouette_xy(rig, 0.49, 0.0) + [0.0, 0.1]
+    _, m = measurement_without_angle(rig, _det(xy), 0.0)
+    assert m.status is Status.OK and abs(m.position_m - 0.49) < 1e-9
+    assert 2e-4 < m.sigma_m < 2e-3

@@ -143,10 +143,15 @@ def measurement_without_angle(rig: Rig, det: Detection, t_s: float, sigma_inflat
 
 
 def _root_spread(x2: float, var_x2: float) -> float:
-    """Half the spread of ``sqrt(x2 +/- sigma)``, sigma = sqrt(var_x2) (NaN if not finite)."""
+    """Half the spread of ``sqrt(x2 +/- sigma)``, sigma = sqrt(var_x2) (NaN if not finite).
+
+    A slightly negative ``x2`` (the centre measured a little closer to the pivot than ``h``:
+    the position is the pivot's) counts as 0, so the spread is never 0 there.
+    """
     if not (math.isfinite(x2) and math.isfinite(var_x2) and var_x2 >= 0):
         return math.nan
     sd = math.sqrt(var_x2)
+    x2 = max(x2, 0.0)
     return 0.5 * (math.sqrt(max(x2 + sd, 0.0)) - math.sqrt(max(x2 - sd, 0.0)))
 
 
