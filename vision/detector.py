@@ -259,7 +259,7 @@ def detection_from_fit(fit: DiscFit, status: Status, score: float, note: str = "
     return Detection(status, fit.x_px, fit.y_px, fit.radius_px,
                      sigma_px=float(math.sqrt(max(c[0, 0], c[1, 1]))), score=float(min(1.0, score)),
                      note=note, cov_px2=(float(c[0, 0]), float(c[0, 1]), float(c[1, 1])),
-                     contrast=float(fit.contrast))
+                     contrast=float(fit.contrast), edge_sigma_px=float(fit.edge_sigma_px))
 
 
 def _candidates(up: np.ndarray, region: tuple[int, int, int, int], r_exp: float,

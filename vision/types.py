@@ -80,6 +80,9 @@ class Detection:
     contrast : float
         Typical grey-level step at the ball's edge (NaN when not found); lets a tracker tell
         its ball from a faint look-alike.
+    edge_sigma_px : float
+        Width of the ball's edge (Gaussian sigma, pixels; NaN when not found or unknown): a
+        soft edge's centre carries a model bias the fit's covariance does not show.
     """
 
     status: Status
@@ -92,6 +95,7 @@ class Detection:
     note: str = ""
     cov_px2: tuple[float, float, float] = (float("nan"), float("nan"), float("nan"))
     contrast: float = float("nan")
+    edge_sigma_px: float = float("nan")
 
 
 @dataclass(frozen=True)
