@@ -15,12 +15,11 @@ Y^2 - h^2`` is smooth, ``x`` its square root, so ``sigma_m`` is half the spread 
 ``sqrt(x^2 +/- sigma(x^2))`` (the linear figure far from the pivot, ``sqrt(sigma(x^2)) / 2``
 at it); and where the other root (the ball on the other side of the pivot, the beam turned
 the other way) also gives a believable angle, ``sigma_m >= |x|``. The centre's covariance
-gets an isotropic floor ``b^2``, ``b = max(centre_bias_px, edge_bias_ratio * edge sigma)``: a
-lit sphere's shading and the edge model bias the centre, which the fit's residuals do not
-show; by a few hundredths of a pixel on a sharp edge, by up to a quarter of the edge's width
-on a soft one (rendered frames, blur sigma 2.4 px: 0.3-0.6 px, mostly across the beam, which
-is what this map amplifies). A position less certain than ``max_sigma_m`` is not given
-(status ``no_angle``).
+(which carries the edge model's bias on soft edges, see
+:func:`vision.detector.detection_from_fit`) gets an isotropic floor of ``centre_bias_px``:
+this map amplifies the error across the beam, where a lit sphere's shading biases the centre
+by a few hundredths of a pixel even on a sharp edge. A position less certain than
+``max_sigma_m`` is not given (status ``no_angle``).
 
 Also here: :func:`beam_fan_px`, the images of the ball-centre line over the range of angles,
 to search for the ball when its angle is unknown.
@@ -81,8 +80,8 @@ def ball_centre_plane(rig: Rig, xy_px: np.ndarray, radius_px: float = math.nan) 
 
 def measurement_without_angle(rig: Rig, det: Detection, t_s: float, sigma_inflation: float = 1.0,
                               max_sigma_m: float = 0.005, max_angle_rad: float = 0.6,
-                              plausible_angle_rad: float = 0.35, centre_bias_px: float = 0.05,
-                              edge_bias_ratio: float = 0.2) -> tuple[Detection, Measurement]:
+                              plausible_angle_rad: float = 0.35, centre_bias_px: float = 0.05
+                              ) -> tuple[Detection, Measurement]:
     """Position, implied beam angle and sigma of a detection, without a beam angle.
 
     Parameters
@@ -101,8 +100,6 @@ def measurement_without_angle(rig: Rig, det: Detection, t_s: float, sigma_inflat
         The beam's range: the other root counts (in ``sigma_m``) when its angle is within it.
     centre_bias_px : float
         Floor of the centre's standard deviation, pixels (see the module docstring).
-    edge_bias_ratio : float
-        ... and of it as a fraction of the detection's edge width (``edge_sigma_px``, if known).
 
     Returns
     -------
@@ -125,10 +122,11 @@ def measurement_without_angle(rig: Rig, det: Detection, t_s: float, sigma_inflat
     J = np.column_stack([(XY[1] - XY[2]) / (2 * e), (XY[3] - XY[4]) / (2 * e)])   # (2, 2)
     cxx, cxy, cyy = (v * sigma_inflation ** 2 for v in det.cov_px2)
     C = np.array([[cxx, cxy], [cxy, cyy]])
-    es = float(det.edge_sigma_px)
-    b2 = max(centre_bias_px, edge_bias_ratio * es if math.isfinite(es) else 0.0) ** 2
     g2 = 2.0 * XY[0] @ J                              # d(x^2)/d pixel, m^2/px
-    var2 = float(g2 @ (C + b2 * np.eye(2)) @ g2)
+    Cf = C.copy()
+    for i in (0, 1):                                  # (a floor on each axis' variance)
+        Cf[i, i] = max(Cf[i, i], centre_bias_px ** 2)
+    var2 = float(g2 @ Cf @ g2)
     sigma_m = _root_spread(float(XY[0] @ XY[0]) - rig.beam.ball_centre_height_m ** 2, var2)
     xp = p - rig.beam.pivot_from_left_m
     if abs(_other_root_angle(rig, XY[0], xp)) <= plausible_angle_rad:

@@ -61,6 +61,8 @@ class DetectorParams:
         A sub-pixel fit that failed the gates or scored below ``min_score`` and moved farther
         than this from the blob's centroid is repeated from its own result (see
         :func:`_refine_candidate`).
+    edge_bias_coeff : float
+        Model term of a detection's covariance, see :func:`detection_from_fit`.
     radius_prior_sigma : float
         Relative standard deviation of the expected radius in the sub-pixel fit (small when the
         radius comes from a calibrated pose: the fit then relies on it where the edge is weak).
@@ -78,6 +80,7 @@ class DetectorParams:
     min_score: float = 0.25
     relaxed_min_rays: float = 0.45
     refit_shift_px: float = 1.0
+    edge_bias_coeff: float = 0.8
 
 
 def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: float | None = None,
@@ -174,9 +177,9 @@ def _select(up, region, r_exp, settings, params, predicted_xy, gate, beam_segmen
     for score, x, y, r, r_here in scored[:params.max_candidates]:
         if r_here > 0 and abs(r / r_here - 1.0) > params.radius_tolerance:
             continue  # (the blob of a shaded ball is its cap: smaller, within the tolerance)
-        best = _refine_candidate(up, x, y, r, r_here, score, params, shape_at, relaxed)
-        if best is not None:
-            refined.append(best)
+        q, fit = _refine_candidate(up, x, y, r, r_here, score, params, shape_at, relaxed)
+        if q is not None:
+            refined.append((q, fit))
     if not refined:
         if not relaxed and params.relaxed_circularity < 1.0:
             # a partly hidden ball (a finger, a cable) is not round as a blob: look again with a
@@ -198,7 +201,7 @@ def _select(up, region, r_exp, settings, params, predicted_xy, gate, beam_segmen
         far = math.hypot(fit2.x_px - fit.x_px, fit2.y_px - fit.y_px) > fit.radius_px
         if far and q2 >= params.ambiguity_ratio * q:
             status, note = Status.AMBIGUOUS, f"two balls: ({fit.x_px:.1f}, {fit.y_px:.1f}) and ({fit2.x_px:.1f}, {fit2.y_px:.1f})"
-    return detection_from_fit(fit, status, q, note)
+    return detection_from_fit(fit, status, q, note, params.edge_bias_coeff)
 
 
 def _quality(up: np.ndarray, fit: DiscFit, x: float, y: float, r: float, r_here: float, score: float,
@@ -226,8 +229,8 @@ def _quality(up: np.ndarray, fit: DiscFit, x: float, y: float, r: float, r_here:
 
 
 def _refine_candidate(up: np.ndarray, x: float, y: float, r: float, r_here: float, score: float,
-                      params: DetectorParams, shape_at, relaxed: bool) -> tuple[float, DiscFit] | None:
-    """Sub-pixel fit of a blob and its quality (:func:`_quality`), or None: not the ball.
+                      params: DetectorParams, shape_at, relaxed: bool) -> tuple[float | None, DiscFit]:
+    """Sub-pixel fit of a blob and its quality (:func:`_quality`; None: not the ball).
 
     The blob of a shaded ball is its bright cap, its centroid up to half a radius from the
     centre: a fit started there may settle on a compromise (a wrong edge width, few rays) when
@@ -235,27 +238,48 @@ def _refine_candidate(up: np.ndarray, x: float, y: float, r: float, r_here: floa
     then, and when the fit moved more than ``refit_shift_px`` (so it is a new start), it is
     started again from its own result, within a pixel or two of the centre, where it converges;
     the better of the two is kept. A candidate that passes at once is never refitted, so a
-    look-alike (a round glint) gains nothing.
+    look-alike that does (a round glint) gains nothing; the gates apply to every try.
+
+    Returns
+    -------
+    (quality or None, fit)
+        The best try (the first fit when none passed the gates).
     """
-    kw = dict(half_width_px=params.refine_half_width_px, first_extra_px=max(3.0, 0.45 * max(r, r_here)),
-              radius_prior_px=r_here or None, radius_prior_sigma=params.radius_prior_sigma)
-    fit = refine_disc(up, x, y, r, shape_px2=shape_at(x, y) if shape_at is not None else None, **kw)
-    q = _quality(up, fit, x, y, r, r_here, score, params, relaxed)
+    q, fit = _attempt(up, x, y, r, r_here, score, params, shape_at, relaxed, x, y, r)
     if q is not None and q >= params.min_score:
         return q, fit
     if not fit.ok or math.hypot(fit.x_px - x, fit.y_px - y) <= params.refit_shift_px:
-        return None if q is None else (q, fit)
-    x2, y2 = fit.x_px, fit.y_px
-    fit2 = refine_disc(up, x2, y2, fit.radius_px, shape_px2=shape_at(x2, y2) if shape_at is not None else None, **kw)
-    q2 = _quality(up, fit2, x, y, r, r_here, score, params, relaxed)
+        return q, fit
+    q2, fit2 = _attempt(up, x, y, r, r_here, score, params, shape_at, relaxed, fit.x_px, fit.y_px, fit.radius_px)
     if q2 is not None and (q is None or q2 > q):
         return q2, fit2
-    return None if q is None else (q, fit)
+    return q, fit
 
 
-def detection_from_fit(fit: DiscFit, status: Status, score: float, note: str = "") -> Detection:
-    """A Detection carrying a disc fit (``sigma_px`` is the larger axis; the sensor projects)."""
-    c = fit.cov_px2
+def _attempt(up, x, y, r, r_here, score, params, shape_at, relaxed, x0, y0, r0) -> tuple[float | None, DiscFit]:
+    """One sub-pixel fit from (x0, y0, r0) of the blob (x, y, r) and its :func:`_quality`."""
+    f = refine_disc(up, x0, y0, r0, half_width_px=params.refine_half_width_px,
+                    first_extra_px=max(3.0, 0.45 * max(r, r_here)), radius_prior_px=r_here or None,
+                    radius_prior_sigma=params.radius_prior_sigma,
+                    shape_px2=shape_at(x0, y0) if shape_at is not None else None)
+    return _quality(up, f, x, y, r, r_here, score, params, relaxed), f
+
+
+def detection_from_fit(fit: DiscFit, status: Status, score: float, note: str = "",
+                       edge_bias_coeff: float | None = None) -> Detection:
+    """A Detection carrying a disc fit (``sigma_px`` is the larger axis; the sensor projects).
+
+    The covariance is the fit's plus an isotropic model term ``b^2``, ``b = edge_bias_coeff *
+    sigma_e^2 / r`` (``sigma_e`` the edge width, ``r`` the radius; default
+    ``DetectorParams.edge_bias_coeff``): across an edge of width ``sigma_e`` the step model
+    meets a lit sphere's shading, whose curvature scales with ``1 / r``, and the edge moves by
+    about ``sigma_e^2 / r`` (rendered frames: ~0.03 px at 0.8 px, 0.3-0.6 px at 2.4 px, r 11 px),
+    a bias the fit's residuals do not show.
+    """
+    k = DetectorParams.edge_bias_coeff if edge_bias_coeff is None else edge_bias_coeff
+    es, rr = float(fit.edge_sigma_px), float(fit.radius_px)
+    b = k * es * es / rr if math.isfinite(es) and rr > 0 else 0.0
+    c = fit.cov_px2 + b * b * np.eye(2)
     return Detection(status, fit.x_px, fit.y_px, fit.radius_px,
                      sigma_px=float(math.sqrt(max(c[0, 0], c[1, 1]))), score=float(min(1.0, score)),
                      note=note, cov_px2=(float(c[0, 0]), float(c[0, 1]), float(c[1, 1])),
