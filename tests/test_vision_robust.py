@@ -6,7 +6,7 @@ image) at positions spread over the beam and angles of +/- 0.15 rad, and checks 
 frame where the ball is in view is measured, within a stated tolerance. The tolerances are
 about twice what was measured on these 8 frames when the test was written (the comments give
 the measured RMS / max), so a regression of the estimator shows while the scatter with the
-seed (the same cases over 12 other frames moved the RMS by up to ~1.5x) does not.
+seed (the same cases over 12 other frames moved the RMS by up to ~2x) does not.
 """
 from __future__ import annotations
 
@@ -148,3 +148,25 @@ def test_blurred_noisy_low_contrast_frames_are_measured():
     _, st = measure(render.default_rig(), n=4, photometry=render.Photometry(gain=0.5),
                     faults=render.Faults(no_ball=True), post=_blur_noise)
     assert not any(s is Status.OK for s in st)
+
+
+def test_tracking_through_blurred_noisy_frames_of_a_moving_beam():
+    # 30 frames of the ball rolling and the beam swinging (+/- 0.2 rad) under the benchmark's
+    # hardest degradation: the beam's angle is measured in 4 frames of 30, the ball in all; before
+    # the position from the ball's height (vision.angle_free): 3 ok, 19 no_angle, 8 no_ball.
+    # Measured: 30/30 ok, 0.9 mm RMS, error / sigma RMS 0.9 (sigma honest to ~10 %)
+    rig = render.default_rig()
+    ren = render.Renderer(rig, render.Photometry(noise=False, gain=0.5), rng=np.random.default_rng(7))
+    rng = np.random.default_rng(2)
+    sensor = BallSensor(rig)
+    errs, z = [], []
+    for i in range(30):
+        t = 0.04 * i
+        p, v = 0.49 + 0.35 * np.sin(1.5 * t), 0.35 * 1.5 * np.cos(1.5 * t)
+        a, w = 0.2 * np.sin(2.3 * t), 0.2 * 2.3 * np.cos(2.3 * t)
+        img, _ = ren.render(render.SceneState(t, float(p), float(a), velocity_mps=float(v), beam_rate_radps=float(w)))
+        _, m = sensor.measure(Frame(_blur_noise(img, rng), t, i))
+        assert m.status is Status.OK
+        errs.append(m.position_m - p)
+        z.append((m.position_m - p) / m.sigma_m)
+    assert _rms(errs) < 1.5e-3 and 0.4 < _rms(z) < 1.6
