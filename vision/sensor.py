@@ -15,12 +15,15 @@ Position: the sphere's silhouette centre is corrected to the projection of its c
 (perspective makes them differ by up to a few hundredths of a pixel), undistorted, mapped into
 the plane of the ball's centre by ``plane.plane_from_image``, and projected on the beam axis at
 this frame's angle (``calibration.beam_map.plane_to_position``). ``sigma_m`` propagates the
-centre's covariance through the local Jacobian of that map, plus the angle's share.
+centre's covariance through the local Jacobian of that map, plus the angle's share. With no
+angle at all (none measured, no encoder, none recent) the ball's height above the pivot gives
+the position and the angle (:mod:`vision.angle_free`; ``no_angle`` only near the pivot).
 
 Known limits (measured on rendered frames, see ``benchmarks/bench_vision_accuracy.py``): a
 ball hidden by more than ~15 % (a finger, a cable) or smeared by motion over more than about
 its radius is reported ``no_ball`` rather than measured; under strong blur (sigma 2 px) with
-low contrast a few frames are missed and errors reach ~1 px. A lit sphere's shading biases
+low contrast errors reach ~1 px (the soft edge of a shaded sphere biases the centre), and
+beyond ~2.5 px of blur a third to a half of the frames are missed. A lit sphere's shading biases
 the edge by a few hundredths of a pixel, smoothly along the beam: a teach-in calibration with
 the ball at known positions absorbs it, a calibration from the pose alone does not.
 """
