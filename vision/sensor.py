@@ -518,7 +518,8 @@ class BallSensor:
             det, meas = measurement_from_detection(self.rig, found, angle, t_s, sig_a, self.params.sigma_inflation)
         else:   # no angle at all: the ball's height gives the position and the angle
             det, meas = measurement_without_angle(self.rig, found, t_s, self.params.sigma_inflation,
-                                                  self.params.max_sigma_without_angle_m)
+                                                  self.params.max_sigma_without_angle_m,
+                                                  plausible_angle_rad=self.params.beam.max_angle_rad)
         self._update(found)
         return det, meas
 
