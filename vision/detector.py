@@ -223,7 +223,10 @@ def _quality(up: np.ndarray, fit: DiscFit, x: float, y: float, r: float, r_here:
         rp = profile_radius(up, fit.x_px, fit.y_px, 0.5 * r_here, 1.5 * r_here)
         if not math.isfinite(rp) or abs(rp / r_here - 1.0) > params.radius_tolerance / 2:
             return None
-        q *= math.exp(-0.5 * ((rp / r_here - 1.0) / 0.1) ** 2)
+        # (the profile's peak is as sharp as the edge: on a soft edge the shading inside the
+        # ball pulls it in, by ~0.2 r at an edge width of 0.2 r, so the score's width grows)
+        es = fit.edge_sigma_px if math.isfinite(fit.edge_sigma_px) else 0.0
+        q *= math.exp(-0.5 * ((rp / r_here - 1.0) / max(0.1, 0.7 * es / r_here)) ** 2)
         q /= math.exp(-0.5 * ((r / r_here - 1.0) / 0.25) ** 2)
     return q
 

@@ -23,7 +23,7 @@ Known limits (measured on rendered frames, see ``benchmarks/bench_vision_accurac
 ball hidden by more than ~15 % (a finger, a cable) or smeared by motion over more than about
 its radius is reported ``no_ball`` rather than measured; under strong blur (sigma 2 px) with
 low contrast errors reach ~1 px (the soft edge of a shaded sphere biases the centre), and
-beyond ~2.5 px of blur a third to a half of the frames are missed. A lit sphere's shading biases
+at ~3 px of blur one to three frames in ten are missed and a few errors reach ~4 mm. A lit sphere's shading biases
 the edge by a few hundredths of a pixel, smoothly along the beam: a teach-in calibration with
 the ball at known positions absorbs it, a calibration from the pose alone does not.
 """
