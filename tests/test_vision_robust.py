@@ -170,3 +170,16 @@ def test_tracking_through_blurred_noisy_frames_of_a_moving_beam():
         errs.append(m.position_m - p)
         z.append((m.position_m - p) / m.sigma_m)
     assert _rms(errs) < 1.5e-3 and 0.4 < _rms(z) < 1.6
+
+
+def test_heavy_blur_most_frames_and_no_false_ball():
+    # blur sigma 3 px (edge ~3.1 px wide, a quarter of the radius) and noise 3: beyond what the
+    # sub-pixel fit's edge widths cover (2.4 px); measured 6-7 of 8 frames ok over three seeds,
+    # 0.7-1.1 mm RMS, 2.4 mm max. What must not happen: a ball reported in frames without one
+    # (the size check's score is looser on soft edges).
+    blur3 = lambda im, rng: _blur_noise(im, rng, 3.0, 3.0)   # noqa: E731
+    e, st = measure(render.default_rig(), post=blur3)
+    ok = np.array([s is Status.OK for s in st])
+    assert ok.sum() >= 5 and _rms(e[ok]) < 2e-3 and np.abs(e[ok]).max() < 5e-3
+    _, st = measure(render.default_rig(), n=6, faults=render.Faults(no_ball=True), post=blur3)
+    assert not any(s is Status.OK for s in st)
