@@ -375,6 +375,14 @@ class LqgLtrAngleDesign:
     inconsistency into a 2.5 cm offset at x' = 0.1 m. (Position-only filters absorb it into
     their angle estimate.)
 
+    The price (measured 2026-12-15, ideal sensor 0.1 mm, encoder 0.5 mrad, dry friction, 4
+    seeds): the small limit cycle comes with force chatter near the Nyquist rate, about 1.8 N
+    RMS of sample-to-sample change (half the first difference) at q^2 = 100, while the ball
+    rests within 1.4 mm; q^2 = 10 chatters 0.7 N and limit-cycles 17 mm, q^2 = 1 0.2 N and
+    48 mm. The high-bandwidth loop keeps the beam's bearing moving (dither) instead of letting
+    it stick. On a rig, check that the motor and belt tolerate it (the plots show it as a
+    solid band in the force).
+
     Attributes
     ----------
     Q_diag, R_lqr : as ``LqgLtrDesign``
