@@ -150,15 +150,23 @@ def test_blurred_noisy_low_contrast_frames_are_measured():
     assert not any(s is Status.OK for s in st)
 
 
-def test_tracking_through_blurred_noisy_frames_of_a_moving_beam():
+@pytest.mark.parametrize("edge_bias_coeff, z_range", [(0.0, (0.4, 2.5)), (0.8, (0.4, 1.6))])
+def test_tracking_through_blurred_noisy_frames_of_a_moving_beam(edge_bias_coeff, z_range):
     # 30 frames of the ball rolling and the beam swinging (+/- 0.2 rad) under the benchmark's
     # hardest degradation: the beam's angle is measured in 4 frames of 30, the ball in all; before
     # the position from the ball's height (vision.angle_free): 3 ok, 19 no_angle, 8 no_ball.
-    # Measured: 30/30 ok, 0.9 mm RMS, error / sigma RMS 0.9 (sigma honest to ~10 %)
+    # Measured: 30/30 ok, 0.9 mm RMS. Error / sigma RMS 0.9 with the soft-edge bias counted
+    # (edge_bias_coeff 0.8: sigma honest to ~10 %); without it (the default, sigma = the random
+    # part) the bias shows: measured 1.7.
+    from dataclasses import replace as _replace
+
+    from vision.sensor import SensorParams
+
     rig = render.default_rig()
     ren = render.Renderer(rig, render.Photometry(noise=False, gain=0.5), rng=np.random.default_rng(7))
     rng = np.random.default_rng(2)
-    sensor = BallSensor(rig)
+    sp = SensorParams()
+    sensor = BallSensor(rig, _replace(sp, detector=_replace(sp.detector, edge_bias_coeff=edge_bias_coeff)))
     errs, z = [], []
     for i in range(30):
         t = 0.04 * i
@@ -169,7 +177,7 @@ def test_tracking_through_blurred_noisy_frames_of_a_moving_beam():
         assert m.status is Status.OK
         errs.append(m.position_m - p)
         z.append((m.position_m - p) / m.sigma_m)
-    assert _rms(errs) < 1.5e-3 and 0.4 < _rms(z) < 1.6
+    assert _rms(errs) < 1.5e-3 and z_range[0] < _rms(z) < z_range[1]
 
 
 def test_heavy_blur_most_frames_and_no_false_ball():

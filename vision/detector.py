@@ -62,7 +62,13 @@ class DetectorParams:
         than this from the blob's centroid is repeated from its own result (see
         :func:`_refine_candidate`).
     edge_bias_coeff : float
-        Model term of a detection's covariance, see :func:`detection_from_fit`.
+        Model term of a detection's covariance, see :func:`detection_from_fit`. Default 0:
+        ``sigma_m`` is then the frame-to-frame (random) error, which is what a Kalman filter
+        needs as its measurement noise. The soft-edge bias is systematic (it changes slowly
+        along the beam); counted as white noise it only slows the filter (camera in the loop,
+        LQG/LTR, 6 seeds: limit cycle 25 mm median with 0, 37 mm with 0.8). Set 0.8 (fitted on
+        rendered frames) for a conservative total-error sigma, e.g. under heavy blur, where the
+        bias dominates (blur 2 px: error / sigma RMS 1.7 with 0, 0.7-0.9 with 0.8).
     radius_prior_sigma : float
         Relative standard deviation of the expected radius in the sub-pixel fit (small when the
         radius comes from a calibrated pose: the fit then relies on it where the edge is weak).
@@ -80,7 +86,7 @@ class DetectorParams:
     min_score: float = 0.25
     relaxed_min_rays: float = 0.45
     refit_shift_px: float = 1.0
-    edge_bias_coeff: float = 0.8
+    edge_bias_coeff: float = 0.0
 
 
 def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: float | None = None,

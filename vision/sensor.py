@@ -584,7 +584,8 @@ class BallSensor:
                         and abs(profile_radius(up, fit.x_px, fit.y_px, 0.5 * r_here, 1.5 * r_here)
                                 / r_here - 1) < 0.5 * P.detector.radius_tolerance):
                     tr.edge_sigma = fit.edge_sigma_px
-                    return detection_from_fit(fit, Status.OK, fit.rays_used / fit.rays_total)
+                    return detection_from_fit(fit, Status.OK, fit.rays_used / fit.rays_total,
+                                              edge_bias_coeff=P.detector.edge_bias_coeff)
             seg = self._band(angle)     # only when the fast path failed
             gate = (P.gate_px or 1.5 * r + 6) * (1 + tr.coast)
             det = find_ball(img, s, radius_px=r, predicted_xy=(float(pred[0]), float(pred[1])),
