@@ -330,16 +330,17 @@ class LqgLtrDesign:
     bearing stick longer); stiffer ones with a strong integrator lose the ball with an
     unmodelled extra sample of latency.
 
-    The trade-off measured again (2026-12-15, ideal sensor at the camera's 0.1 mm, dry
-    friction, 8 seeds, as ``benchmarks/bench_controllers.py`` runs them): this design's limit
-    cycle is 23 mm median against 11 mm for pole placement. Stiffer beam loops, e.g.
-    Q = diag(10, 3, 20, 0.25), R = 0.003, q^2 = 0.7, integral weight 0.2, bring it to 14 mm
-    (disk margin 0.265, still above pole placement's 0.234) and halve the swing under faults,
-    but with one *unmodelled* sample of latency they oscillate by 4-7 cm where this design
-    stays within 2-13 mm; Q = diag(10, 1.5, 8, 0.25), R = 0.008, q^2 = 1 sits between (20 mm,
-    13-20 mm). No position-only design in the searches reached pole placement's limit cycle:
-    the paper's "LQG/LTR limit-cycles less" is not reproduced by this friction model. The
-    robust default is kept; the limit-cycle goal (< 5 mm) is met only by ``lqg-ltr-angle``.
+    The trade-off measured again (2026-12-15, 8 seeds): ``python benchmarks/bench_controllers.py
+    --lqg 10,3,20,0.25,0.003,0.7,0.2`` (row ``lqg-ltr*``). With dry friction and the ideal
+    sensor at the camera's 0.1 mm this design's limit cycle is 22.9 mm median against 11.2 mm
+    for pole placement; the stiffer beam loop Q = diag(10, 3, 20, 0.25), R = 0.003,
+    q^2 = 0.7, integral weight 0.2 brings it to 14.4 mm (disk margin 0.265, still above pole
+    placement's 0.234) and the fault case (latency known) to 31 mm median, 60 worst (this
+    design: 55, 244), but with one *unmodelled* sample of latency and no friction it swings
+    135 mm peak to peak where this design stays at 13.7 mm. No position-only design in the
+    searches reached pole placement's limit cycle: the paper's "LQG/LTR limit-cycles less" is
+    not reproduced by this friction model. The robust default is kept; the limit-cycle goal
+    (< 5 mm) is met only by ``lqg-ltr-angle``.
     """
 
     Q_diag: tuple = (1.0, 1.5, 8.0, 0.25)
@@ -375,13 +376,12 @@ class LqgLtrAngleDesign:
     inconsistency into a 2.5 cm offset at x' = 0.1 m. (Position-only filters absorb it into
     their angle estimate.)
 
-    The price (measured 2026-12-15, ideal sensor 0.1 mm, encoder 0.5 mrad, dry friction, 4
-    seeds): the small limit cycle comes with force chatter near the Nyquist rate, about 1.8 N
-    RMS of sample-to-sample change (half the first difference) at q^2 = 100, while the ball
-    rests within 1.4 mm; q^2 = 10 chatters 0.7 N and limit-cycles 17 mm, q^2 = 1 0.2 N and
-    48 mm. The high-bandwidth loop keeps the beam's bearing moving (dither) instead of letting
-    it stick. On a rig, check that the motor and belt tolerate it (the plots show it as a
-    solid band in the force).
+    Measured 2026-12-15 (``python benchmarks/bench_controllers.py --angle-q2 10``, ideal sensor
+    0.1 mm, encoder 0.5 mrad, dry friction, 8 seeds): at q^2 = 100 the limit cycle is 1.4 mm
+    and the force chatters 1.76 N RMS near the Nyquist rate (half the sample-to-sample change;
+    pole placement: 1.73 N, this loop without friction: 0.62 N): the high-bandwidth loop keeps
+    the bearing moving instead of letting it stick. At q^2 = 10: 13.7 mm and 0.65 N. On a rig,
+    check that the motor and belt tolerate the chatter (a solid band in the force plot).
 
     Attributes
     ----------
