@@ -66,7 +66,8 @@ class DetectorParams:
         ``sigma_m`` is then the frame-to-frame (random) error, which is what a Kalman filter
         needs as its measurement noise. The soft-edge bias is systematic (it changes slowly
         along the beam); counted as white noise it only slows the filter (camera in the loop,
-        LQG/LTR, 6 seeds: limit cycle 25 mm median with 0, 37 mm with 0.8). Set 0.8 (fitted on
+        LQG/LTR, dry friction: limit cycle 26 mm median with 0, ``python
+        benchmarks/bench_controllers.py --camera``; 37 mm with 0.8 on 6 seeds). Set 0.8 (fitted on
         rendered frames) for a conservative total-error sigma, e.g. under heavy blur, where the
         bias dominates (blur 2 px: error / sigma RMS 1.7 with 0, 0.7-0.9 with 0.8).
     radius_prior_sigma : float
