@@ -26,7 +26,8 @@ a): the near-Nyquist part of the control effort.
 Alternative designs beside the defaults (the trade-offs quoted in ``control_loop.controllers``):
 ``--lqg 10,3,20,0.25,0.003,0.7,0.2`` adds an LQG/LTR with LQR weights Q = diag(first four),
 R, q^2 and integral weight (row ``lqg-ltr*``); ``--angle-q2 10`` adds the encoder variant with
-that q^2 (row ``lqg-ltr-angle*``).
+that q^2 (row ``lqg-ltr-angle*``); ``--pp-placed`` adds pole placement with the best-disk-margin
+placed observer instead of its default Kalman filter (row ``pole-placement*``).
 """
 from __future__ import annotations
 
@@ -86,8 +87,10 @@ def main(argv=None) -> int:
                     help="also an LQG/LTR with these LQR weights, q^2 and integral weight")
     ap.add_argument("--angle-q2", type=float, default=None, metavar="Q2",
                     help="also the encoder variant with this q^2")
+    ap.add_argument("--pp-placed", action="store_true",
+                    help="also pole placement with the placed (best disk margin) observer")
     args = ap.parse_args(argv)
-    from control_loop.controllers import LqgLtrAngleDesign, LqgLtrDesign
+    from control_loop.controllers import LqgLtrAngleDesign, LqgLtrDesign, PolePlacementDesign
 
     controllers = [(k, k, None) for k in CONTROLLERS]
     if args.lqg:
@@ -96,6 +99,9 @@ def main(argv=None) -> int:
             ap.error(f"--lqg: expected 7 comma-separated numbers, got {len(v)}")
         controllers.append(("lqg-ltr*", "lqg-ltr", LqgLtrDesign(Q_diag=tuple(v[:4]), R_lqr=v[4],
                                                                  q2=v[5], integral_weight=v[6])))
+    if args.pp_placed:
+        controllers.append(("pole-placement*", "pole-placement",
+                            PolePlacementDesign(observer="placed")))
     if args.angle_q2 is not None:
         controllers.append(("lqg-ltr-angle*", "lqg-ltr-angle", LqgLtrAngleDesign(q2=args.angle_q2)))
     import cv2
