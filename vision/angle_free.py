@@ -15,7 +15,7 @@ Y^2 - h^2`` is smooth, ``x`` its square root, so ``sigma_m`` is half the spread 
 ``sqrt(x^2 +/- sigma(x^2))`` (the linear figure far from the pivot, ``sqrt(sigma(x^2)) / 2``
 at it); and where the other root (the ball on the other side of the pivot, the beam turned
 the other way) also gives a believable angle, ``sigma_m >= |x|``. The centre's covariance
-(which carries the edge model's bias on soft edges, see
+(the fit's; plus the edge model's bias when ``DetectorParams.edge_bias_coeff > 0``, see
 :func:`vision.detector.detection_from_fit`) gets an isotropic floor of ``centre_bias_px``:
 this map amplifies the error across the beam, where a lit sphere's shading biases the centre
 by a few hundredths of a pixel even on a sharp edge. A position less certain than
@@ -31,11 +31,11 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-import cv2
 import numpy as np
 
 from calibration.beam_map import plane_to_image, plane_to_position_and_angle, position_to_plane, position_to_voltage
 from calibration.rig import Rig
+from vision.centre_map import ideal_to_plane, silhouette_shift_px
 from vision.types import Detection, Measurement, Status
 
 #: note of a measurement whose angle came from the ball's position
@@ -52,30 +52,19 @@ def ball_centre_plane(rig: Rig, xy_px: np.ndarray, radius_px: float = math.nan) 
         Silhouette centres, distorted pixels.
     radius_px : float
         The ball's apparent radius (only used when the rig has no pose, for the perspective
-        correction's ``rho / D``).
+        correction's ``rho / D``: :func:`vision.centre_map.silhouette_shift_px`).
 
     Returns
     -------
     (N, 2) float64 array, metres, in the plane of the ball's centre
     """
-    cam, pl = rig.camera, rig.plane
-    und = cam.undistort_px(np.asarray(xy_px, dtype=np.float64).reshape(-1, 2))
-    u = np.column_stack([(und[:, 0] - cam.cx_px) / cam.fx_px, (und[:, 1] - cam.cy_px) / cam.fy_px])
-    uu = (u * u).sum(axis=1)
-    # (rho / D)^2 along each ray: D from the pose, else from the apparent radius
-    if pl.rvec_cam_rig is not None and pl.t_cam_rig_m is not None:
-        R, _ = cv2.Rodrigues(np.asarray(pl.rvec_cam_rig, dtype=np.float64).reshape(3, 1))
-        cz = float((-R.T @ np.asarray(pl.t_cam_rig_m, dtype=np.float64))[2])
-        dz = (u @ R[:2, 2] + R[2, 2]) / np.sqrt(1.0 + uu)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            D = np.where(np.abs(dz) > 1e-9, -cz / dz, np.nan)
-        s2 = np.where(D > 0, (rig.beam.ball_radius_m / D) ** 2, 0.0)
-    else:
-        s2 = np.full(len(u), (radius_px / cam.fx_px) ** 2 if math.isfinite(radius_px) else 0.0)
-    k = 1.0 - s2 * (1.0 + uu)
-    ideal = np.column_stack([cam.cx_px + k * u[:, 0] * cam.fx_px, cam.cy_px + k * u[:, 1] * cam.fy_px])
-    h = np.column_stack([ideal, np.ones(len(ideal))]) @ pl.H.T
-    return h[:, :2] / h[:, 2:3]
+    und = rig.camera.undistort_px(np.asarray(xy_px, dtype=np.float64).reshape(-1, 2)).tolist()
+    H = rig.plane.H.tolist()
+    out = []
+    for ux, uy in und:
+        sx, sy = silhouette_shift_px(rig, ux, uy, radius_px)
+        out.append(ideal_to_plane(H, ux + sx, uy + sy))
+    return np.array(out, dtype=np.float64).reshape(-1, 2)
 
 
 def measurement_without_angle(rig: Rig, det: Detection, t_s: float, sigma_inflation: float = 1.0,

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -39,6 +38,7 @@ import numpy as np
 from calibration.beam_map import plane_to_image, plane_to_position, position_to_plane, position_to_voltage
 from calibration.rig import Rig
 from vision.angle_free import beam_fan_px, measurement_without_angle
+from vision.centre_map import ideal_to_plane, rotation as _rotation, silhouette_shift_px
 from vision.beam_angle import BeamAngle, BeamAngleParams, measure_beam_angle
 from vision.detector import DetectorParams, detection_from_fit, find_ball
 from vision.subpixel import profile_radius, refine_disc
@@ -248,14 +248,6 @@ def beam_segment_px(rig: Rig, beam_angle_rad: float, overshoot_m: float = 0.0) -
     return plane_to_image(rig, XY)
 
 
-@lru_cache(maxsize=16)
-def _rotation(rvec: tuple) -> np.ndarray:
-    """Rotation matrix of an OpenCV rotation vector (cached: the rig's pose does not change)."""
-    R, _ = cv2.Rodrigues(np.asarray(rvec, dtype=np.float64).reshape(3, 1))
-    R.setflags(write=False)
-    return R
-
-
 def _ideal_to_plane(H: np.ndarray, xy: np.ndarray) -> np.ndarray:
     h = xy @ H[:, :2].T + H[:, 2]
     return h[:, :2] / h[:, 2:3]
@@ -292,19 +284,11 @@ def measurement_from_detection(rig: Rig, det: Detection, beam_angle_rad: float, 
     x, y = float(det.x_px), float(det.y_px)
     (ux0, uy0), (ux1, uy1), (ux2, uy2) = cam.undistort_px(
         np.array([[x, y], [x + 0.5, y], [x, y + 0.5]])).tolist()
-    # perspective: the silhouette's centre lies (rho/D)^2 (1 + |u|^2) further out than the
-    # projection of the sphere's centre, u the normalised image coordinate (scalar arithmetic:
-    # numpy's overhead dominates on three points)
-    u = ((ux0 - cam.cx_px) / cam.fx_px, (uy0 - cam.cy_px) / cam.fy_px)
-    s2 = _angular_radius2(rig, u, det.radius_px)
-    k = 1.0 - s2 * (1.0 + u[0] * u[0] + u[1] * u[1])
-    sx = cam.cx_px + k * u[0] * cam.fx_px - ux0
-    sy = cam.cy_px + k * u[1] * cam.fy_px - uy0
-    (h00, h01, h02), (h10, h11, h12), (h20, h21, h22) = rig.plane.H.tolist()
-    XY = []
-    for px, py in ((ux0 + sx, uy0 + sy), (ux1 + sx, uy1 + sy), (ux2 + sx, uy2 + sy)):
-        w = h20 * px + h21 * py + h22
-        XY.append(((h00 * px + h01 * py + h02) / w, (h10 * px + h11 * py + h12) / w))
+    # perspective: the shift from the silhouette's centre to the sphere's, at the centre
+    sx, sy = silhouette_shift_px(rig, ux0, uy0, det.radius_px)
+    H = rig.plane.H.tolist()
+    XY = [ideal_to_plane(H, ux0 + sx, uy0 + sy), ideal_to_plane(H, ux1 + sx, uy1 + sy),
+          ideal_to_plane(H, ux2 + sx, uy2 + sy)]
     pos = plane_to_position(rig, np.array(XY), a).tolist()
     J0, J1 = (pos[1] - pos[0]) / 0.5, (pos[2] - pos[0]) / 0.5
     cxx, cxy, cyy = det.cov_px2
@@ -333,31 +317,6 @@ def _same_middle_row(a: np.ndarray, b: np.ndarray) -> bool:
     repeated frame: the sensor's noise makes two real frames differ in every row)."""
     r = a.shape[0] // 2
     return a[r].tobytes() == b[r].tobytes()
-
-
-@lru_cache(maxsize=16)
-def _depth_axis(rvec: tuple, tvec: tuple) -> tuple[float, float, float, float]:
-    """The rig's Z axis in camera coordinates (third column of R) and the camera centre's
-    rig Z, metres (cached: the rig's pose does not change)."""
-    R = _rotation(rvec)
-    C = -R.T @ np.asarray(tvec, dtype=np.float64)
-    return float(R[0, 2]), float(R[1, 2]), float(R[2, 2]), float(C[2])
-
-
-def _angular_radius2(rig: Rig, u: np.ndarray, radius_px: float) -> float:
-    """(rho / D)^2 for the ball seen along normalised direction ``u``."""
-    pl = rig.plane
-    if pl.rvec_cam_rig is not None and pl.t_cam_rig_m is not None:
-        r0, r1, r2, c2 = _depth_axis(tuple(pl.rvec_cam_rig), tuple(pl.t_cam_rig_m))
-        u0, u1 = float(u[0]), float(u[1])
-        dz = (r0 * u0 + r1 * u1 + r2) / math.sqrt(u0 * u0 + u1 * u1 + 1.0)  # rig Z of the unit ray
-        if abs(dz) > 1e-9:
-            D = -c2 / dz
-            if D > 0:
-                return (rig.beam.ball_radius_m / D) ** 2
-    if math.isfinite(radius_px):
-        return (radius_px / rig.camera.fx_px) ** 2
-    return 0.0
 
 
 @dataclass
