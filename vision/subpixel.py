@@ -43,6 +43,8 @@ from functools import lru_cache
 import cv2
 import numpy as np
 from scipy.special import ndtr
+
+from vision.kernels import active_kernels
 from vision.small_arrays import median
 
 
@@ -302,6 +304,11 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
     -------
     DiscFit
     """
+    kern = active_kernels()
+    if kern is not None and not (final_flat or robust_start) and iterations >= 1 and step_px in _EXACT_STEPS:
+        return _refine_disc_compiled(kern, image, x_px, y_px, radius_px, half_width_px, first_extra_px,
+                                     iterations, step_px, min_contrast, min_ray_fraction, radius_prior_px,
+                                     radius_prior_sigma, edge_sigma_px, shape_px2)
     H, W = image.shape
     x, y, r = float(x_px), float(y_px), max(float(radius_px), 1.5)
     if radius_prior_px is not None and radius_prior_px > 0:
@@ -428,6 +435,41 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
     return DiscFit(x, y, r, cov, used, n, con_med, rms, float(sig_e), float(r_free))
 
 
+# --- the compiled path (vision.kernels) ------------------------------------------------------
+#: sample steps whose grids the kernel builds exactly as the reference does (multiples of a power of
+#: two: the reference's ``round(d0, 6)`` changes nothing)
+_EXACT_STEPS = (0.25, 0.5, 1.0)
+_ALL_SIGMAS = np.array(_SIGMAS + _WIDE_SIGMAS)
+_BASES_CACHE: list = []
+
+
+def _refine_disc_compiled(kern, image, x_px, y_px, radius_px, half_width_px, first_extra_px, iterations,
+                          step_px, min_contrast, min_ray_fraction, radius_prior_px, radius_prior_sigma,
+                          edge_sigma_px, shape_px2) -> DiscFit:
+    """:func:`refine_disc` by ``vision.track_kernels.refine_disc`` (the ray set is made here, as
+    the reference makes it; the iterations are one kernel call)."""
+    x, y, r = float(x_px), float(y_px), max(float(radius_px), 1.5)
+    has_prior = radius_prior_px is not None and radius_prior_px > 0
+    if has_prior:
+        r = float(radius_prior_px)
+    n = int(min(96, max(16, round(2 * math.pi * r))))
+    shape_key = None if shape_px2 is None else np.asarray(shape_px2, dtype=np.float64).tobytes()
+    c, s, _, rel, rmean = _rays(n, shape_key)
+    if shape_px2 is not None and not (radius_prior_px and radius_prior_px > 0):
+        r = rmean if not radius_px else r
+    if not _BASES_CACHE:
+        _BASES_CACHE.append(kern.new_bases_cache())
+    out = kern.refine_disc(image, x, y, r, c, s, rel, float(half_width_px), float(first_extra_px), int(iterations),
+                           float(step_px), float(min_contrast), float(min_ray_fraction),
+                           float(radius_prior_px) if has_prior else 0.0, float(radius_prior_sigma),
+                           math.nan if edge_sigma_px is None else float(edge_sigma_px), _ALL_SIGMAS, len(_SIGMAS),
+                           _WIDE_FRAC, _BASES_CACHE[0])
+    if out[0] != kern.OK:
+        return _FAIL
+    _, x, y, r, cxx, cxy, cyy, used, con, rms, sig_e, r_free = out
+    return DiscFit(x, y, r, np.array([[cxx, cxy], [cxy, cyy]]), used, n, con, rms, sig_e, r_free)
+
+
 def _consensus_centre(c: np.ndarray, s: np.ndarray, dist: np.ndarray, good: np.ndarray, r: float,
                       tol: float) -> tuple[np.ndarray, np.ndarray | None]:
     """Centre shift most edge points agree with, for a known radius, and its inliers.
@@ -537,6 +579,9 @@ def profile_radius(image: np.ndarray, x_px: float, y_px: float, r_lo: float, r_h
     rad, ox, oy = _profile_offsets(float(r_lo), float(r_hi), float(step_px), int(n_rays))
     if len(rad) < 5:
         return math.nan
+    kern = active_kernels()
+    if kern is not None:
+        return kern.profile_radius(image, float(x_px), float(y_px), rad, ox, oy, float(step_px))
     mapx = (x_px + ox).astype(np.float32)
     mapy = (y_px + oy).astype(np.float32)
     P = cv2.remap(image, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)

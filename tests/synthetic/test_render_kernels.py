@@ -179,7 +179,7 @@ def test_compile_message_once_then_cache(tmp_path):
                    "@numba.njit(cache=True)\ndef add(a, b):\n    return a + b\n"
                    "SIGNATURES = [(add, [nt.float64(nt.float64, nt.float64)])]\n")
     env = dict(os.environ, PYTHONPATH=f"{ROOT}{os.pathsep}{tmp_path}", NUMBA_CACHE_DIR=str(tmp_path / "cache"))
-    code = ("from vision.synthetic.compiled import KernelSet; ks = KernelSet('tiny_kernels', 'the tiny kernels'); "
+    code = ("from calibration.compiled import KernelSet; ks = KernelSet('tiny_kernels', 'the tiny kernels'); "
             "m = ks.load(); print(m.add(1.0, 2.0), ks.compile_time_s > 0)")
     first, second = _run(code, env), _run(code, env)
     assert first.returncode == 0 and second.returncode == 0, first.stderr + second.stderr

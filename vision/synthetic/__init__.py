@@ -11,7 +11,7 @@ Modules, in the order a frame is made:
   dropped/corrupt frames, JPEG);
 * ``render``: ``Renderer.render(SceneState) -> (image, GroundTruth)``; the dynamic pixels are
   drawn by ``render_kernels`` (numba, through ``draw_compiled``; loaded and compiled once by
-  ``compiled.KernelSet``) or by the numpy reference ``draw_numpy`` (``kernels="numpy"``);
+  ``calibration.compiled.KernelSet``) or by the numpy reference ``draw_numpy`` (``kernels="numpy"``);
 * ``targets``: calibration targets through the same camera (``render_target``);
 * ``sequences``: frames of given states (``render_states``), named sequences that need no
   simulation (``iter_sequence``: stress, calibration targets);

@@ -70,7 +70,7 @@ from calibration.rig import Rig
 from vision.synthetic import faults as _faults
 from vision.synthetic.background import lens_falloff, static_radiance
 from vision.synthetic.faults import ImageFaults
-from vision.synthetic.compiled import KernelSet
+from calibration.compiled import KernelSet
 from vision.synthetic.draw_compiled import CompiledDrawing
 from vision.synthetic.draw_numpy import NumpyDrawing
 from vision.synthetic.noise import NoiseBank, frame_key, to_fixed

@@ -6,7 +6,7 @@ What this module is for: the per-pixel loops of :class:`vision.synthetic.render.
 same order and precision (float32 where it uses float32, float64 where numpy's type rules give
 float64), so frames agree to the DN except where float rounding differs (see the tests). Import
 it only through :data:`vision.synthetic.render.KERNELS` (it imports numba, and its signatures are
-compiled by :class:`vision.synthetic.compiled.KernelSet`). Not for geometry the ground truth
+compiled by :class:`calibration.compiled.KernelSet`). Not for geometry the ground truth
 depends on: that stays in ``render`` (shared by both paths, so the truth is identical).
 
 How a frame is composed here: the beam's projection and per-column edges, radiance and extent
