@@ -30,6 +30,7 @@ import numpy as np
 
 from calibration.beam_map import image_to_plane, plane_to_image, position_to_plane
 from calibration.rig import Rig
+from vision.kernels import active_kernels, camera_arrays, read_only
 from vision.small_arrays import median
 
 
@@ -62,6 +63,9 @@ NO_ANGLE = BeamAngle(math.nan, math.nan, 0)
 #: how far the edge may be from the one followed in earlier frames, and from the calibrated one, px
 _EDGE_WINDOW_PX = 6.0
 _CALIBRATED_EDGE_WINDOW_PX = 3.0
+#: fewer samples across the line (a band under 1.5 px) leave fewer than 3 derivative samples:
+#: no peak to refine (and the window's neighbours would wrap around), so no angle
+_MIN_PROFILE_SAMPLES = 4
 
 
 @dataclass(frozen=True)
@@ -143,15 +147,7 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
     outside the table (beyond ``+/- 0.5 rad``) the geometry is computed directly.
     """
     angles = np.asarray(angles, dtype=np.float64)
-    key = (id(rig), positions.tobytes())
-    hit = _GEOM_CACHE.get(key)
-    if hit is None or hit[0] is not rig:
-        grid = np.arange(-0.5, 0.5 + 1e-9, _GEOM_STEP_RAD)
-        pts, nrm = _geometry(rig, grid, positions)
-        if len(_GEOM_CACHE) > 8:
-            _GEOM_CACHE.clear()
-        hit = _GEOM_CACHE[key] = (rig, grid, pts, nrm)
-    _, grid, pts, nrm = hit
+    grid, pts, nrm = _geometry_table(rig, positions)
     if angles.size == 1:   # the tracking path: scalar arithmetic
         u1 = (float(angles.ravel()[0]) - grid[0]) / _GEOM_STEP_RAD
         i1 = math.floor(u1) if math.isfinite(u1) else -1
@@ -170,6 +166,20 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
     n = nrm[i] + f * (nrm[i + 1] - nrm[i])
     n /= np.sqrt((n * n).sum(axis=-1))[..., None]
     return p, n
+
+
+def _geometry_table(rig: Rig, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The table of :func:`_geometry_at`: angles (G,), points and normals (G, S, 2), per rig and
+    stations (cached)."""
+    key = (id(rig), positions.tobytes())
+    hit = _GEOM_CACHE.get(key)
+    if hit is None or hit[0] is not rig:
+        grid = np.arange(-0.5, 0.5 + 1e-9, _GEOM_STEP_RAD)
+        pts, nrm = _geometry(rig, grid, positions)
+        if len(_GEOM_CACHE) > 8:
+            _GEOM_CACHE.clear()
+        hit = _GEOM_CACHE[key] = (rig, grid, pts, nrm)
+    return hit[1], hit[2], hit[3]
 
 
 def _profiles(image: np.ndarray, pts: np.ndarray, nrm: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -264,6 +274,8 @@ def beam_edges(image: np.ndarray, rig: Rig, angle_rad: float = 0.0, *,
     which tells the beam's own edge from a shadow's)."""
     positions, t, tm = _stations(rig.beam.length_m, params.stations, params.span,
                                  float(params.band_px or rig.detection.search_margin_px))
+    if len(t) < _MIN_PROFILE_SAMPLES:
+        return []
     pts, nrm = _geometry(rig, np.array([angle_rad]), positions)
     pts, nrm = pts[0], nrm[0]
     D = np.diff(_profiles(image, pts, nrm, t), axis=-1)
@@ -294,6 +306,8 @@ def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_p
         edge_offset_px, window = rig.detection.beam_edge_offset_px, _CALIBRATED_EDGE_WINDOW_PX
     positions, t, tm = _stations(rig.beam.length_m, params.stations, params.span,
                              float(params.band_px or rig.detection.search_margin_px))
+    if len(t) < _MIN_PROFILE_SAMPLES:
+        return NO_ANGLE
     if prior_rad is None or not math.isfinite(prior_rad):
         angles = np.arange(-params.max_angle_rad, params.max_angle_rad + 1e-9, params.scan_step_rad)
         P = _scan_profiles(image, rig, angles, positions, t)
@@ -339,11 +353,19 @@ def _stations(L: float, stations: int, span: float, band: float
 
 def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, params, tm=None,
          window: float = 6.0) -> BeamAngle:
+    if len(t) < _MIN_PROFILE_SAMPLES:
+        return NO_ANGLE
+    tm = 0.5 * (t[1:] + t[:-1]) if tm is None else tm
+    kern = active_kernels()
+    if kern is not None and image.dtype == np.uint8 and image.ndim == 2:
+        res = _fit_compiled(kern, image, rig, angle, positions, t, tm, exclude_xy, exclude_r, edge_offset,
+                            params, window)
+        if res is not None:
+            return res
     pts, nrm = _geometry_at(rig, np.array([angle]), positions)
     pts, nrm = pts[0], nrm[0]
     P = _profiles(image, pts, nrm, t)
     D = np.diff(P, axis=-1)
-    tm = 0.5 * (t[1:] + t[:-1]) if tm is None else tm
     use = ~np.isnan(D[:, 0])       # rows are NaN whole (outside the image) or not at all
     if exclude_xy is not None and exclude_r > 0:
         # distance from the ball centre to each row's segment (rows are short: use the centre point
@@ -417,6 +439,26 @@ def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, pa
     sig_b = math.sqrt(s2 / max(float(Xc @ Xc), 1e-12))
     ang = -math.atan(b_)
     return BeamAngle(ang, sig_b / (1 + b_ ** 2), n, float(median(off[use][keep])))
+
+
+def _fit_compiled(kern, image, rig, angle, positions, t, tm, exclude_xy, exclude_r, edge_offset, params,
+                  window) -> BeamAngle | None:
+    """:func:`_fit` by ``vision.track_kernels.beam_fit`` (one call); None when the kernel cannot
+    (an angle outside the geometry table, a camera it does not model)."""
+    cam = camera_arrays(rig)
+    if cam is None:
+        return None
+    grid, pts_tab, nrm_tab = _geometry_table(rig, positions)
+    ex_x, ex_y = (float(exclude_xy[0]), float(exclude_xy[1])) if exclude_xy is not None else (0.0, 0.0)
+    out = kern.beam_fit(image, pts_tab, nrm_tab, float(grid[0]), _GEOM_STEP_RAD, float(angle), read_only(t), read_only(tm), ex_x, ex_y,
+                        float(exclude_r) if exclude_xy is not None else 0.0,
+                        math.nan if edge_offset is None else float(edge_offset), float(window), int(params.min_rows),
+                        float(params.min_step), float(params.min_snr), float(params.min_row_snr), cam.camera, cam.H)
+    if out[0] == kern.FALLBACK:
+        return None
+    if out[0] != kern.OK:
+        return NO_ANGLE
+    return BeamAngle(out[1], out[2], out[3], out[4])
 
 
 def _line(X, Y, w) -> tuple[float, float]:

@@ -17,9 +17,14 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 from contextvars import ContextVar
+from dataclasses import dataclass
 from types import ModuleType
 
+import numpy as np
+
 from calibration.compiled import KernelSet
+from calibration.rig import Rig
+from calibration.silhouette import rotation
 
 #: the kernels of the tracking path and of the full-frame search (one module lists both)
 TRACK_KERNELS = KernelSet("vision.track_kernels", "the vision's kernels")
@@ -59,3 +64,65 @@ def use_kernels(choice: str):
         yield
     finally:
         _ACTIVE.reset(token)
+
+
+@dataclass(frozen=True)
+class CameraArrays:
+    """A rig's maps packed for the kernels (see ``vision.track_kernels``).
+
+    Attributes
+    ----------
+    camera : (17,) float64
+        fx, fy, cx, cy, has_distortion (0 or 1), OpenCV's k[0..11].
+    H : (3, 3) float64
+        ``rig.plane.H`` (undistorted pixels -> plane of the ball's centre).
+    pose : (6,) float64
+        has_pose, the rig's Z axis in the camera (R[:, 2]), the camera centre's rig Z, the ball's
+        radius (calibration.silhouette.angular_radius2's constants).
+    beam : (4,) float64
+        pivot_from_left_m, length_m, volts at the left end, at the right end.
+    """
+
+    camera: np.ndarray
+    H: np.ndarray
+    pose: np.ndarray
+    beam: np.ndarray
+
+
+_CAMERA_CACHE: dict = {}
+
+
+def camera_arrays(rig: Rig) -> CameraArrays | None:
+    """The rig packed for the kernels (cached per rig), or None for a camera they do not model
+    (a tilted sensor: distortion coefficients tau_x, tau_y)."""
+    hit = _CAMERA_CACHE.get(id(rig))
+    if hit is not None and hit[0] is rig:
+        return hit[1]
+    cam, pl = rig.camera, rig.plane
+    d = np.zeros(14)
+    dist = np.asarray(cam.dist_coeffs, dtype=np.float64).ravel()
+    d[:len(dist)] = dist
+    packed = None
+    if not np.any(d[12:]):
+        camera = np.concatenate([[cam.fx_px, cam.fy_px, cam.cx_px, cam.cy_px, float(np.any(dist))], d[:12]])
+        pose = np.zeros(6)
+        if pl.has_pose:
+            R = rotation(tuple(pl.rvec_cam_rig))
+            C = -R.T @ np.asarray(tuple(pl.t_cam_rig_m), dtype=np.float64)   # (as silhouette._depth_axis)
+            pose[:] = 1.0, R[0, 2], R[1, 2], R[2, 2], C[2], rig.beam.ball_radius_m
+        beam = np.array([rig.beam.pivot_from_left_m, rig.beam.length_m, rig.voltage.volts_at_left_V,
+                         rig.voltage.volts_at_right_V], dtype=np.float64)
+        packed = CameraArrays(camera, np.array(pl.H, dtype=np.float64), pose, beam)
+    if len(_CAMERA_CACHE) > 16:
+        _CAMERA_CACHE.clear()
+    _CAMERA_CACHE[id(rig)] = (rig, packed)
+    return packed
+
+
+def read_only(a: np.ndarray) -> np.ndarray:
+    """``a`` as a read-only array (the kernels take the reference's cached, read-only tables)."""
+    if not a.flags.writeable:
+        return a
+    v = a.view()
+    v.setflags(write=False)
+    return v

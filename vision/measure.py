@@ -45,6 +45,7 @@ from calibration.beam_map import (
 )
 from calibration.rig import Rig
 from calibration.silhouette import ball_centre_to_plane, silhouette_shift_px
+from vision.kernels import active_kernels, camera_arrays
 from vision.types import Detection, Measurement, Status
 
 #: note of a measurement whose angle came from the ball's position
@@ -80,6 +81,17 @@ def measurement_from_detection(rig: Rig, det: Detection, beam_angle_rad: float, 
     if det.status is not Status.OK:
         return replace(det, beam_angle_rad=beam_angle_rad), Measurement(
             t_s, math.nan, math.nan, math.nan, det.status, beam_angle_rad, sigma_angle_rad, angle_source)
+    kern = active_kernels()
+    packed = camera_arrays(rig) if kern is not None else None
+    if packed is not None:   # the same map in one kernel call (vision.track_kernels.measure)
+        cxx, cxy, cyy = det.cov_px2
+        p, v, out, sigma_m, sig_px = kern.measure(
+            float(det.x_px), float(det.y_px), float(det.radius_px), float(cxx), float(cxy), float(cyy), a,
+            float(sigma_angle_rad), float(sigma_inflation), packed.camera, packed.pose, packed.H, packed.beam)
+        status = Status.OUT_OF_RANGE if out else Status.OK
+        det2 = replace(det, beam_angle_rad=beam_angle_rad, sigma_px=sig_px,
+                       note=det.note if status is Status.OK else "ball centre beyond the beam's ends")
+        return det2, Measurement(t_s, p, v, sigma_m, status, beam_angle_rad, sigma_angle_rad, angle_source)
     cam = rig.camera
     x, y = float(det.x_px), float(det.y_px)
     (ux0, uy0), (ux1, uy1), (ux2, uy2) = cam.undistort_px(

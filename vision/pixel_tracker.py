@@ -25,6 +25,7 @@ import numpy as np
 from calibration.rig import DetectionSettings
 from vision.appearance import FitImage, ball_colour, is_colour, to_grey, uses_colour
 from vision.detector import DetectorParams, find_ball, refine_at
+from vision.kernels import activate, kernels_for, restore
 from vision.types import Detection, Frame, Status
 
 POLARITIES = ("bright", "dark")
@@ -57,6 +58,8 @@ class PixelTrackerParams:
         Lab a*, b* distance (OpenCV units) between the ball's and the ring's median chroma.
     colour_memory : int
         How many good detections' colours the running colour is the median of.
+    kernels : {"compiled", "numpy"}
+        The per-frame arithmetic (as ``vision.sensor.SensorParams.kernels``).
     """
 
     detector: DetectorParams = DetectorParams(radius_tolerance=0.6, radius_prior_sigma=0.15)
@@ -67,6 +70,7 @@ class PixelTrackerParams:
     min_radius_fraction: float = 0.01
     learn_colour: bool = False
     min_colour_separation: float = 20.0
+    kernels: str = "compiled"
 
 
 @dataclass
@@ -100,6 +104,7 @@ class PixelTracker:
         self.params = params
         self._state = _State()
         self._learned: tuple | None = None   # the colour learned from the first grey detection
+        self._kernels = kernels_for(params.kernels)
 
     def reset(self) -> None:
         """Forget the track (the next frame is searched in full)."""
@@ -112,6 +117,13 @@ class PixelTracker:
     def measure(self, frame: Frame) -> Detection:
         """The ball in one frame (``ok`` with the sub-pixel centre, ``no_ball``, ``ambiguous``,
         ``bad_frame``)."""
+        token = activate(self._kernels)     # the chosen kernels, for this frame only
+        try:
+            return self._measure_frame(frame)
+        finally:
+            restore(token)
+
+    def _measure_frame(self, frame: Frame) -> Detection:
         img = frame.image
         if img is None:
             return Detection(Status.BAD_FRAME, note=frame.error or "no image")

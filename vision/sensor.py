@@ -32,6 +32,7 @@ from calibration.silhouette import SilhouetteTable, expected_radius_px
 from vision.beam_angle import BeamAngle, BeamAngleParams, measure_beam_angle
 from vision.appearance import FitImage, to_grey, uses_colour
 from vision.detector import DetectorParams, find_ball, find_ball_on_line, refine_at
+from vision.kernels import activate, kernels_for, restore
 from vision.measure import measurement_from_detection, measurement_without_angle
 from vision.types import ANGLE_FROM_IMAGE, Detection, Frame, Measurement, Status
 
@@ -66,6 +67,10 @@ class SensorParams:
     max_sigma_without_angle_m : float
         Without any beam angle, a position from the ball's height less certain than this (within
         a few cm of the pivot) is not given: status ``no_angle``.
+    kernels : {"compiled", "numpy"}
+        The per-frame arithmetic: the numba kernels (:mod:`vision.kernels`; compiled on the first
+        run of an install, ~10 s, loaded from numba's cache after that) or the numpy reference
+        (the same results to rounding, ~10x slower).
     """
 
     detector: DetectorParams = DetectorParams()
@@ -78,6 +83,7 @@ class SensorParams:
     angle_drift_rad: float = 0.01
     reject_repeated_frames: bool = True
     max_sigma_without_angle_m: float = 0.005
+    kernels: str = "compiled"
 
 
 def _same_middle_row(a: np.ndarray, b: np.ndarray) -> bool:
@@ -128,6 +134,7 @@ class BallSensor:
         self._previous: np.ndarray | None = None
         self._track = _Track()
         self._fan: np.ndarray | None = None
+        self._kernels = kernels_for(params.kernels)
 
     def reset(self) -> None:
         """Forget the track (the next frame is searched in full) and the previous frame."""
@@ -153,6 +160,13 @@ class BallSensor:
         -------
         (Detection, Measurement)
         """
+        token = activate(self._kernels)     # the chosen kernels, for this frame only
+        try:
+            return self._measure_frame(frame, encoder_angle_rad)
+        finally:
+            restore(token)
+
+    def _measure_frame(self, frame: Frame, encoder_angle_rad: float | None) -> tuple[Detection, Measurement]:
         img = frame.image
         t_s = frame.t_s
         if img is None:

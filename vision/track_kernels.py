@@ -96,6 +96,35 @@ def _sample(img, x0, y0, w, h, sx, sy, border):
 
 
 @njit(**_JIT)
+def _sample_ray(img, x0, y0, w, h, mx, my, m, border, out):
+    """out[t] = the sample of the ``w x h`` window at (x0, y0) of ``img`` at window coordinates
+    (mx[t], my[t]), t < m; a ray inside the window's interior (the usual case) takes a loop
+    without the border's cases. (One function for every kernel: compiled once.)"""
+    lo_x = hi_x = mx[0]
+    lo_y = hi_y = my[0]
+    for t in range(1, m):
+        lo_x, hi_x = min(lo_x, mx[t]), max(hi_x, mx[t])
+        lo_y, hi_y = min(lo_y, my[t]), max(hi_y, my[t])
+    if lo_x >= 0 and lo_y >= 0 and hi_x < w - 1 and hi_y < h - 1:
+        for t in range(m):
+            sx, sy = mx[t], my[t]
+            ix, iy = int(sx), int(sy)           # (non-negative: truncation is the floor)
+            ax = sx - np.float32(ix)
+            ay = sy - np.float32(iy)
+            ix += x0
+            iy += y0
+            f00, f01 = np.float32(img[iy, ix]), np.float32(img[iy, ix + 1])
+            f10, f11 = np.float32(img[iy + 1, ix]), np.float32(img[iy + 1, ix + 1])
+            v0 = _fma32(ax, f01 - f00, f00)
+            v1 = _fma32(ax, f11 - f10, f10)
+            v0 = _fma32(ay, v1 - v0, v0)
+            out[t] = max(float((v0 + _ROUND32) - _ROUND32), 0.0)
+    else:
+        for t in range(m):
+            out[t] = _sample(img, x0, y0, w, h, mx[t], my[t], border)
+
+
+@njit(**_JIT)
 def sample_rows(img, mx, my, border):
     """``cv2.remap(img, mx, my, INTER_LINEAR, border)`` as float64 (for the tests)."""
     H, W = img.shape
@@ -144,6 +173,28 @@ def _median(a, n):
     for i in range(1, k):       # the largest of the k smaller ones
         lo = max(lo, a[i])
     return 0.5 * float(lo + hi)
+
+
+@njit(**_JIT)
+def _hist_median(hist, n, offset, scale):
+    """The median of n values counted in ``hist`` (value ``(bin - offset) * scale``), as
+    small_arrays.median gives it (the mean of the middle two for an even n)."""
+    k = n // 2
+    lo = hi = -1
+    acc = 0
+    for b in range(hist.size):
+        c = hist[b]
+        if c == 0:
+            continue
+        if lo < 0 and acc + c > k - 1:
+            lo = b
+        if acc + c > k:
+            hi = b
+            break
+        acc += c
+    if n % 2:
+        return (hi - offset) * scale
+    return 0.5 * ((lo - offset) * scale + (hi - offset) * scale)
 
 
 # --- lens and plane maps (calibration.camera_model, beam_map, silhouette) ---------------------
@@ -499,13 +550,23 @@ def refine_disc(img, x, y, r, c, s, rel, half_width, first_extra, iterations, st
         # ray per column
         PT = np.empty((m, n))
         dx_c, dy_c = x - xa, y - ya
+        wc, hc = xb - xa, yb - ya
+        dt = np.empty(m)
+        mxr = np.empty(m, np.float32)
+        myr = np.empty(m, np.float32)
+        rowbuf = np.empty(m)
+        for t in range(m):
+            dt[t] = d0 + step * t
         for i in range(n):
             rr = r * rel[i]
+            ci, si = c[i], s[i]
             for t in range(m):
-                rad = max(rr + (d0 + step * t), 0.0)
-                sx = np.float32(c[i] * rad + dx_c)
-                sy = np.float32(s[i] * rad + dy_c)
-                PT[t, i] = _sample(img, xa, ya, xb - xa, yb - ya, sx, sy, BORDER_REPLICATE)
+                rad = max(rr + dt[t], 0.0)
+                mxr[t] = np.float32(ci * rad + dx_c)
+                myr[t] = np.float32(si * rad + dy_c)
+            _sample_ray(img, xa, ya, wc, hc, mxr, myr, m, BORDER_REPLICATE, rowbuf)
+            for t in range(m):
+                PT[t, i] = rowbuf[t]
         resT = np.empty((e_n, n))
         projT = np.empty((e_n * 4, n))
         if choose:
@@ -652,16 +713,22 @@ def profile_radius(img, x, y, rad, ox, oy, step):
     nr, L = ox.shape
     if L < 5:
         return _NAN
-    g = np.zeros(L - 2, np.float32)
-    row = np.empty(L, np.float32)
+    # (the samples are whole grey levels: their differences and sums are exact in any float type,
+    # so the float32 mean is the float64 sum divided, then rounded, as numpy's mean computes it)
+    gs = np.zeros(L - 2)
+    row = np.empty(L)
+    mx = np.empty(L, np.float32)
+    my = np.empty(L, np.float32)
     for i in range(nr):
         for t in range(L):
-            row[t] = np.float32(_sample(img, 0, 0, W, H, np.float32(x + ox[i, t]), np.float32(y + oy[i, t]),
-                                        BORDER_REPLICATE))
+            mx[t] = np.float32(x + ox[i, t])
+            my[t] = np.float32(y + oy[i, t])
+        _sample_ray(img, 0, 0, W, H, mx, my, L, BORDER_REPLICATE, row)
         for t in range(L - 2):
-            g[t] += abs(row[t + 2] - row[t])
+            gs[t] += abs(row[t + 2] - row[t])
+    g = np.empty(L - 2, np.float32)
     for t in range(L - 2):
-        g[t] = np.float32(float(g[t]) / nr)       # numpy's mean: float64 divide, float32 result
+        g[t] = np.float32(gs[t] / nr)
     j = 0
     for t in range(1, L - 2):
         if g[t] > g[j]:
@@ -729,26 +796,34 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
         nrm[q, 1] /= ln
     # the profiles (beam_angle._profiles): float32 maps, constant 0 outside, rows leaving the image
     # are NaN (a row is inside when both its ends are: rows are straight, the image convex)
+    # (a row near the ball, not used, is not sampled: nothing downstream reads an unused row)
     D = np.empty((S, M - 1), np.float32)
     use = np.zeros(S, np.bool_)
-    row = np.empty(M, np.float32)
+    row = np.empty(M)
+    mx = np.empty(M, np.float32)
+    my = np.empty(M, np.float32)
     for q in range(S):
         px, py = np.float32(pts[q, 0]), np.float32(pts[q, 1])
         nx, ny = np.float32(nrm[q, 0]), np.float32(nrm[q, 1])
-        inside = True
         for j in range(M):
             tj = np.float32(t[j])
-            sx = px + tj * nx
-            sy = py + tj * ny
-            if (j == 0 or j == M - 1) and not (sx >= 0 and sx <= W - 1 and sy >= 0 and sy <= H - 1):
+            mx[j] = px + tj * nx
+            my[j] = py + tj * ny
+        inside = True
+        for j in (0, M - 1):
+            if not (mx[j] >= 0 and mx[j] <= W - 1 and my[j] >= 0 and my[j] <= H - 1):
                 inside = False
-            row[j] = np.float32(_sample(img, 0, 0, W, H, sx, sy, BORDER_CONSTANT))
-        for j in range(M - 1):
-            D[q, j] = row[j + 1] - row[j] if inside else np.float32(nan)
         use[q] = inside
         if inside and ex_r > 0:
             rx, ry = ex_x - pts[q, 0], ex_y - pts[q, 1]
             use[q] = abs(rx * nrm[q, 1] - ry * nrm[q, 0]) > ex_r
+        if not use[q]:
+            for j in range(M - 1):
+                D[q, j] = np.float32(nan)
+            continue
+        _sample_ray(img, 0, 0, W, H, mx, my, M, BORDER_CONSTANT, row)
+        for j in range(M - 1):
+            D[q, j] = np.float32(row[j + 1] - row[j])
     n_use = 0
     for q in range(S):
         n_use += use[q]
@@ -803,20 +878,24 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
         n_use += use[q]
     if n_use < min_rows:
         return fail
-    # a real edge: its averaged step above the rows' derivative noise / sqrt(rows)
-    # (the medians of float32 values in float64 buffers: the values are integers and half-integers,
-    # so a middle pair sums exactly in either, as the reference's float32 sum does)
-    Du = np.empty(n_use * L)
+    # a real edge: its averaged step above the rows' derivative noise / sqrt(rows). The
+    # derivatives are differences of whole grey levels (the profiles are 8-bit), so the two
+    # medians come from histograms of their values (of twice the absolute deviations, which
+    # are whole or half levels): the reference's medians exactly, in a pass each
+    hist = np.zeros(1024, np.int64)
     cnt = 0
     for q in range(S):
         if use[q]:
             for j in range(L):
-                Du[cnt] = D[q, j]
+                hist[int(D[q, j]) + 255] += 1
                 cnt += 1
-    med = np.float32(_median(Du, cnt))
-    for i in range(cnt):
-        Du[i] = float(abs(np.float32(Du[i]) - med))
-    noise = 1.4826 * _median(Du, cnt)
+    med = _hist_median(hist, cnt, 255, 1.0)
+    hist[:] = 0
+    for q in range(S):
+        if use[q]:
+            for j in range(L):
+                hist[int(2.0 * abs(float(D[q, j]) - med))] += 1
+    noise = 1.4826 * _hist_median(hist, cnt, 0, 0.5)
     coherent = abs(float(mean_d[j0]))
     if coherent < max(min_step, min_snr * noise / math.sqrt(max(n_use, 1))):
         return fail
@@ -982,7 +1061,7 @@ SIGNATURES = [      # (sample_rows, for the tests only, compiles on first use)
     (refine_disc, [_DISC_OUT(_u8_2, _f64, _f64, _f64, _f64_1r, _f64_1r, _f64_1r, _f64, _f64, _i64, _f64, _f64,
                              _f64, _f64, _f64, _f64, _f64_1, _i64, _f64, _CACHE_T)]),
     (profile_radius, [_f64(_u8_2, _f64, _f64, _f64_1r, _f64_2r, _f64_2r, _f64)]),
-    (beam_fit, [_BEAM_OUT(_u8_2, _f64_3, _f64_3, _f64, _f64, _f64, _f64_1a, _f64_1a, _f64, _f64, _f64, _f64,
+    (beam_fit, [_BEAM_OUT(_u8_2, _f64_3, _f64_3, _f64, _f64, _f64, _f64_1r, _f64_1r, _f64, _f64, _f64, _f64,
                           _f64, _i64, _f64, _f64, _f64, _f64_1, _f64_2)]),
     (measure, [nt.Tuple((_f64, _f64, nt.boolean, _f64, _f64))(
         _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64_1, _f64_1, _f64_2, _f64_1)]),
