@@ -95,33 +95,42 @@ def _sample(img, x0, y0, w, h, sx, sy, border):
     return min(max(float(v), 0.0), 255.0)
 
 
-@njit(**_JIT)
-def _sample_ray(img, x0, y0, w, h, mx, my, m, border, out):
-    """out[t] = the sample of the ``w x h`` window at (x0, y0) of ``img`` at window coordinates
-    (mx[t], my[t]), t < m; a ray inside the window's interior (the usual case) takes a loop
-    without the border's cases. (One function for every kernel: compiled once.)"""
-    lo_x = hi_x = mx[0]
-    lo_y = hi_y = my[0]
-    for t in range(1, m):
-        lo_x, hi_x = min(lo_x, mx[t]), max(hi_x, mx[t])
-        lo_y, hi_y = min(lo_y, my[t]), max(hi_y, my[t])
-    if lo_x >= 0 and lo_y >= 0 and hi_x < w - 1 and hi_y < h - 1:
-        for t in range(m):
-            sx, sy = mx[t], my[t]
-            ix, iy = int(sx), int(sy)           # (non-negative: truncation is the floor)
-            ax = sx - np.float32(ix)
-            ay = sy - np.float32(iy)
-            ix += x0
-            iy += y0
-            f00, f01 = np.float32(img[iy, ix]), np.float32(img[iy, ix + 1])
-            f10, f11 = np.float32(img[iy + 1, ix]), np.float32(img[iy + 1, ix + 1])
-            v0 = _fma32(ax, f01 - f00, f00)
-            v1 = _fma32(ax, f11 - f10, f10)
-            v0 = _fma32(ay, v1 - v0, v0)
-            out[t] = max(float((v0 + _ROUND32) - _ROUND32), 0.0)
-    else:
-        for t in range(m):
-            out[t] = _sample(img, x0, y0, w, h, mx[t], my[t], border)
+def _ray_sampler(border):
+    """A sampler of rays, ``f(img, x0, y0, w, h, mx, my, m, out)``: out[t] = the sample of the
+    ``w x h`` window at (x0, y0) of ``img`` at window coordinates (mx[t], my[t]), t < m, with
+    this border (one function per border: the border's case folded away). A ray inside the
+    window's interior (the usual case) takes a loop without the border's cases."""
+
+    @njit(**_JIT)
+    def sample_ray(img, x0, y0, w, h, mx, my, m, out):
+        lo_x = hi_x = mx[0]
+        lo_y = hi_y = my[0]
+        for t in range(1, m):
+            lo_x, hi_x = min(lo_x, mx[t]), max(hi_x, mx[t])
+            lo_y, hi_y = min(lo_y, my[t]), max(hi_y, my[t])
+        if lo_x >= 0 and lo_y >= 0 and hi_x < w - 1 and hi_y < h - 1:
+            for t in range(m):
+                sx, sy = mx[t], my[t]
+                ix, iy = int(sx), int(sy)           # (non-negative: truncation is the floor)
+                ax = sx - np.float32(ix)
+                ay = sy - np.float32(iy)
+                ix += x0
+                iy += y0
+                f00, f01 = np.float32(img[iy, ix]), np.float32(img[iy, ix + 1])
+                f10, f11 = np.float32(img[iy + 1, ix]), np.float32(img[iy + 1, ix + 1])
+                v0 = _fma32(ax, f01 - f00, f00)
+                v1 = _fma32(ax, f11 - f10, f10)
+                v0 = _fma32(ay, v1 - v0, v0)
+                out[t] = max(float((v0 + _ROUND32) - _ROUND32), 0.0)
+        else:
+            for t in range(m):
+                out[t] = _sample(img, x0, y0, w, h, mx[t], my[t], border)
+
+    return sample_ray
+
+
+_sample_ray_replicate = _ray_sampler(BORDER_REPLICATE)
+_sample_ray_constant = _ray_sampler(BORDER_CONSTANT)
 
 
 @njit(**_JIT)
@@ -259,91 +268,103 @@ def _ndtr(a):
 
 
 @njit(**_JIT)
-def _make_bases(out, m, n_in, e_n, step, sigma, k):
-    """Into ``out`` ((m + 1) x (e_n k), row-major, flat): rows 0..m-1 the orthonormal bases of
-    every trial edge side by side (as subpixel._bases' ``Qcat``), row m the rows of ``R^-1``
-    giving the step height.
+def _model_size(m, e_n):
+    return 2 * (m + e_n - 1) + 20 * e_n
 
-    Modified Gram-Schmidt, twice (orthogonal to rounding for these 2 or 4 well-conditioned
-    columns); signs may differ from LAPACK's, which changes neither a residual nor a height.
+
+@njit(**_JIT)
+def _make_bases(out, m, n_in, e_n, step, sigma):
+    """The edge model of subpixel._bases (4 levels: ``(1 - S, (1 - S) u, S, S u)``, ``u`` the
+    sample's offset from the trial edge) into ``out`` (flat, ``_model_size``):
+
+    * ``g[k], h[k]`` = S(u), S(u) u at ``u = d0 - e_lo + step (k - e_n + 1)`` (k < m + e_n - 1):
+      the two columns that vary, by sample minus edge index (every other column is a sum of
+      these, 1 and u);
+    * per trial edge, ``R^-1`` (4 x 4, of the QR of its design matrix: ``Q^T p = R^-T X^T p``)
+      and the row giving the step height from ``Q^T p`` (``R^-1[0] - R^-1[2]``).
+
+    R from modified Gram-Schmidt, twice (orthogonal to rounding for these 4 well-conditioned
+    columns); its signs may differ from LAPACK's, which changes neither a residual nor a height.
     """
     d0 = -step * n_in
     e_lo = -step * (e_n // 2)
-    ek = e_n * k
-    X = np.empty((m, k))
+    L = m + e_n - 1
+    for kk in range(L):
+        u = (d0 - e_lo) + step * (kk - (e_n - 1))
+        S = _ndtr(u / sigma)
+        out[kk] = S
+        out[L + kk] = S * u
+    X = np.empty((m, 4))
+    Qc = np.empty((m, 4))
     v = np.empty(m)
-    R = np.zeros((k, k))
-    Ri = np.zeros((k, k))
-    inside = 2 if k == 4 else 1
+    R = np.zeros((4, 4))
+    Ri = np.zeros((4, 4))
+    base = 2 * L
     for j in range(e_n):
         e = e_lo + step * j
         for t in range(m):
             u = (d0 + step * t) - e
-            S = _ndtr(u / sigma)
-            if k == 4:
-                X[t, 0] = 1 - S
-                X[t, 1] = (1 - S) * u
-                X[t, 2] = S
-                X[t, 3] = S * u
-            else:
-                X[t, 0] = 1 - S
-                X[t, 1] = S
+            S = out[t - j + e_n - 1]
+            X[t, 0] = 1 - S
+            X[t, 1] = (1 - S) * u
+            X[t, 2] = S
+            X[t, 3] = S * u
         R[:, :] = 0.0
-        base = j * k
-        for c in range(k):
+        for c in range(4):
             for t in range(m):
                 v[t] = X[t, c]
             for _ in range(2):
                 for cc in range(c):
                     dot = 0.0
                     for t in range(m):
-                        dot += out[t * ek + base + cc] * v[t]
+                        dot += Qc[t, cc] * v[t]
                     R[cc, c] += dot
                     for t in range(m):
-                        v[t] -= dot * out[t * ek + base + cc]
+                        v[t] -= dot * Qc[t, cc]
             nrm = 0.0
             for t in range(m):
                 nrm += v[t] * v[t]
             nrm = math.sqrt(nrm)
             R[c, c] = nrm
             for t in range(m):
-                out[t * ek + base + c] = v[t] / nrm
-        # R^-1 (upper triangular) by back substitution, column by column
-        Ri[:, :] = 0.0
-        for c in range(k):
+                Qc[t, c] = v[t] / nrm
+        Ri[:, :] = 0.0              # R^-1, upper triangular, column by column
+        for c in range(4):
             for rr in range(c, -1, -1):
-                s = 1.0 if rr == c else 0.0
+                acc = 1.0 if rr == c else 0.0
                 for q in range(rr + 1, c + 1):
-                    s -= R[rr, q] * Ri[q, c]
-                Ri[rr, c] = s / R[rr, rr]
-        for c in range(k):
-            out[m * ek + base + c] = Ri[0, c] - Ri[inside, c]
+                    acc -= R[rr, q] * Ri[q, c]
+                Ri[rr, c] = acc / R[rr, rr]
+        o = base + 20 * j
+        for a_ in range(4):
+            for c in range(4):
+                out[o + 4 * a_ + c] = Ri[a_, c]
+            out[o + 16 + a_] = Ri[0, a_] - Ri[2, a_]
 
 
 @njit(**_JIT)
-def _bases(cache, m, n_in, e_n, step, sigma, k):
-    """The bases of one edge model (flat, see ``_make_bases``) from the cache
-    (``new_bases_cache``: keys, slots, pool, counters), made and stored on a miss; a full cache
-    starts again empty."""
+def _bases(cache, m, n_in, e_n, step, sigma):
+    """One edge model (``_make_bases``) from the cache (``new_bases_cache``: keys, slots, pool,
+    counters), made and stored on a miss; a full cache starts again empty."""
     keys, slots, pool, state = cache
     ne = state[0]
     for q in range(ne):
-        if (keys[q, 0] == m and keys[q, 1] == n_in and keys[q, 2] == e_n and keys[q, 3] == k
+        if (keys[q, 0] == m and keys[q, 1] == n_in and keys[q, 2] == e_n
                 and keys[q, 4] == step and keys[q, 5] == sigma):
             o = slots[q, 0]
             return pool[o:o + slots[q, 1]]
-    size = (m + 1) * e_n * k
+    size = _model_size(m, e_n)
     if size > pool.size:
         B = np.empty(size)
-        _make_bases(B, m, n_in, e_n, step, sigma, k)
+        _make_bases(B, m, n_in, e_n, step, sigma)
         return B
     if ne >= keys.shape[0] or state[1] + size > pool.size:
         ne = 0
         state[1] = 0
     o = state[1]
     B = pool[o:o + size]
-    _make_bases(B, m, n_in, e_n, step, sigma, k)
-    keys[ne, 0], keys[ne, 1], keys[ne, 2], keys[ne, 3], keys[ne, 4], keys[ne, 5] = m, n_in, e_n, k, step, sigma
+    _make_bases(B, m, n_in, e_n, step, sigma)
+    keys[ne, 0], keys[ne, 1], keys[ne, 2], keys[ne, 3], keys[ne, 4], keys[ne, 5] = m, n_in, e_n, 4, step, sigma
     slots[ne, 0], slots[ne, 1] = o, size
     state[0] = ne + 1
     state[1] = o + size
@@ -351,50 +372,70 @@ def _bases(cache, m, n_in, e_n, step, sigma, k):
 
 
 @njit(**_JIT)
-def _project(PT, n, m, B, e_n, k, pp, resT, projT):
-    """Projections of every ray's samples (``PT``: (m, n), a ray per column) on every trial
-    edge's basis, ``projT`` (e_n k, n), and the residuals ``resT`` (e_n, n). The innermost loops
-    run across the rays: independent sums, vectorised, each summed over the samples in order."""
-    ek = e_n * k
+def _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp, sdp, A, Bv, resT, zT):
+    """Residuals of every ray (``PT``: (m, n), a ray per column) on every trial edge, ``resT``
+    (e_n, n), and the projections ``Q^T p`` (4 per edge, ``zT``: (4 e_n, n)).
+
+    ``X^T p`` takes two sums per edge (of S p and S u p; the others are sums of p and of the
+    sample offset times p, once per ray), then ``Q^T p = R^-T X^T p``. The loops over the rays are
+    innermost: independent sums, vectorised, each summed over the samples in order, four samples
+    a pass."""
+    L = m + e_n - 1
+    base = 2 * L
     for i in range(n):
         pp[i] = 0.0
+        sp[i] = 0.0
+        sdp[i] = 0.0
     for t in range(m):
         row = PT[t]
+        dt = d0 + step * t
         for i in range(n):
             pp[i] += row[i] * row[i]
+            sp[i] += row[i]
+            sdp[i] += dt * row[i]
     m4 = m - m % 4
-    for q in range(ek):
-        acc = projT[q]
+    for j in range(e_n):
         for i in range(n):
-            acc[i] = 0.0
-        # four samples per pass over the rays, added in order: the same sums as one at a
-        # time, with a quarter of the loads and stores of the accumulators
+            A[i] = 0.0
+            Bv[i] = 0.0
+        off = e_n - 1 - j
         for t in range(0, m4, 4):
-            b0, b1 = B[t * ek + q], B[(t + 1) * ek + q]
-            b2, b3 = B[(t + 2) * ek + q], B[(t + 3) * ek + q]
+            g0, g1, g2, g3 = B[t + off], B[t + 1 + off], B[t + 2 + off], B[t + 3 + off]
+            h0, h1, h2, h3 = B[L + t + off], B[L + t + 1 + off], B[L + t + 2 + off], B[L + t + 3 + off]
             r0, r1, r2, r3 = PT[t], PT[t + 1], PT[t + 2], PT[t + 3]
             for i in range(n):
-                acc[i] = (((acc[i] + b0 * r0[i]) + b1 * r1[i]) + b2 * r2[i]) + b3 * r3[i]
+                A[i] = (((A[i] + g0 * r0[i]) + g1 * r1[i]) + g2 * r2[i]) + g3 * r3[i]
+                Bv[i] = (((Bv[i] + h0 * r0[i]) + h1 * r1[i]) + h2 * r2[i]) + h3 * r3[i]
         for t in range(m4, m):
-            b = B[t * ek + q]
-            row = PT[t]
+            g0, h0 = B[t + off], B[L + t + off]
+            r0 = PT[t]
             for i in range(n):
-                acc[i] += b * row[i]
-    for j in range(e_n):
-        rj = resT[j]
+                A[i] += g0 * r0[i]
+                Bv[i] += h0 * r0[i]
+        e = e_lo + step * j
+        o = base + 20 * j
+        r00, r01, r02, r03 = B[o], B[o + 1], B[o + 2], B[o + 3]
+        r11, r12, r13 = B[o + 5], B[o + 6], B[o + 7]
+        r22, r23, r33 = B[o + 10], B[o + 11], B[o + 15]
+        z0r, z1r, z2r, z3r, rr = zT[4 * j], zT[4 * j + 1], zT[4 * j + 2], zT[4 * j + 3], resT[j]
         for i in range(n):
-            rj[i] = pp[i]
-        for c in range(k):
-            acc = projT[j * k + c]
-            for i in range(n):
-                rj[i] -= acc[i] * acc[i]
+            b0 = sp[i] - A[i]
+            b1 = (sdp[i] - e * sp[i]) - Bv[i]
+            b2 = A[i]
+            b3 = Bv[i]
+            z0 = r00 * b0
+            z1 = r01 * b0 + r11 * b1
+            z2 = r02 * b0 + r12 * b1 + r22 * b2
+            z3 = r03 * b0 + r13 * b1 + r23 * b2 + r33 * b3
+            z0r[i], z1r[i], z2r[i], z3r[i] = z0, z1, z2, z3
+            rr[i] = pp[i] - (z0 * z0 + z1 * z1 + z2 * z2 + z3 * z3)
 
 
 @njit(**_JIT)
-def _best_edges(resT, projT, B, n, m, e_n, k, step, e_lo, best, height):
+def _best_edges(resT, zT, B, n, m, e_n, step, e_lo, best, height):
     """subpixel._best_edges: the parabola-refined best edge per ray (NaN on the grid's border)
     and the step height at the best grid point."""
-    ek = e_n * k
+    base = 2 * (m + e_n - 1)
     for i in range(n):
         ib = 0
         rb = resT[0, i]
@@ -407,9 +448,10 @@ def _best_edges(resT, projT, B, n, m, e_n, k, step, e_lo, best, height):
         den = r0 - 2 * r1 + r2
         sh = 0.5 * (r0 - r2) / den if den > 0 else 0.0
         b = (e_lo + step * ic) + step * min(max(sh, -1.0), 1.0)
+        o = base + 20 * ic + 16
         h = 0.0
-        for c in range(k):
-            h += B[m * ek + ic * k + c] * projT[ic * k + c, i]
+        for c in range(4):
+            h += B[o + c] * zT[4 * ic + c, i]
         best[i] = _NAN if (ib == 0 or ib == e_n - 1) else b
         height[i] = h
 
@@ -484,6 +526,138 @@ def _abs_median(res, good, n, buf):
 
 # --- the sub-pixel disc fit (vision.subpixel.refine_disc) -------------------------------------
 @njit(**_JIT)
+def _sample_disc(img, xa, ya, wc, hc, dx_c, dy_c, r, c, s, rel, m, d0, step, PT):
+    """The rays' samples (subpixel._ray_offsets, then cv2.remap of the crop at (xa, ya) with its
+    border replicated): ``PT`` (m, n), a ray per column."""
+    dt = np.empty(m)
+    mxr = np.empty(m, np.float32)
+    myr = np.empty(m, np.float32)
+    rowbuf = np.empty(m)
+    for t in range(m):
+        dt[t] = d0 + step * t
+    for i in range(c.size):
+        rr = r * rel[i]
+        ci, si = c[i], s[i]
+        for t in range(m):
+            rad = max(rr + dt[t], 0.0)
+            mxr[t] = np.float32(ci * rad + dx_c)
+            myr[t] = np.float32(si * rad + dy_c)
+        _sample_ray_replicate(img, xa, ya, wc, hc, mxr, myr, m, rowbuf)
+        for t in range(m):
+            PT[t, i] = rowbuf[t]
+
+
+@njit(**_JIT)
+def _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, wide_frac, r, w):
+    """subpixel._edges_choose: the edge width (of those tried at radius r) whose better half of
+    the rays fits best; ``w`` = the work arrays of ``_project``."""
+    pp, sp_, sdp, Acc, Bcc, resT, zT = w
+    hh = max(1, n // 2)
+    best_tot = np.inf
+    best_q = -1
+    rmin = np.empty(n)
+    for q in range(sigmas.size):
+        if not (q < n_narrow or sigmas[q] <= wide_frac * r):
+            continue
+        B = _bases(cache, m, n_in, e_n, step, sigmas[q])
+        _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp_, sdp, Acc, Bcc, resT, zT)
+        for i in range(n):
+            rmin[i] = resT[0, i]
+        for j in range(1, e_n):
+            for i in range(n):
+                rmin[i] = min(rmin[i], resT[j, i])
+        tot = 0.0
+        if hh < n:
+            _select(rmin, n, hh - 1)
+            for i in range(hh):
+                tot += rmin[i]
+        else:
+            for i in range(n):
+                tot += rmin[i]
+        if best_q < 0 or tot < best_tot:
+            best_tot, best_q = tot, q
+    return sigmas[best_q]
+
+
+@njit(**_JIT)
+def _circle_fit(e, height, c, s, n, k, min_contrast, min_ray_fraction, with_prior, prior_px, r,
+                sol, sol2, res, G, Ae):
+    """One pass's edges -> the circle's correction (subpixel.refine_disc, step 3): the rays
+    weighted by their squared step, Tukey-reweighted twice, outliers dropped, the prior beside.
+    ``sol`` gets (dr, dx, dy) (or (dx, dy) for k = 2), ``sol2`` the same without the prior, ``G``
+    the last Gram matrix, ``res`` the residuals. Returns (ok, rays used, median contrast)."""
+    ah = np.empty(n)
+    buf = np.empty(n)
+    wts = np.empty(n)
+    tw = np.empty(n)
+    good = np.zeros(n, np.bool_)
+    cnt = 0
+    for i in range(n):
+        ah[i] = abs(height[i])
+        if not math.isnan(e[i]):
+            buf[cnt] = ah[i]
+            cnt += 1
+    need = max(6.0, min_ray_fraction * n)
+    if cnt < need:
+        return False, 0, 0.0
+    con_med = _median(buf, cnt)
+    lim = max(min_contrast, min_ray_fraction * con_med)
+    cnt = 0
+    for i in range(n):
+        good[i] = not math.isnan(e[i]) and ah[i] > lim
+        cnt += good[i]
+    if cnt < need:
+        return False, 0, con_med
+    for i in range(n):
+        if k == 3:
+            Ae[i, 0] = 1.0
+            Ae[i, 1] = c[i]
+            Ae[i, 2] = s[i]
+        else:
+            Ae[i, 0] = c[i]
+            Ae[i, 1] = s[i]
+        Ae[i, k] = e[i] if good[i] else 0.0
+        wts[i] = ah[i] * ah[i] * good[i]
+    _wls(Ae, wts, n, k, G, sol, res)
+    for _ in range(2):
+        sg = max(1.4826 * _abs_median(res, good, n, buf), 0.05)
+        for i in range(n):
+            u = res[i] / (4.685 * sg)
+            u2 = u * u
+            q = 1 - u2          # (squares written out: ``** 2`` is a libm pow call here)
+            tw[i] = wts[i] * (q * q if u2 < 1 else 0.0)
+        _wls(Ae, tw, n, k, G, sol, res)
+    sg = 1.4826 * _abs_median(res, good, n, buf) + 0.01
+    lim = max(3.0 * sg, 0.15)
+    cnt = 0
+    for i in range(n):
+        good[i] = good[i] and abs(res[i]) < lim
+        cnt += good[i]
+    if cnt < need:
+        return False, 0, con_med
+    for i in range(n):
+        wts[i] = ah[i] * ah[i] * good[i]
+    _gram(Ae, wts, n, k + 1, G)
+    p0 = pw = 0.0
+    if with_prior:
+        ss = 0.0
+        for i in range(n):
+            ss += wts[i] * (res[i] * res[i])
+        kap = ss / max(cnt - 3, 1)
+        p0 = prior_px[0] - r
+        q = prior_px[1] * prior_px[0]
+        pw = kap / (q * q)
+    _solve_gram(G, k, with_prior, p0, pw, sol)
+    _residuals(Ae, n, k, sol, res)
+    _solve_gram(G, k, False, 0.0, 0.0, sol2)
+    # the weights and the rays kept, for the covariance
+    for i in range(n):
+        e[i] = wts[i]
+        height[i] = 1.0 if good[i] else 0.0
+    return True, cnt, con_med
+
+
+@njit(**_JIT)
 def refine_disc(img, x, y, r, c, s, rel, half_width, first_extra, iterations, step, min_contrast,
                 min_ray_fraction, prior_px, prior_sigma, edge_sigma, sigmas, n_narrow, wide_frac,
                 cache):
@@ -503,37 +677,26 @@ def refine_disc(img, x, y, r, c, s, rel, half_width, first_extra, iterations, st
     used, con_med, rms, r_free = 0, 0.0, nan, nan
     cxx = cxy = cyy = nan
     fail = (FAIL, nan, nan, nan, nan, nan, nan, 0, 0.0, nan, nan, nan)
-    # buffers sized for the largest iteration (the first: widest search)
     e = np.empty(n)
     height = np.empty(n)
-    ah = np.empty(n)
-    wts = np.empty(n)
-    tw = np.empty(n)
     res = np.empty(n)
-    buf = np.empty(n)
-    pp = np.empty(n)
-    ok = np.zeros(n, np.bool_)
-    good = np.zeros(n, np.bool_)
     Ae = np.empty((n, 4))
     G = np.empty((4, 4))
     sol = np.zeros(3)
     sol2 = np.zeros(3)
+    prior = np.array([prior_px, prior_sigma])
     for it in range(iterations):
         rng_e = half_width + (first_extra if it == 0 and iterations > 1 else 0.0)
         choose = choose_any and it == 0
         if not choose:
             rng_e = max(rng_e, 1.0 * sig_e)     # subpixel._RNG_SIGMAS
         rng_e = min(rng_e, 0.45 * r)
-        n_sig = 0
-        max_sig = 0.0
+        max_sig = sig_e
         if choose:
+            max_sig = 0.0
             for q in range(sigmas.size):
                 if q < n_narrow or sigmas[q] <= wide_frac * r:
-                    n_sig += 1
                     max_sig = max(max_sig, sigmas[q])
-        else:
-            n_sig = 1
-            max_sig = sig_e
         hw = rng_e + 2.0 * max_sig + 0.5                 # subpixel._HWF
         hw_in = min(hw, rng_e + max(0.3 * r, 0.0 if choose else 2.0 * sig_e))
         e_n = int(np.rint(2 * rng_e / step)) + 1
@@ -546,131 +709,25 @@ def refine_disc(img, x, y, r, c, s, rel, half_width, first_extra, iterations, st
         ya, yb = max(0, int(y - reach)), min(H, int(math.ceil(y + reach)) + 1)
         if xb - xa < 3 or yb - ya < 3:
             return fail
-        # the rays' samples (subpixel._ray_offsets + cv2.remap of the crop, replicated border), a
-        # ray per column
         PT = np.empty((m, n))
-        dx_c, dy_c = x - xa, y - ya
-        wc, hc = xb - xa, yb - ya
-        dt = np.empty(m)
-        mxr = np.empty(m, np.float32)
-        myr = np.empty(m, np.float32)
-        rowbuf = np.empty(m)
-        for t in range(m):
-            dt[t] = d0 + step * t
-        for i in range(n):
-            rr = r * rel[i]
-            ci, si = c[i], s[i]
-            for t in range(m):
-                rad = max(rr + dt[t], 0.0)
-                mxr[t] = np.float32(ci * rad + dx_c)
-                myr[t] = np.float32(si * rad + dy_c)
-            _sample_ray(img, xa, ya, wc, hc, mxr, myr, m, BORDER_REPLICATE, rowbuf)
-            for t in range(m):
-                PT[t, i] = rowbuf[t]
-        resT = np.empty((e_n, n))
-        projT = np.empty((e_n * 4, n))
+        _sample_disc(img, xa, ya, xb - xa, yb - ya, x - xa, y - ya, r, c, s, rel, m, d0, step, PT)
+        w = (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty((e_n, n)),
+             np.empty((e_n * 4, n)))
         if choose:
-            # subpixel._edges_choose: the width whose better half of the rays fits best
-            hh = max(1, n // 2)
-            best_tot = np.inf
-            best_q = -1
-            rmin = np.empty(n)
-            for q in range(sigmas.size):
-                if not (q < n_narrow or sigmas[q] <= wide_frac * r):
-                    continue
-                B = _bases(cache, m, n_in, e_n, step, sigmas[q], 4)
-                _project(PT, n, m, B, e_n, 4, pp, resT, projT)
-                for i in range(n):
-                    rmin[i] = resT[0, i]
-                for j in range(1, e_n):
-                    for i in range(n):
-                        rmin[i] = min(rmin[i], resT[j, i])
-                if hh < n:
-                    _select(rmin, n, hh - 1)
-                    tot = 0.0
-                    for i in range(hh):
-                        tot += rmin[i]
-                else:
-                    tot = 0.0
-                    for i in range(n):
-                        tot += rmin[i]
-                if best_q < 0 or tot < best_tot:
-                    best_tot, best_q = tot, q
-            sig_e = sigmas[best_q]
-        B = _bases(cache, m, n_in, e_n, step, sig_e, 4)
-        _project(PT, n, m, B, e_n, 4, pp, resT, projT)
-        _best_edges(resT, projT, B, n, m, e_n, 4, step, e_lo, e, height)
-        cnt = 0
-        for i in range(n):
-            ah[i] = abs(height[i])
-            ok[i] = not math.isnan(e[i])
-            if ok[i]:
-                buf[cnt] = ah[i]
-                cnt += 1
-        need = max(6.0, min_ray_fraction * n)
-        if cnt < need:
-            return fail
-        con_med = _median(buf, cnt)
-        lim = max(min_contrast, min_ray_fraction * con_med)
-        cnt = 0
-        for i in range(n):
-            good[i] = ok[i] and ah[i] > lim
-            cnt += good[i]
-        if cnt < need:
-            return fail
-        for i in range(n):
-            if not good[i]:
-                e[i] = 0.0
-            wts[i] = ah[i] * ah[i] * good[i]
+            sig_e = _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, wide_frac, r, w)
+        B = _bases(cache, m, n_in, e_n, step, sig_e)
+        _project(PT, n, m, B, e_n, d0, e_lo, step, w[0], w[1], w[2], w[3], w[4], w[5], w[6])
+        _best_edges(w[5], w[6], B, n, m, e_n, step, e_lo, e, height)
         centre_only = (has_prior and it < iterations - 1
                        and prior_sigma * prior_px <= 0.5 * half_width)
         k = 2 if centre_only else 3
-        for i in range(n):
-            if k == 3:
-                Ae[i, 0] = 1.0
-                Ae[i, 1] = c[i]
-                Ae[i, 2] = s[i]
-            else:
-                Ae[i, 0] = c[i]
-                Ae[i, 1] = s[i]
-            Ae[i, k] = e[i]
-        _wls(Ae, wts, n, k, G, sol, res)
-        for _ in range(2):
-            sg = max(1.4826 * _abs_median(res, good, n, buf), 0.05)
-            for i in range(n):
-                u = res[i] / (4.685 * sg)
-                u2 = u * u
-                tw[i] = wts[i] * ((1 - u2) ** 2 if u2 < 1 else 0.0)
-            _wls(Ae, tw, n, k, G, sol, res)
-        sg = 1.4826 * _abs_median(res, good, n, buf) + 0.01
-        lim = max(3.0 * sg, 0.15)
-        cnt = 0
-        for i in range(n):
-            good[i] = good[i] and abs(res[i]) < lim
-            cnt += good[i]
-        if cnt < need:
+        ok, cnt, con_med = _circle_fit(e, height, c, s, n, k, min_contrast, min_ray_fraction,
+                                       has_prior and not centre_only, prior, r, sol, sol2, res, G, Ae)
+        if not ok:
             return fail
-        for i in range(n):
-            wts[i] = ah[i] * ah[i] * good[i]
-        _gram(Ae, wts, n, k + 1, G)
-        with_prior = has_prior and not centre_only
-        p0 = pw = 0.0
-        if with_prior:
-            ss = 0.0
-            for i in range(n):
-                ss += wts[i] * (res[i] * res[i])
-            kap = ss / max(cnt - 3, 1)
-            p0 = prior_px - r
-            pw = kap / (prior_sigma * prior_px) ** 2
-        _solve_gram(G, k, with_prior, p0, pw, sol)
-        _residuals(Ae, n, k, sol, res)
         last = it == iterations - 1
         if last:
-            if not centre_only:
-                _solve_gram(G, k, False, 0.0, 0.0, sol2)
-                r_free = r + sol2[0]
-            else:
-                r_free = r
+            r_free = r + (sol2[0] if not centre_only else 0.0)
         if centre_only:
             dr, dx, dy = 0.0, sol[0], sol[1]
         else:
@@ -681,9 +738,13 @@ def refine_disc(img, x, y, r, c, s, rel, half_width, first_extra, iterations, st
         used = cnt
         if not last:
             continue
+        # e, height now hold the weights and the rays kept (_circle_fit)
         ss = 0.0
+        sq = 0.0
         for i in range(n):
-            ss += wts[i] * (res[i] * res[i])
+            ss += e[i] * (res[i] * res[i])
+            if height[i] != 0.0:
+                sq += res[i] * res[i]
         kappa = ss / max(used - 3, 1)
         # the (x, y) block of the inverse normal matrix (the last pass fits the radius: k = 3)
         a, bb, cc = G[0, 0], G[0, 1], G[0, 2]
@@ -694,13 +755,7 @@ def refine_disc(img, x, y, r, c, s, rel, half_width, first_extra, iterations, st
         if not (abs(det) > 1e-300) or not math.isfinite(det):
             return fail
         cxx, cxy, cyy = kappa * (A22 / det), kappa * (A23 / det), kappa * (A33 / det)
-        sq = 0.0
-        ng = 0
-        for i in range(n):
-            if good[i]:
-                sq += res[i] * res[i]
-                ng += 1
-        rms = math.sqrt(sq / ng)
+        rms = math.sqrt(sq / used)
     return (OK, x, y, r, cxx, cxy, cyy, used, con_med, rms, sig_e, r_free)
 
 
@@ -723,7 +778,7 @@ def profile_radius(img, x, y, rad, ox, oy, step):
         for t in range(L):
             mx[t] = np.float32(x + ox[i, t])
             my[t] = np.float32(y + oy[i, t])
-        _sample_ray(img, 0, 0, W, H, mx, my, L, BORDER_REPLICATE, row)
+        _sample_ray_replicate(img, 0, 0, W, H, mx, my, L, row)
         for t in range(L - 2):
             gs[t] += abs(row[t + 2] - row[t])
     g = np.empty(L - 2, np.float32)
@@ -821,7 +876,7 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
             for j in range(M - 1):
                 D[q, j] = np.float32(nan)
             continue
-        _sample_ray(img, 0, 0, W, H, mx, my, M, BORDER_CONSTANT, row)
+        _sample_ray_constant(img, 0, 0, W, H, mx, my, M, row)
         for j in range(M - 1):
             D[q, j] = np.float32(row[j + 1] - row[j])
     n_use = 0
@@ -1025,7 +1080,8 @@ def measure(x, y, radius_px, cxx, cxy, cyy, a, sigma_a, inflation, cam, pose, Hm
     var = J0 * J0 * cxx + 2.0 * J0 * J1 * cxy + J1 * J1 * cyy
     dpda = X0 * sa + Y0 * ca
     if math.isfinite(sigma_a):
-        var += (dpda * sigma_a) ** 2
+        q = dpda * sigma_a
+        var += q * q
     sigma_m = math.sqrt(max(var, 0.0)) if math.isfinite(var) else _NAN
     nJ = max(math.hypot(J0, J1), 1e-300)
     g0, g1 = J0 / nJ, J1 / nJ
@@ -1043,7 +1099,7 @@ def new_bases_cache(entries: int = 256, pool_values: int = 1 << 20) -> tuple:
             np.zeros(2, np.int64))
 
 
-_u8_2 = nt.Array(nt.uint8, 2, "A")
+_u8_2 = nt.Array(nt.uint8, 2, "C")   # (a frame; a view is copied by the caller)
 _f32_2 = nt.Array(nt.float32, 2, "C")
 _f64_1 = nt.Array(nt.float64, 1, "C")
 _f64_1a = nt.Array(nt.float64, 1, "A")
@@ -1057,7 +1113,24 @@ _CACHE_T = nt.Tuple((_f64_2, nt.Array(nt.int64, 2, 'C'), _f64_1, nt.Array(nt.int
 _DISC_OUT = nt.Tuple((_i64, _f64, _f64, _f64, _f64, _f64, _f64, _i64, _f64, _f64, _f64, _f64))
 _BEAM_OUT = nt.Tuple((_i64, _f64, _f64, _i64, _f64))
 
+_b1 = nt.Array(nt.boolean, 1, "C")
+_i64_1 = nt.Array(nt.int64, 1, "C")
+_f32_1 = nt.Array(nt.float32, 1, "C")
+_F2 = nt.UniTuple(_f64, 2)
+_WORK = nt.Tuple((_f64_1, _f64_1, _f64_1, _f64_1, _f64_1, _f64_2, _f64_2))
+
+# The helpers that are called with constant arguments first, with the one signature each is
+# called with: compiled once and shared by every kernel (otherwise numba also compiles a variant
+# per literal argument, and the first run takes a third longer). The other helpers compile with
+# their callers, and the cache keeps them inside them (fewer entries to load at start-up).
 SIGNATURES = [      # (sample_rows, for the tests only, compiles on first use)
+    (_sample_ray_replicate, [nt.void(_u8_2, _i64, _i64, _i64, _i64, _f32_1, _f32_1, _i64, _f64_1)]),
+    (_sample_ray_constant, [nt.void(_u8_2, _i64, _i64, _i64, _i64, _f32_1, _f32_1, _i64, _f64_1)]),
+    (_select, [_f64(_f64_1, _i64, _i64)]),
+    (_median, [_f64(_f64_1, _i64)]),
+    (_hist_median, [_f64(_i64_1, _i64, _i64, _f64)]),
+    (_solve_gram, [nt.void(_f64_2, _i64, nt.boolean, _f64, _f64, _f64_1)]),
+    (_line, [_F2(_f64_1, _f64_1, _f32_1, _b1, _i64)]),
     (refine_disc, [_DISC_OUT(_u8_2, _f64, _f64, _f64, _f64_1r, _f64_1r, _f64_1r, _f64, _f64, _i64, _f64, _f64,
                              _f64, _f64, _f64, _f64, _f64_1, _i64, _f64, _CACHE_T)]),
     (profile_radius, [_f64(_u8_2, _f64, _f64, _f64_1r, _f64_2r, _f64_2r, _f64)]),
