@@ -19,6 +19,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from vision.kernels import active_kernels
+from vision.threshold import binarize
+
 
 @dataclass(frozen=True)
 class Blob:
@@ -142,3 +145,24 @@ def _measure(crop: np.ndarray, x: int, y: int, w: int, h: int, count: float, cen
         circ = 1.0 if count <= 4 and w <= 2 and h <= 2 else 0.0
         axes, angle = (math.sqrt(area / math.pi),) * 2, 0.0
     return Blob(cx, cy, area, math.sqrt(area / math.pi), circ, (x, y, w, h), axes, angle)
+
+
+def blobs_above(image: np.ndarray, threshold: int, min_area_px: float = 1.0, max_area_px: float = math.inf,
+                max_blobs: int = 64) -> list[Blob]:
+    """``find_blobs(binarize(image, threshold), ...)``: the components of the pixels brighter than
+    ``threshold``; with the compiled kernels, in one call (``vision.search_kernels.label_blobs``,
+    the same components in the same order with the same measures)."""
+    kern = active_kernels()
+    if kern is None:
+        return find_blobs(binarize(image, threshold), min_area_px, max_area_px, max_blobs)
+    areas, stats, meas = kern.label_blobs(np.ascontiguousarray(image), int(threshold), float(min_area_px),
+                                          float(max_area_px))
+    if np.any((meas[:, 9] > 0) & (areas > 2)):
+        # a thin component (a contour without area): its perimeter is the reference's business
+        return find_blobs(binarize(image, threshold), min_area_px, max_area_px, max_blobs)
+    out = []
+    for i in np.argsort(-areas)[:max_blobs].tolist():     # (as find_blobs orders them: int32 areas)
+        cx, cy, area, circ, a, b, angle = meas[i, :7].tolist()
+        x, y, w, h = stats[i].tolist()
+        out.append(Blob(cx, cy, area, math.sqrt(area / math.pi), circ, (x, y, w, h), (a, b), angle))
+    return out

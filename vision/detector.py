@@ -35,9 +35,9 @@ from dataclasses import replace
 
 from calibration.rig import DetectionSettings
 from vision.appearance import FitImage, detection_image, to_grey
-from vision.blobs import Blob, find_blobs
+from vision.blobs import Blob, blobs_above
 from vision.subpixel import DiscFit, profile_radius, refine_disc
-from vision.threshold import binarize, region_levels
+from vision.threshold import coarse_levels
 from vision.types import Detection, Status
 
 
@@ -542,14 +542,10 @@ def _candidates(up: np.ndarray, region: tuple[int, int, int, int], r_exp: float,
                 min_circularity: float | None = None) -> list[tuple[Blob, float, float, float]]:
     """Blobs of the region's coarse copy passing the area and circularity gates, full-res coords."""
     x0, y0, x1, y1 = region
-    sub = up[y0:y1, x0:x1]
     s = max(1, int(r_exp / params.coarse_radius_px)) if r_exp > 0 else 1
-    if s > 1:
-        w, h = (x1 - x0) // s, (y1 - y0) // s
-        sub = cv2.resize(sub[:h * s, :w * s], (w, h), interpolation=cv2.INTER_AREA)
     rc = r_exp / s
     area = math.pi * rc * rc if r_exp > 0 else 0.0
-    lev = region_levels(sub, area, min_contrast=params.min_contrast)
+    sub, lev = coarse_levels(up, region, s, area, min_contrast=params.min_contrast)
     if lev.threshold >= 256:
         return []
     if r_exp > 0:
@@ -562,8 +558,7 @@ def _candidates(up: np.ndarray, region: tuple[int, int, int, int], r_exp: float,
     # bright part of the beam touching it, at a higher one it stands alone
     for frac in params.threshold_levels:
         thr = int(lev.background + frac * lev.contrast)
-        mask = binarize(sub, thr)
-        for b in find_blobs(mask, lo, hi):
+        for b in blobs_above(sub, thr, lo, hi):
             streak = (params.min_streak_axis_ratio <= b.axis_ratio < params.streak_axis_ratio
                       and b.ellipse_fill >= params.min_streak_fill)
             if b.circularity < (settings.min_circularity if min_circularity is None else min_circularity) \

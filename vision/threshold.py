@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from vision.kernels import active_kernels
+
 
 @dataclass(frozen=True)
 class Levels:
@@ -102,3 +104,38 @@ def binarize(image: np.ndarray, threshold: int) -> np.ndarray:
         return np.zeros_like(image)
     _, out = cv2.threshold(image, threshold, 255, cv2.THRESH_BINARY)
     return out
+
+
+def coarse_levels(up: np.ndarray, region: tuple[int, int, int, int], scale: int, expected_area_px: float,
+                  min_contrast: float = 12.0) -> tuple[np.ndarray, Levels]:
+    """The search region's coarse copy (area-averaged by an integer ``scale``: the ball a few
+    pixels across) and its :func:`region_levels`.
+
+    Parameters
+    ----------
+    up : (H, W) uint8 array
+        Ball-up image.
+    region : (x0, y0, x1, y1)
+        Half-open pixel bounds inside the image.
+    scale : int
+        1 = the region itself.
+    expected_area_px, min_contrast
+        As for :func:`region_levels` (the area in the coarse copy's pixels).
+
+    Returns
+    -------
+    (sub, Levels) : ((y1 - y0) // scale, (x1 - x0) // scale) uint8 array and its levels
+    """
+    x0, y0, x1, y1 = region
+    s = int(scale)
+    kern = active_kernels()
+    if kern is not None and (x1 - x0) >= s and (y1 - y0) >= s:
+        sub, thr, bg, ball = kern.coarse_levels(np.ascontiguousarray(up), int(x0), int(y0), int(x1), int(y1), s,
+                                                float(expected_area_px),
+                                                0.3, float(min_contrast))
+        return sub, Levels(int(thr), bg, ball)
+    sub = up[y0:y1, x0:x1]
+    if s > 1:
+        w, h = (x1 - x0) // s, (y1 - y0) // s
+        sub = cv2.resize(sub[:h * s, :w * s], (w, h), interpolation=cv2.INTER_AREA)
+    return sub, region_levels(sub, expected_area_px, min_contrast=min_contrast)

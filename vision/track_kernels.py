@@ -23,7 +23,7 @@ from numba import types as nt
 from numba.extending import intrinsic
 
 from vision.search_kernels import SIGNATURES as _SEARCH_SIGNATURES
-from vision.search_kernels import candidates  # noqa: F401  (re-exported: one kernel set)
+from vision.search_kernels import coarse_levels, label_blobs  # noqa: F401  (re-exported: one kernel set)
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 _SQRT1_2 = 0.7071067811865476
@@ -371,7 +371,7 @@ def _bases(cache, m, n_in, e_n, step, sigma):
     return B
 
 
-@njit(**_JIT)
+@njit(fastmath={"contract"}, **_JIT)      # (fused multiply-adds: rounding-level changes only)
 def _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp, sdp, A, Bv, resT, zT):
     """Residuals of every ray (``PT``: (m, n), a ray per column) on every trial edge, ``resT``
     (e_n, n), and the projections ``Q^T p`` (4 per edge, ``zT``: (4 e_n, n)).
@@ -550,22 +550,26 @@ def _sample_disc(img, xa, ya, wc, hc, dx_c, dy_c, r, c, s, rel, m, d0, step, PT)
 @njit(**_JIT)
 def _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, wide_frac, r, w):
     """subpixel._edges_choose: the edge width (of those tried at radius r) whose better half of
-    the rays fits best; ``w`` = the work arrays of ``_project``."""
+    the rays fits best; ``w`` = the work arrays of ``_project``, whose ``resT`` and ``zT`` are
+    left holding the winner's residuals and projections."""
     pp, sp_, sdp, Acc, Bcc, resT, zT = w
     hh = max(1, n // 2)
     best_tot = np.inf
     best_q = -1
     rmin = np.empty(n)
+    res_q = np.empty_like(resT)
+    z_q = np.empty_like(zT)
     for q in range(sigmas.size):
         if not (q < n_narrow or sigmas[q] <= wide_frac * r):
             continue
         B = _bases(cache, m, n_in, e_n, step, sigmas[q])
-        _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp_, sdp, Acc, Bcc, resT, zT)
+        _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp_, sdp, Acc, Bcc, res_q, z_q)
+        resT_q = res_q
         for i in range(n):
-            rmin[i] = resT[0, i]
+            rmin[i] = resT_q[0, i]
         for j in range(1, e_n):
             for i in range(n):
-                rmin[i] = min(rmin[i], resT[j, i])
+                rmin[i] = min(rmin[i], resT_q[j, i])
         tot = 0.0
         if hh < n:
             _select(rmin, n, hh - 1)
@@ -576,6 +580,8 @@ def _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, 
                 tot += rmin[i]
         if best_q < 0 or tot < best_tot:
             best_tot, best_q = tot, q
+            resT[:, :] = res_q        # (the winner's, so that it need not be projected again)
+            zT[:, :] = z_q
     return sigmas[best_q]
 
 
@@ -716,7 +722,8 @@ def refine_disc(img, x, y, r, c, s, rel, half_width, first_extra, iterations, st
         if choose:
             sig_e = _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, wide_frac, r, w)
         B = _bases(cache, m, n_in, e_n, step, sig_e)
-        _project(PT, n, m, B, e_n, d0, e_lo, step, w[0], w[1], w[2], w[3], w[4], w[5], w[6])
+        if not choose:
+            _project(PT, n, m, B, e_n, d0, e_lo, step, w[0], w[1], w[2], w[3], w[4], w[5], w[6])
         _best_edges(w[5], w[6], B, n, m, e_n, step, e_lo, e, height)
         centre_only = (has_prior and it < iterations - 1
                        and prior_sigma * prior_px <= 0.5 * half_width)
