@@ -21,6 +21,7 @@ from typing import Callable
 
 import numpy as np
 
+from control_loop.compiled import plant_kernels
 from control_loop.lagrange import rhs as lagrange_rhs
 from control_loop.params import PAPER, PlantParams
 from control_loop.references import Scenario
@@ -132,9 +133,17 @@ def rk4_zoh(state: np.ndarray, u_N: float, params: PlantParams, Ts_s: float, sub
 
     Fixed steps because the controller samples at fixed instants anyway; 10 steps of 5 ms
     resolve the stiffest mode (dry-friction regularisation, ~100 1/s) with lambda h ~ 0.5.
+
+    With the default ``rhs`` the step runs as one compiled call (``control_loop.plant_kernels``,
+    the same arithmetic: the same state to the bit) unless ``use_plant_kernels("numpy")`` is in
+    force.
     """
     if rhs is None:
         rhs = lagrange_rhs
+    kern = plant_kernels() if rhs is lagrange_rhs else None
+    if kern is not None:   # the same steps in one compiled call (control_loop.plant_kernels)
+        x0, x1, x2, x3 = _floats4(state)
+        return np.array(kern.rk4_zoh(x0, x1, x2, x3, float(u_N), _packed(params, kern), float(Ts_s), int(substeps)))
     h = Ts_s / substeps
     x = np.asarray(state, float)
     for _ in range(substeps):
@@ -144,6 +153,23 @@ def rk4_zoh(state: np.ndarray, u_N: float, params: PlantParams, Ts_s: float, sub
         k4 = rhs(x + h * k3, u_N, params)
         x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     return x
+
+
+_PACKED: dict = {}
+
+
+def _packed(params: PlantParams, kern) -> np.ndarray:
+    """``plant_kernels.pack(params)``, kept per parameter set (frozen, hashable)."""
+    hit = _PACKED.get(params)
+    if hit is None:
+        if len(_PACKED) > 64:
+            _PACKED.clear()
+        hit = _PACKED[params] = kern.pack(params)
+    return hit
+
+
+def _floats4(state) -> list[float]:
+    return np.asarray(state, dtype=float).ravel()[:4].tolist()
 
 
 def simulate(controller, scenario: Scenario, sensor: Sensor, rng: np.random.Generator,

@@ -450,7 +450,7 @@ def _fit_compiled(kern, image, rig, angle, positions, t, tm, exclude_xy, exclude
         return None
     grid, pts_tab, nrm_tab = _geometry_table(rig, positions)
     ex_x, ex_y = (float(exclude_xy[0]), float(exclude_xy[1])) if exclude_xy is not None else (0.0, 0.0)
-    out = kern.beam_fit(image, pts_tab, nrm_tab, float(grid[0]), _GEOM_STEP_RAD, float(angle), read_only(t), read_only(tm), ex_x, ex_y,
+    out = kern.beam_fit(np.ascontiguousarray(image), pts_tab, nrm_tab, float(grid[0]), _GEOM_STEP_RAD, float(angle), read_only(t), read_only(tm), ex_x, ex_y,
                         float(exclude_r) if exclude_xy is not None else 0.0,
                         math.nan if edge_offset is None else float(edge_offset), float(window), int(params.min_rows),
                         float(params.min_step), float(params.min_snr), float(params.min_row_snr), cam.camera, cam.H)

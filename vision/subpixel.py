@@ -305,7 +305,8 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
     DiscFit
     """
     kern = active_kernels()
-    if kern is not None and not (final_flat or robust_start) and iterations >= 1 and step_px in _EXACT_STEPS:
+    if (kern is not None and not (final_flat or robust_start) and iterations >= 1 and step_px in _EXACT_STEPS
+            and image.dtype == np.uint8 and image.ndim == 2):
         return _refine_disc_compiled(kern, image, x_px, y_px, radius_px, half_width_px, first_extra_px,
                                      iterations, step_px, min_contrast, min_ray_fraction, radius_prior_px,
                                      radius_prior_sigma, edge_sigma_px, shape_px2)
@@ -459,7 +460,7 @@ def _refine_disc_compiled(kern, image, x_px, y_px, radius_px, half_width_px, fir
         r = rmean if not radius_px else r
     if not _BASES_CACHE:
         _BASES_CACHE.append(kern.new_bases_cache())
-    out = kern.refine_disc(image, x, y, r, c, s, rel, float(half_width_px), float(first_extra_px), int(iterations),
+    out = kern.refine_disc(np.ascontiguousarray(image), x, y, r, c, s, rel, float(half_width_px), float(first_extra_px), int(iterations),
                            float(step_px), float(min_contrast), float(min_ray_fraction),
                            float(radius_prior_px) if has_prior else 0.0, float(radius_prior_sigma),
                            math.nan if edge_sigma_px is None else float(edge_sigma_px), _ALL_SIGMAS, len(_SIGMAS),
@@ -580,8 +581,8 @@ def profile_radius(image: np.ndarray, x_px: float, y_px: float, r_lo: float, r_h
     if len(rad) < 5:
         return math.nan
     kern = active_kernels()
-    if kern is not None:
-        return kern.profile_radius(image, float(x_px), float(y_px), rad, ox, oy, float(step_px))
+    if kern is not None and image.dtype == np.uint8 and image.ndim == 2:
+        return kern.profile_radius(np.ascontiguousarray(image), float(x_px), float(y_px), rad, ox, oy, float(step_px))
     mapx = (x_px + ox).astype(np.float32)
     mapy = (y_px + oy).astype(np.float32)
     P = cv2.remap(image, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
