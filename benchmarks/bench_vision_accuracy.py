@@ -24,7 +24,8 @@ beam *without* noise; then:
 Pixel errors are along the beam's image direction, against the centre of the sphere's silhouette.
 ``sig mm`` is the RMS of the sensor's own ``sigma_m`` (what a Kalman filter would be told), to
 compare with ``ours mm``.
-Run: ``python benchmarks/bench_vision_accuracy.py [--frames 20] [--seed 1]``.
+Run: ``python benchmarks/bench_vision_accuracy.py [--frames 20] [--seed 1] [--kernels numpy]`` (the
+sensor's compiled kernels by default; ``--kernels numpy`` runs the reference: the same table).
 """
 from __future__ import annotations
 
@@ -38,7 +39,7 @@ import cv2
 import numpy as np
 
 from calibration.beam_map import plane_to_image, position_to_plane
-from vision.sensor import BallSensor
+from vision.sensor import BallSensor, SensorParams
 from vision.measure import measurement_from_detection
 from vision.synthetic.render import ImageFaults, Photometry, Renderer, SceneState, default_rig
 from vision.types import Detection, Frame, Status
@@ -123,13 +124,13 @@ class Baselines:
         return out
 
 
-def run_case(rig, case: Case, n: int, rng: np.random.Generator, renderers: dict) -> dict:
+def run_case(rig, case: Case, n: int, rng: np.random.Generator, renderers: dict, kernels: str = "compiled") -> dict:
     key = (case.gain, case.speed_mps > 0)
     if key not in renderers:
         ph = Photometry(noise=False, gain=case.gain, motion_blur=case.speed_mps > 0)
         renderers[key] = Renderer(rig, ph, rng=np.random.default_rng(7), silhouette_truth=True)
     ren = renderers[key]
-    sensor = BallSensor(rig)
+    sensor = BallSensor(rig, SensorParams(kernels=kernels))
     base = Baselines(sensor.radius_px)
     fl = ImageFaults(lamp_level=case.lamp)
     d_m = 0.25e-3
@@ -179,13 +180,13 @@ def run_case(rig, case: Case, n: int, rng: np.random.Generator, renderers: dict)
             "max_mm": 1e3 * float(np.max(np.abs(res["ours"]))) if res["ours"] else math.nan}
 
 
-def safety(rig, n: int, rng: np.random.Generator) -> dict:
+def safety(rig, n: int, rng: np.random.Generator, kernels: str = "compiled") -> dict:
     """Counts on noisy frames (sigma 3): false ok without the ball; with a bright round glint on
     the beam 60-150 mm from the ball, from a cold start (ok on the ball / ambiguous / captured:
     ok on the glint / other) and while tracking (the ball tracked for 3 frames, then the glint
     appears: captured or lost)."""
     ren = Renderer(rig, Photometry(noise=False), rng=np.random.default_rng(3))
-    sensor = BallSensor(rig)
+    sensor = BallSensor(rig, SensorParams(kernels=kernels))
     out = {"frames": n, "false_ok": 0, "cold_ok": 0, "cold_ambiguous": 0, "cold_captured": 0,
            "cold_other": 0, "track_captured": 0, "track_lost": 0}
     for i in range(n):
@@ -223,6 +224,8 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=20, help="frames per case")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--quick", action="store_true", help="a few cases only")
+    ap.add_argument("--kernels", choices=("compiled", "numpy"), default="compiled",
+                    help="the sensor's arithmetic (SensorParams.kernels): the two print the same table")
     a = ap.parse_args(argv)
     rng = np.random.default_rng(a.seed)
     rig = default_rig()
@@ -238,7 +241,7 @@ def main(argv=None) -> int:
     worst = {"nominal": 0.0, "stress": 0.0}
     misses = 0
     for c in cs:
-        r = run_case(rig, c, a.frames, rng, renderers)
+        r = run_case(rig, c, a.frames, rng, renderers, a.kernels)
         ratio = r["rms_mm"]["ours"] / r["crb_mm"]
         if c.noise == 3.0 and not c.stress:
             worst["nominal"] = max(worst["nominal"], ratio)
@@ -251,7 +254,7 @@ def main(argv=None) -> int:
               f"{r['rms_mm']['blob']:8.4f} {m['blob']:>4} {r['rms_mm']['hough']:8.4f} {m['hough']:>4} "
               f"{r['rms_mm']['moments']:8.4f} {m['moments']:>4}")
         sys.stdout.flush()
-    sf = safety(rig, a.frames, rng)
+    sf = safety(rig, a.frames, rng, a.kernels)
     print()
     print(f"no ball: {sf['false_ok']} false ok in {sf['frames']} frames")
     print(f"bright round glint on the beam, cold start: ok on the ball {sf['cold_ok']}, ambiguous "
@@ -259,7 +262,7 @@ def main(argv=None) -> int:
           f"while tracking: captured {sf['track_captured']}, lost {sf['track_lost']} (of {sf['frames']})")
     print(f"worst RMS / CRB: noise 3 nominal cases {worst['nominal']:.2f} (goal 1.5), "
           f"other and stress cases {worst['stress']:.2f} (goal 3); misses where visible: {misses}")
-    print(f"({time.perf_counter() - t0:.0f} s)")
+    print(f"({time.perf_counter() - t0:.0f} s, the sensor's {a.kernels} kernels)")
     return 0
 
 

@@ -1,7 +1,8 @@
-"""Speed of the ball sensor on VGA frames, beside OpenCV's SimpleBlobDetector in the same run.
+"""Speed of the ball sensor on VGA frames, compiled kernels and numpy reference, beside OpenCV's
+SimpleBlobDetector in the same run.
 
 Frames: ``--frames`` rendered frames (``vision.synthetic.render``, default rig, 640 x 480, shot
-noise) of a ball rolling along a beam that tilts. Timed per frame with ``time.perf_counter``:
+noise) of a ball rolling along a beam that tilts. Timed per frame, each row on every frame:
 
 * ``find_ball`` full frame: :func:`vision.detector.find_ball` on the whole image;
 * sensor, lost: ``BallSensor.measure`` after ``reset()`` (beam angle scan + band search);
@@ -10,10 +11,14 @@ noise) of a ball rolling along a beam that tilts. Timed per frame with ``time.pe
 * SimpleBlobDetector on the whole image (bright blobs, area and circularity filters set from
   the expected radius), the usual script's detector.
 
-Everything runs on one thread (``cv2.setNumThreads(1)``, and the BLAS limited to one thread
-before numpy loads), so that neither side gains from the other core. The machine is shared
-(2 cores); medians are what to compare, p99 shows the hiccups. The ratio column is the
-median of SimpleBlobDetector in this same run over the row's median.
+Each of ours twice: ``[compiled]`` (the numba kernels, ``SensorParams(kernels="compiled")``, the
+default; ``find_ball`` inside ``use_kernels("compiled")``) and ``[numpy]`` (the reference). The
+kernels are loaded (or compiled, on an install's first run) before any timing. Everything runs on
+one thread (``cv2.setNumThreads(1)``, the BLAS limited to one thread before numpy loads), so that
+neither side gains from the other core. The machine may be shared: each frame is timed in wall
+time and in this thread's CPU time; medians of the CPU time are what the ratios use (``SBD/this``:
+SimpleBlobDetector's median over the row's; ``numpy/this``: the reference's over the compiled
+one's), p99 (wall) shows the hiccups.
 Run: ``python benchmarks/bench_vision_speed.py [--frames 200]``.
 """
 from __future__ import annotations
@@ -34,7 +39,8 @@ import cv2
 import numpy as np
 
 from vision.detector import find_ball
-from vision.sensor import BallSensor
+from vision.kernels import TRACK_KERNELS, use_kernels
+from vision.sensor import BallSensor, SensorParams
 from vision.synthetic.render import Renderer, SceneState, default_rig
 from vision.types import Frame, Status
 
@@ -50,13 +56,14 @@ def _sbd(r: float):
     return cv2.SimpleBlobDetector_create(p)
 
 
-def _time(fn, frames) -> tuple[np.ndarray, list]:
-    out, ts = [], []
+def _time(fn, frames) -> tuple[np.ndarray, np.ndarray, list]:
+    out, wall, cpu = [], [], []
     for f in frames:
-        t0 = time.perf_counter()
+        c0, t0 = time.thread_time(), time.perf_counter()
         out.append(fn(f))
-        ts.append(time.perf_counter() - t0)
-    return 1e3 * np.asarray(ts), out
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
+    return 1e3 * np.asarray(wall), 1e3 * np.asarray(cpu), out
 
 
 def main(argv=None) -> int:
@@ -65,6 +72,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=4)
     a = ap.parse_args(argv)
     cv2.setNumThreads(1)
+    load0 = os.getloadavg()[0]
     rig = default_rig()
     ren = Renderer(rig, rng=np.random.default_rng(a.seed))
     n = a.frames
@@ -77,42 +85,73 @@ def main(argv=None) -> int:
                                         beam_rate_radps=0.108 * math.cos(0.9 * t)))
         frames.append(Frame(img, t, i))
         truth.append(gt)
-    sensor = BallSensor(rig)
-    r = sensor.radius_px
+    t_load = time.perf_counter()
+    TRACK_KERNELS.load()
+    t_load = time.perf_counter() - t_load
+    enc_rig = replace(rig, detection=replace(rig.detection, beam_angle_source="encoder"))
     st = rig.detection
     rows = []
+    results = {}
+    for kind in ("compiled", "numpy"):
+        sensor = BallSensor(rig, SensorParams(kernels=kind))
+        r = sensor.radius_px
 
-    ms, dets = _time(lambda f: find_ball(f.image, st, radius_px=r), frames)
-    rows.append(("find_ball, full frame", ms, sum(d.status is Status.OK for d in dets)))
+        def full(f, r=r):
+            with use_kernels(kind):
+                return find_ball(f.image, st, radius_px=r)
 
-    def lost(f):
+        wall, cpu, dets = _time(full, frames)
+        rows.append((f"find_ball, full frame [{kind}]", wall, cpu, sum(d.status is Status.OK for d in dets), kind))
+        results[("full", kind)] = [(d.x_px, d.y_px) for d in dets]
+
+        def lost(f, sensor=sensor):
+            sensor.reset()
+            return sensor.measure(f)
+
+        wall, cpu, out = _time(lost, frames)
+        rows.append((f"sensor, lost [{kind}]", wall, cpu, sum(m.status is Status.OK for _, m in out), kind))
         sensor.reset()
-        return sensor.measure(f)[1]
+        wall, cpu, out = _time(lambda f: sensor.measure(f), frames)
+        rows.append((f"sensor, tracking [{kind}]", wall, cpu, sum(m.status is Status.OK for _, m in out), kind))
+        results[("track", kind)] = [m.position_m for _, m in out]
+        s2 = BallSensor(enc_rig, SensorParams(kernels=kind))
+        wall, cpu, out = _time(lambda f: s2.measure(f, truth[f.index].beam_angle_rad), frames)
+        rows.append((f"sensor, tracking, encoder [{kind}]", wall, cpu, sum(m.status is Status.OK for _, m in out),
+                     kind))
+    sbd = _sbd(BallSensor(rig, SensorParams(kernels="numpy")).radius_px)
+    wall_sbd, cpu_sbd, kps = _time(lambda f: sbd.detect(f.image), frames)
+    rows.append(("SimpleBlobDetector, full frame", wall_sbd, cpu_sbd, sum(len(k) > 0 for k in kps), ""))
 
-    ms, ms_out = _time(lost, frames)
-    rows.append(("sensor, lost (angle scan + band)", ms, sum(m.status is Status.OK for m in ms_out)))
-    sensor.reset()
-    ms, ms_out = _time(lambda f: sensor.measure(f)[1], frames)
-    rows.append(("sensor, tracking", ms, sum(m.status is Status.OK for m in ms_out)))
-    enc_rig = replace(rig, detection=replace(rig.detection, beam_angle_source="encoder"))
-    s2 = BallSensor(enc_rig)
-    ms, ms_out = _time(lambda f: s2.measure(f, truth[f.index].beam_angle_rad)[1], frames)
-    rows.append(("sensor, tracking, encoder angle", ms, sum(m.status is Status.OK for m in ms_out)))
-    sbd = _sbd(r)
-    ms_sbd, kps = _time(lambda f: sbd.detect(f.image), frames)
-    rows.append(("SimpleBlobDetector, full frame", ms_sbd, sum(len(k) > 0 for k in kps)))
-
-    med_sbd = float(np.median(ms_sbd))
+    med_sbd = float(np.median(cpu_sbd))
+    ref = {name.replace("[numpy]", ""): float(np.median(cpu)) for name, _, cpu, _, kind in rows if kind == "numpy"}
     print(f"{n} VGA frames ({rig.camera.width_px}x{rig.camera.height_px}), python {platform.python_version()}, "
           f"OpenCV {cv2.__version__} ({cv2.getNumThreads()} thread), numpy {np.__version__}, {platform.machine()}, "
-          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    hdr = f"{'method':<34} {'median ms':>9} {'p99 ms':>8} {'SBD/this':>9} {'found':>7}"
+          f"load average {load0:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    how = (f"compiled in {TRACK_KERNELS.compile_time_s:.1f} s" if TRACK_KERNELS.compile_time_s > 0
+           else "loaded from numba's cache")
+    print(f"the vision's kernels: {how} ({t_load:.2f} s)")
+    hdr = (f"{'method':<38} {'median ms':>9} {'p99 ms':>8} {'cpu ms':>8} {'SBD/this':>9} {'numpy/this':>10} "
+           f"{'found':>8}")
     print(hdr)
     print("-" * len(hdr))
-    for name, ms, found in rows:
-        med = float(np.median(ms))
-        print(f"{name:<34} {med:9.3f} {np.percentile(ms, 99):8.3f} {med_sbd / med:9.2f} {found:>4}/{n}")
-    print("goals: full frame <= 0.5 ms, tracking <= 0.1 ms, >= 10x faster than SimpleBlobDetector")
+    for name, wall, cpu, found, kind in rows:
+        med = float(np.median(cpu))
+        sp = f"{ref[name.replace('[compiled]', '')] / med:10.1f}" if kind == "compiled" else f"{'':>10}"
+        print(f"{name:<38} {np.median(wall):9.3f} {np.percentile(wall, 99):8.3f} {med:8.3f} {med_sbd / med:9.1f} "
+              f"{sp} {found:>4}/{n}")
+    dxy = max(math.hypot(p[0] - q[0], p[1] - q[1]) for p, q in zip(results[("full", "compiled")], results[("full", "numpy")])
+              if math.isfinite(p[0]) or math.isfinite(q[0]))
+    dpos = max(abs(p - q) for p, q in zip(results[("track", "compiled")], results[("track", "numpy")])
+               if math.isfinite(p) or math.isfinite(q))
+    print(f"compiled vs numpy on these frames: full-frame centres within {dxy:.1e} px, tracked positions "
+          f"within {dpos:.1e} m")
+    med = {name: float(np.median(cpu)) for name, _, cpu, _, _ in rows}
+    goals = [("tracking, image angle <= 0.1 ms", med["sensor, tracking [compiled]"] <= 0.1),
+             ("tracking, encoder <= 0.07 ms", med["sensor, tracking, encoder [compiled]"] <= 0.07),
+             ("full frame <= 0.3 ms", med["find_ball, full frame [compiled]"] <= 0.3),
+             (">= 10x SimpleBlobDetector, tracking", med_sbd / med["sensor, tracking [compiled]"] >= 10),
+             (">= 10x SimpleBlobDetector, full frame", med_sbd / med["find_ball, full frame [compiled]"] >= 10)]
+    print("goals (CPU medians): " + "; ".join(f"{g}: {'met' if ok else 'NOT met'}" for g, ok in goals))
     return 0
 
 
