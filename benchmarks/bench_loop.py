@@ -1,22 +1,49 @@
-"""Vision-in-the-loop speed: simulated seconds per wall-clock second, with the split per stage.
+"""Vision-in-the-loop speed: simulated seconds per second, with the split per stage, compiled
+kernels beside the reference in the same run.
 
-Run: /tmp/venv/bin/python benchmarks/bench_loop.py [--duration 20] [--controller lqg-ltr]
+Run: python benchmarks/bench_loop.py [--duration 20] [--controller lqg-ltr]
 
-One core (the loop is single-threaded; OpenCV is limited to one thread here). Stages per
-sample: render (synthetic VGA frame), detect (vision.sensor.BallSensor), filter + control
-(Kalman correct/predict + feedback), integrate (RK4, 10 substeps of the nonlinear plant).
-Goal: realtime factor >= 100 (0.5 ms per 50 ms sample).
+One thread (the loop is single-threaded; OpenCV is limited to one thread here). Stages per
+sample: render (the synthetic VGA frame, the renderer's compiled kernels in every row), detect
+(vision.sensor.BallSensor), filter + control (Kalman correct/predict + feedback), integrate (RK4,
+10 substeps of the nonlinear plant with dry friction), and the rest of the loop. Rows:
+``[compiled]``: the vision's and the loop's kernels (the defaults); ``[reference]``: the vision's
+numpy path (``SensorParams(kernels="numpy")``) and the loop's Python/filterpy path
+(``use_plant_kernels("numpy")``), i.e. the loop before the kernels. Each stage is timed in this
+thread's CPU time (the machine may be shared: wall time counts other jobs' time too); ``RT cpu``
+is simulated time over the loop's CPU time, ``RT wall`` over its wall time. With the ideal sensor
+the two paths' logs agree to ~1e-13; with the camera they agree until a last-bit difference
+flips a rendered pixel (printed).
+Goals: realtime factor >= 100 with the camera in the loop (0.5 ms per 50 ms sample), >= 1000
+with the ideal sensor.
 """
 from __future__ import annotations
 
 import argparse
+import os
+import time
+from contextlib import nullcontext
+
+
+class _Clock:
+    """Adds a callable's CPU time to ``acc[key]``."""
+
+    def __init__(self, acc: dict, key: str, fn):
+        self.acc, self.key, self.fn = acc, key, fn
+
+    def __call__(self, *a, **kw):
+        c0 = time.thread_time()
+        try:
+            return self.fn(*a, **kw)
+        finally:
+            self.acc[self.key] = self.acc.get(self.key, 0.0) + time.thread_time() - c0
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
-    ap.add_argument("--controller", default="lqg-ltr", choices=("lqg-ltr", "pole-placement"))
+    ap.add_argument("--controller", default="lqg-ltr", choices=("lqg-ltr", "pole-placement", "lqg-ltr-angle"))
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
 
@@ -24,46 +51,75 @@ def main(argv=None) -> int:
     import numpy as np
 
     cv2.setNumThreads(1)
+    import control_loop.simulate as simmod
     from ballbeam.camera_loop import CameraSensor
+    from control_loop.compiled import PLANT_KERNELS, use_plant_kernels
     from control_loop.controllers import build_controller
     from control_loop.params import PAPER_DRY
     from control_loop.references import square_wave
     from control_loop.sensors import IdealSensor
-    from control_loop.simulate import simulate
+    from vision.kernels import TRACK_KERNELS
+    from vision.sensor import BallSensor, SensorParams
 
+    load0 = os.getloadavg()[0]
+    PLANT_KERNELS.load()
+    TRACK_KERNELS.load()
     sc = square_wave(duration_s=args.duration)
-    rows = []
-    for label, sensor in (
-        ("camera (VGA)", CameraSensor(rng=np.random.default_rng(args.seed))),
-        ("ideal", IdealSensor(0.5e-3, np.random.default_rng(args.seed))),
-    ):
-        import time
-
-        cpu0 = time.process_time()
-        log = simulate(build_controller(args.controller), sc, sensor,
-                       np.random.default_rng(args.seed + 1), params=PAPER_DRY)
-        cpu = time.process_time() - cpu0
-        n = len(log.t_s)
-        t = log.timings_s
-        other = t["total"] - t["sensor"] - t["control"] - t["integrate"]
-        rows.append((label, n, t.get("render", 0.0) / n, t.get("detect", 0.0) / n,
-                     (t["sensor"] - t.get("render", 0.0) - t.get("detect", 0.0)) / n,
-                     t["control"] / n, t["integrate"] / n, other / n, t["total"] / n,
-                     log.realtime_factor, n * log.Ts_s / cpu))
-    hdr = (f"{'sensor':<13} {'samples':>7} {'render':>8} {'detect':>8} {'sens.oth':>8} "
-           f"{'filt+ctl':>8} {'integr.':>8} {'loop oth':>8} {'total':>8} {'RT wall':>8} {'RT cpu':>7}")
-    print(f"ms per sample (Ts = 50 ms), {args.controller}, dry friction, {args.duration:g} s simulated")
+    rows, logs = [], {}
+    rk4 = simmod.rk4_zoh
+    for label in ("camera (VGA)", "ideal"):
+        for kind in ("compiled", "reference"):
+            acc: dict = {}
+            if label == "ideal":
+                sensor = IdealSensor(0.5e-3, np.random.default_rng(args.seed))
+                sensor.measure = _Clock(acc, "sensor", sensor.measure)
+            else:
+                sensor = CameraSensor(rng=np.random.default_rng(args.seed))
+                if kind == "reference":
+                    sensor.sensor = BallSensor(sensor.rig, SensorParams(kernels="numpy"))
+                sensor.renderer.render = _Clock(acc, "render", sensor.renderer.render)
+                sensor.sensor.measure = _Clock(acc, "detect", sensor.sensor.measure)
+                sensor.measure = _Clock(acc, "sensor", sensor.measure)
+            ctl = build_controller(args.controller)
+            ctl.step = _Clock(acc, "control", ctl.step)
+            simmod.rk4_zoh = _Clock(acc, "integrate", rk4)
+            try:
+                with use_plant_kernels("numpy") if kind == "reference" else nullcontext():
+                    c0, t0 = time.thread_time(), time.perf_counter()
+                    log = simmod.simulate(ctl, sc, sensor, np.random.default_rng(args.seed + 1), params=PAPER_DRY)
+                    cpu, wall = time.thread_time() - c0, time.perf_counter() - t0
+            finally:
+                simmod.rk4_zoh = rk4
+            n = len(log.t_s)
+            logs[(label, kind)] = log
+            render, detect = acc.get("render", 0.0), acc.get("detect", 0.0)
+            other_sensor = acc["sensor"] - render - detect
+            other = cpu - acc["sensor"] - acc["control"] - acc["integrate"]
+            rows.append((f"{label} [{kind}]", n, render / n, detect / n, other_sensor / n, acc["control"] / n,
+                         acc["integrate"] / n, other / n, cpu / n, n * log.Ts_s / cpu, n * log.Ts_s / wall))
+    hdr = (f"{'sensor':<26} {'samples':>7} {'render':>8} {'detect':>8} {'sens.oth':>8} {'filt+ctl':>8} "
+           f"{'integr.':>8} {'loop oth':>8} {'total':>8} {'RT cpu':>8} {'RT wall':>8}")
+    print(f"ms per sample (Ts = 50 ms, CPU time), {args.controller}, dry friction, {args.duration:g} s simulated")
     print(hdr)
     print("-" * len(hdr))
     for r in rows:
-        print(f"{r[0]:<13} {r[1]:>7d} " + " ".join(f"{v * 1e3:>8.3f}" for v in r[2:9])
-              + f" {r[9]:>8.1f} {r[10]:>7.1f}")
-    print("RT wall: simulated / wall-clock time; RT cpu: simulated / this process's CPU time")
-    print("(the two differ when other jobs share the cores). Stage columns are wall-clock.")
-    import os
-
-    print(f"load average: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    print("goal: realtime factor >= 100 with the camera in the loop")
+        print(f"{r[0]:<26} {r[1]:>7d} " + " ".join(f"{v * 1e3:>8.3f}" for v in r[2:9])
+              + f" {r[9]:>8.1f} {r[10]:>8.1f}")
+    a, b = logs[("ideal", "compiled")], logs[("ideal", "reference")]
+    print(f"ideal: compiled vs reference, states within {np.abs(a.state - b.state).max():.1e}, forces within "
+          f"{np.abs(a.u_N - b.u_N).max():.1e} N, corrections {'equal' if (a.correction == b.correction).all() else 'DIFFER'}")
+    a, b = logs[("camera (VGA)", "compiled")], logs[("camera (VGA)", "reference")]
+    dz = np.abs(np.nan_to_num(a.z_m) - np.nan_to_num(b.z_m))
+    k = int(np.argmax(dz > 1e-9)) if (dz > 1e-9).any() else len(dz)
+    print(f"camera: the two runs measure the same positions (within {dz[:k].max() if k else 0.0:.1e} m) for the "
+          f"first {k} samples, then part: a last-bit difference in the estimate (~1e-15 m in the rendered state) "
+          f"flips a pixel's 8-bit rounding some frames later, and the loop with dry friction amplifies it; "
+          f"per frame the two paths agree to ~1e-12 m (benchmarks/bench_vision_speed.py, tests)")
+    print(f"load average: {load0:.2f} -> {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    cam = rows[0][9]
+    ideal = rows[2][9]
+    print(f"goals (RT cpu): camera in the loop >= 100: {'met' if cam >= 100 else 'NOT met'} ({cam:.0f}); "
+          f"ideal sensor >= 1000: {'met' if ideal >= 1000 else 'NOT met'} ({ideal:.0f})")
     return 0
 
 

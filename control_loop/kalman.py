@@ -35,6 +35,8 @@ import numpy as np
 import scipy.linalg
 import scipy.stats
 
+from control_loop.compiled import filter_predict, filter_update, plant_kernels
+
 __all__ = [
     "predict",
     "update",
@@ -445,7 +447,11 @@ class BallKalman:
             I_MH = np.eye(self.kf.P.shape[0]) - Mu @ H
             self.kf.P = I_MH @ self.kf.P @ I_MH.T + Mu @ R @ Mu.T
         elif use.all():
-            self.kf.update(z.reshape(-1, 1), R=R)
+            kern = plant_kernels() if self.p <= 2 and self.kf._alpha_sq == 1.0 else None
+            if kern is not None:      # filterpy's update, compiled (control_loop.filter_kernels)
+                filter_update(self.kf, kern, np.ascontiguousarray(z.reshape(-1, 1)), R)
+            else:
+                self.kf.update(z.reshape(-1, 1), R=R)
         else:
             self.kf.x, self.kf.P, _, _, _ = update(self.kf.x, self.kf.P, zc, H, R)
         return CorrectionResult(used=True, reason=reason, nis=nis,
@@ -457,4 +463,8 @@ class BallKalman:
             self.kf.x = self.kf.F @ self.kf.x + self.kf.B * float(u)
             self.kf.P = self.kf.F @ self.kf.P @ self.kf.F.T + self.kf.Q
         else:
-            self.kf.predict(u=np.array([[float(u)]]))
+            kern = plant_kernels() if self.kf._alpha_sq == 1.0 else None
+            if kern is not None:      # filterpy's predict, compiled
+                filter_predict(self.kf, kern, u)
+            else:
+                self.kf.predict(u=np.array([[float(u)]]))

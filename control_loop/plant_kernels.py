@@ -1,5 +1,6 @@
-"""The plant's compiled kernels (numba, nopython, ``cache=True``): one sample of the no-slip
-Lagrange model with dry friction, integrated by fixed-step RK4 under zero-order hold.
+"""The loop's compiled kernels (numba, nopython, ``cache=True``): one sample of the no-slip
+Lagrange model with dry friction, integrated by fixed-step RK4 under zero-order hold; and (from
+``control_loop.filter_kernels``, ``filt``) the Kalman filter's update and predict.
 
 What this module is for: :func:`control_loop.simulate.rk4_zoh` with the default right-hand side
 (``control_loop.lagrange.rhs``), in one call per sample. The arithmetic is the reference's, in
@@ -19,6 +20,9 @@ import math
 import numpy as np
 from numba import njit
 from numba import types as nt
+
+from control_loop import filter_kernels as filt          # (one kernel set for the loop)
+from control_loop.filter_kernels import SIGNATURES as _FILTER_SIGNATURES
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
@@ -84,4 +88,4 @@ def rk4_zoh(x0, x1, x2, x3, u, p, Ts, substeps):
 _f64 = nt.float64
 SIGNATURES = [
     (rk4_zoh, [nt.UniTuple(_f64, 4)(_f64, _f64, _f64, _f64, _f64, nt.Array(_f64, 1, "C"), _f64, nt.int64)]),
-]
+] + _FILTER_SIGNATURES

@@ -530,10 +530,12 @@ def detection_from_fit(fit: DiscFit, status: Status, score: float, note: str = "
     k = DetectorParams.edge_bias_coeff if edge_bias_coeff is None else edge_bias_coeff
     es, rr = float(fit.edge_sigma_px), float(fit.radius_px)
     b = k * es * es / rr if math.isfinite(es) and rr > 0 else 0.0
-    c = fit.cov_px2 + b * b * np.eye(2)
+    (c00, c01), (_, c11) = fit.cov_px2.tolist()     # (+ b^2 I in scalars: the same sums, no arrays)
+    b2 = b * b
+    c00, c01, c11 = c00 + b2, c01 + 0.0, c11 + b2
     return Detection(status, fit.x_px, fit.y_px, fit.radius_px,
-                     sigma_px=float(math.sqrt(max(c[0, 0], c[1, 1]))), score=float(min(1.0, score)),
-                     note=note, cov_px2=(float(c[0, 0]), float(c[0, 1]), float(c[1, 1])),
+                     sigma_px=float(math.sqrt(max(c00, c11))), score=float(min(1.0, score)),
+                     note=note, cov_px2=(c00, c01, c11),
                      contrast=float(fit.contrast), edge_sigma_px=float(fit.edge_sigma_px))
 
 
