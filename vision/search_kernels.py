@@ -62,7 +62,8 @@ def coarse_levels(up, x0, y0, x1, y1, s, area_px, ball_fraction, min_contrast):
         scale = np.float32(1.0) / np.float32(s * s)
         acc = np.zeros(w, np.int32)
         for y in range(h):
-            acc[:] = 0
+            for x in range(w):
+                acc[x] = 0
             for dy in range(s):
                 row = up[y0 + s * y + dy, x0:]
                 for x in range(w):
@@ -83,7 +84,9 @@ def coarse_levels(up, x0, y0, x1, y1, s, area_px, ball_fraction, min_contrast):
             hq[3, o[x + 3]] += 1
         for x in range(w4, w):
             hq[0, o[x]] += 1
-    hist = hq[0] + hq[1] + hq[2] + hq[3]
+    hist = np.empty(256, np.int64)
+    for g in range(256):
+        hist[g] = hq[0, g] + hq[1, g] + hq[2, g] + hq[3, g]
     n = h * w
     # region_levels: the median (first level whose cumulative count reaches n / 2) and the level
     # the brightest k pixels reach
@@ -197,37 +200,44 @@ def label_blobs(sub, thr, min_area, max_area):
                 nl += 1
             lab[y - ya, x] = best
         prev_active = True
-    # final components, numbered as OpenCV numbers them: by their first 2 x 2 block
-    bw = (w + 1) // 2
-    first = np.full(nl, np.int64(1) << 62)
+    # final components, numbered as OpenCV numbers them: in the order their first 2 x 2 block
+    # comes in a raster scan of blocks (a block holds one component at most: its pixels touch)
     for y in range(h):
-        if not active[y]:
-            continue
-        for x in range(xlo[y], xhi[y]):
-            if sub[y, x] > t8:
-                rt = _root(parent, lab[y - ya, x])
-                lab[y - ya, x] = rt
-                key = (y // 2) * bw + (x // 2)
-                if key < first[rt]:
-                    first[rt] = key
-    roots = np.empty(nl, np.int64)
-    nroot = 0
+        if active[y]:
+            for x in range(xlo[y], xhi[y]):
+                if sub[y, x] > t8:
+                    lab[y - ya, x] = _root(parent, lab[y - ya, x])
+    comp = np.empty(nl, np.int64)
     for i in range(nl):
-        if parent[i] == i:
-            roots[nroot] = i
-            nroot += 1
-    roots = roots[:nroot]
-    order = np.argsort(first[roots])          # (keys are distinct: a block is one component's)
-    comp = np.full(nl, -1, np.int64)
-    for c in range(nroot):
-        comp[roots[order[c]]] = c
+        comp[i] = -1
+    nroot = 0
+    for yb2 in range(ya - ya % 2, yb + 1, 2):
+        r0, r1 = yb2, yb2 + 1
+        a0 = active[r0] if r0 >= ya else False
+        a1 = active[r1] if r1 <= yb else False
+        if not (a0 or a1):
+            continue
+        lo_ = min(xlo[r0] if a0 else w, xlo[r1] if a1 else w)
+        hi_ = max(xhi[r0] if a0 else 0, xhi[r1] if a1 else 0)
+        for bx in range(lo_ - lo_ % 2, hi_, 2):
+            for yy in (r0, r1):
+                if not (yy >= ya and yy <= yb and active[yy]):
+                    continue
+                for xx in (bx, bx + 1):
+                    if xx < w and sub[yy, xx] > t8:
+                        rt = lab[yy - ya, xx]
+                        if comp[rt] < 0:
+                            comp[rt] = nroot
+                            nroot += 1
     cnt = np.zeros(nroot, np.int64)
     sx = np.zeros(nroot, np.int64)
     sy = np.zeros(nroot, np.int64)
-    bx0 = np.full(nroot, w, np.int64)
-    by0 = np.full(nroot, h, np.int64)
-    bx1 = np.full(nroot, -1, np.int64)
-    by1 = np.full(nroot, -1, np.int64)
+    bx0 = np.empty(nroot, np.int64)
+    by0 = np.empty(nroot, np.int64)
+    bx1 = np.empty(nroot, np.int64)
+    by1 = np.empty(nroot, np.int64)
+    for c in range(nroot):
+        bx0[c], by0[c], bx1[c], by1[c] = w, h, -1, -1
     for y in range(h):
         if not active[y]:
             continue

@@ -309,7 +309,10 @@ def _make_bases(out, m, n_in, e_n, step, sigma):
             X[t, 1] = (1 - S) * u
             X[t, 2] = S
             X[t, 3] = S * u
-        R[:, :] = 0.0
+        for a_ in range(4):       # (loops, not slice assignments: those bring numba's error
+            for c in range(4):    # formatting and a second of compiling)
+                R[a_, c] = 0.0
+                Ri[a_, c] = 0.0
         for c in range(4):
             for t in range(m):
                 v[t] = X[t, c]
@@ -328,7 +331,7 @@ def _make_bases(out, m, n_in, e_n, step, sigma):
             R[c, c] = nrm
             for t in range(m):
                 Qc[t, c] = v[t] / nrm
-        Ri[:, :] = 0.0              # R^-1, upper triangular, column by column
+        # R^-1, upper triangular, column by column
         for c in range(4):
             for rr in range(c, -1, -1):
                 acc = 1.0 if rr == c else 0.0
@@ -557,8 +560,8 @@ def _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, 
     best_tot = np.inf
     best_q = -1
     rmin = np.empty(n)
-    res_q = np.empty_like(resT)
-    z_q = np.empty_like(zT)
+    res_q = np.empty((resT.shape[0], n))
+    z_q = np.empty((zT.shape[0], n))
     for q in range(sigmas.size):
         if not (q < n_narrow or sigmas[q] <= wide_frac * r):
             continue
@@ -580,8 +583,12 @@ def _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, 
                 tot += rmin[i]
         if best_q < 0 or tot < best_tot:
             best_tot, best_q = tot, q
-            resT[:, :] = res_q        # (the winner's, so that it need not be projected again)
-            zT[:, :] = z_q
+            for j in range(resT.shape[0]):    # (the winner's, so that it need not be projected again)
+                for i in range(n):
+                    resT[j, i] = res_q[j, i]
+            for j in range(zT.shape[0]):
+                for i in range(n):
+                    zT[j, i] = z_q[j, i]
     return sigmas[best_q]
 
 
@@ -952,7 +959,8 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
                 hist[int(D[q, j]) + 255] += 1
                 cnt += 1
     med = _hist_median(hist, cnt, 255, 1.0)
-    hist[:] = 0
+    for i in range(hist.size):
+        hist[i] = 0
     for q in range(S):
         if use[q]:
             for j in range(L):
@@ -993,7 +1001,9 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
             offu[cnt] = off[q]
             cnt += 1
     n = n_use
-    keep = np.ones(n, np.bool_)
+    keep = np.empty(n, np.bool_)
+    for i in range(n):
+        keep[i] = True
     new = np.empty(n, np.bool_)
     a, b_ = _line(X, Y, w, keep, n)
     rbuf = np.empty(n)
