@@ -12,13 +12,27 @@ from pathlib import Path
 from typing import IO
 
 from ballbeam.options import MAX_FRAMES, MAX_SEED, parse_number
-from ballbeam.synthetic_runs import NAMES, iter_frames
 from calibration.rig import Rig
 from vision.sources import FrameSource, open_source as open_recorded, to_grey
 from vision.types import Frame
 
 SYNTH_PREFIX = "synth:"
 DEFAULT_SYNTH_FRAMES = 100
+
+
+def _runs():
+    """:mod:`ballbeam.synthetic_runs`, imported when a ``synth:`` source is parsed or opened: it
+    imports the control loop and scipy (~1 s) that a recorded source does not need (``ballbeam
+    track`` of a folder starts in a fraction of that)."""
+    import ballbeam.synthetic_runs as runs
+
+    return runs
+
+
+def __getattr__(name: str):
+    if name == "NAMES":       # (the scenario names, from synthetic_runs, on first use)
+        return _runs().NAMES
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -39,6 +53,7 @@ def parse_synth(spec: str, n_frames: int | None = None, seed: int = 0) -> SynthS
         A malformed spec, an unknown scenario or option, or a frame count or seed out of range
         (:data:`ballbeam.options.MAX_FRAMES`, seeds >= 0); the message names the part.
     """
+    NAMES = _runs().NAMES
     parts = spec.split(":")[1:]
     if not parts or not parts[0]:
         raise ValueError(f"{spec}: expected synth:SCENARIO[:n=N][:seed=S] (SCENARIO one of {', '.join(NAMES)})")
@@ -65,7 +80,7 @@ def open_synth(spec: str, n_frames: int | None = None, seed: int = 0, rig: Rig |
     """The frames of ``synth:SCENARIO[:n=N][:seed=S]``, rendered through ``rig`` (default: the
     simulated camera); ``progress``: where a long simulation before the first frame says so."""
     sp = parse_synth(spec, n_frames, seed)
-    it = iter_frames(sp.scenario, sp.n_frames, sp.seed, rig, progress=progress)
+    it = _runs().iter_frames(sp.scenario, sp.n_frames, sp.seed, rig, progress=progress)
 
     def gen():
         for i, (img, truth) in enumerate(it):

@@ -42,7 +42,6 @@ from functools import lru_cache
 
 import cv2
 import numpy as np
-from scipy.special import ndtr
 
 from vision.kernels import active_kernels
 from vision.small_arrays import median
@@ -115,6 +114,8 @@ def _bases(m: int, step: float, d0: float, sigma: float, e_lo: float, e_n: int, 
     e : (E,) float64
         The trial edges.
     """
+    from scipy.special import ndtr     # (on first use: scipy.special is ~0.15 s of a tracker's start-up)
+
     d = d0 + step * np.arange(m)
     e = e_lo + step * np.arange(e_n)
     u = d[None, :] - e[:, None]
