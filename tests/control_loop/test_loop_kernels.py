@@ -1,0 +1,111 @@
+"""The loop's compiled kernels against the Python/filterpy reference: the plant's RK4 sample,
+the Kalman filter's update and predict, whole closed loops; numba only when a simulation runs."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from control_loop.compiled import use_plant_kernels
+from control_loop.controllers import build_controller
+from control_loop.params import PAPER, PAPER_DRY
+from control_loop.references import square_wave
+from control_loop.sensors import IdealSensor
+from control_loop.simulate import MeasurementFaults, rk4_zoh, simulate
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("params", [PAPER, PAPER_DRY], ids=["no friction", "dry friction"])
+def test_rk4_sample_is_the_references_to_the_bit(params):
+    """The same operations in the same order, the C library's sin/cos/tanh/exp in both: the
+    state after a sample is identical (not merely close), from random states and forces,
+    through the friction's steep region near zero beam rate."""
+    rng = np.random.default_rng(0)
+    for i in range(300):
+        x = rng.normal(0.0, [0.2, 0.3, 0.1, 0.5])
+        if i % 3 == 0:
+            x[3] = rng.normal(0.0, 1e-3)          # inside the friction's regularisation
+        u = float(rng.normal(0.0, 5.0))
+        steps = int(rng.integers(1, 20))
+        a = rk4_zoh(x, u, params, 0.05, steps)
+        with use_plant_kernels("numpy"):
+            b = rk4_zoh(x, u, params, 0.05, steps)
+        assert np.array_equal(a, b)
+
+
+def test_other_right_hand_sides_take_the_reference():
+    """An rhs other than the Lagrange model's is integrated by the Python loop (the kernel only
+    knows that model): a linear system's exact decay checks it."""
+    def rhs(state, u, params):
+        return -np.asarray(state, float)
+
+    x = rk4_zoh(np.ones(4), 0.0, PAPER, 1.0, 100, rhs)
+    assert np.allclose(x, np.exp(-1.0), rtol=1e-9)          # (RK4's error at h = 0.01: ~1e-11)
+
+
+@pytest.mark.parametrize("kind", ["lqg-ltr", "pole-placement", "lqg-ltr-angle"])
+def test_filter_cores_agree_with_filterpy(kind):
+    """correct/predict over a sequence with missed frames and an outlier: the estimate and its
+    covariance within 1e-12 of filterpy's, relative to their largest entry (the products are
+    summed in another order: rounding of the largest terms), the same corrections."""
+    rng = np.random.default_rng(1)
+    two = kind == "lqg-ltr-angle"
+    zs = [np.array([0.01 * np.sin(0.1 * k) + 1e-4 * rng.normal(), 0.002 * np.cos(0.1 * k)]) for k in range(60)]
+    zs[20] = zs[20] + np.array([0.05, 0.0])                   # an outlier (gated)
+    out = {}
+    for mode in ("compiled", "numpy"):
+        with use_plant_kernels(mode):
+            c = build_controller(kind)
+            est = c.estimator
+            trace = []
+            for k, z in enumerate(zs):
+                zz = (z if two else float(z[0])) if k % 7 else None
+                res = est.correct(zz, np.array([1e-4, 5e-4]) if two else 1e-4)
+                est.predict(0.3 * np.sin(0.2 * k))
+                trace.append((res.reason, est.x.copy(), est.P.copy()))
+            out[mode] = trace
+    for (ra, xa, Pa), (rb, xb, Pb) in zip(out["compiled"], out["numpy"]):
+        assert ra == rb
+        assert np.abs(xa - xb).max() <= 1e-12 * np.abs(xb).max()
+        assert np.abs(Pa - Pb).max() <= 1e-12 * np.abs(Pb).max()
+
+
+@pytest.mark.parametrize("kind", ["lqg-ltr", "pole-placement", "lqg-ltr-angle"])
+def test_closed_loop_agrees_with_the_reference(kind):
+    """10 s with dry friction, dropped frames, outliers and a known sample of latency: the
+    compiled loop follows the reference's trajectory (states within 1e-9: measured ~1e-13, the
+    filter's rounding carried through the plant; a wrong kernel departs by millimetres)."""
+    logs = {}
+    for mode in ("compiled", "numpy"):
+        with use_plant_kernels(mode):
+            logs[mode] = simulate(build_controller(kind, latency_samples=1), square_wave(duration_s=10.0),
+                                  IdealSensor(1e-4, np.random.default_rng(0)), np.random.default_rng(1),
+                                  params=PAPER_DRY,
+                                  faults=MeasurementFaults(drop_probability=0.1, outlier_probability=0.02,
+                                                           extra_latency_samples=1))
+    a, b = logs["compiled"], logs["numpy"]
+    assert np.abs(a.state - b.state).max() < 1e-9
+    assert (a.correction == b.correction).all()
+
+
+def test_unknown_choice_is_refused():
+    with pytest.raises(ValueError, match="kernels"):
+        with use_plant_kernels("fortran"):
+            pass
+
+
+def test_numba_only_when_the_loop_runs():
+    """Importing the simulation and building a controller import no numba; integrating does."""
+    code = ("import sys, numpy as np; import control_loop.simulate as s; from control_loop.controllers import "
+            "build_controller; build_controller('lqg-ltr'); a = 'numba' in sys.modules; "
+            "from control_loop.params import PAPER; s.rk4_zoh(np.zeros(4), 0.0, PAPER, 0.05, 10); "
+            "print(a, 'numba' in sys.modules)")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split() == ["False", "True"]
