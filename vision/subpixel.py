@@ -203,6 +203,12 @@ def _sigmas_for(r: float) -> tuple[float, ...]:
     return _SIGMAS + tuple(s for s in _WIDE_SIGMAS if s <= _WIDE_FRAC * r)
 
 
+@lru_cache(maxsize=64)
+def _circle_cached(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_circle`, cached."""
+    return _circle(n)
+
+
 def _circle(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Directions (cos, sin) of ``n`` rays and the circle's design matrix (1, cos, sin), read-only."""
     th = np.arange(n) * (2 * math.pi / n)
@@ -455,13 +461,18 @@ def _refine_disc_compiled(kern, image, x_px, y_px, radius_px, half_width_px, fir
     if has_prior:
         r = float(radius_prior_px)
     n = int(min(96, max(16, round(2 * math.pi * r))))
-    shape_key = None if shape_px2 is None else np.asarray(shape_px2, dtype=np.float64).tobytes()
-    c, s, _, rel, rmean = _rays(n, shape_key)
-    if shape_px2 is not None and not (radius_prior_px and radius_prior_px > 0):
-        r = rmean if not radius_px else r
+    c, s, _ = _circle_cached(n)
+    sa = sb = sd = 0.0
+    if shape_px2 is not None:
+        (sa, sb), (_, sd) = np.asarray(shape_px2, dtype=np.float64).tolist()
+        if not has_prior and not radius_px:      # (the mean radius: only then the reference's _rays)
+            r = _rays(n, np.asarray(shape_px2, dtype=np.float64).tobytes())[4]
     if not _BASES_CACHE:
         _BASES_CACHE.append(kern.new_bases_cache())
-    out = kern.refine_disc(np.ascontiguousarray(image), x, y, r, c, s, rel, float(half_width_px), float(first_extra_px), int(iterations),
+    # (the rays' relative radii are made in the kernel: a tracked ball's silhouette conic changes
+    # every few frames, and _rays' numpy calls cost more than the rest of this glue)
+    out = kern.refine_disc(np.ascontiguousarray(image), x, y, r, c, s, sa, sb, sd, shape_px2 is not None,
+                           float(half_width_px), float(first_extra_px), int(iterations),
                            float(step_px), float(min_contrast), float(min_ray_fraction),
                            float(radius_prior_px) if has_prior else 0.0, float(radius_prior_sigma),
                            math.nan if edge_sigma_px is None else float(edge_sigma_px), _ALL_SIGMAS, len(_SIGMAS),

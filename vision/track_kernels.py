@@ -671,11 +671,41 @@ def _circle_fit(e, height, c, s, n, k, min_contrast, min_ray_fraction, with_prio
 
 
 @njit(**_JIT)
-def refine_disc(img, x, y, r, c, s, rel, half_width, first_extra, iterations, step, min_contrast,
-                min_ray_fraction, prior_px, prior_sigma, edge_sigma, sigmas, n_narrow, wide_frac,
-                cache):
+def _mean(a, n):
+    """np.mean of a[:n], n <= 128: numpy's pairwise sum (eight running sums) to the bit."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[i]
+        return res / n
+    r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[i]
+        r1 += a[i + 1]
+        r2 += a[i + 2]
+        r3 += a[i + 3]
+        r4 += a[i + 4]
+        r5 += a[i + 5]
+        r6 += a[i + 6]
+        r7 += a[i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[i]
+        i += 1
+    return res / n
+
+
+@njit(**_JIT)
+def refine_disc(img, x, y, r, c, s, sa, sb, sd, has_shape, half_width, first_extra, iterations, step,
+                min_contrast, min_ray_fraction, prior_px, prior_sigma, edge_sigma, sigmas, n_narrow,
+                wide_frac, cache):
     """refine_disc's iterations (from its ray set on): (status, x, y, r, cov_xx, cov_xy, cov_yy,
     used, contrast, rms, edge_sigma, r_free); status FAIL (the reference's ``_FAIL``) or OK.
+
+    The rays' relative radii come from the silhouette conic ``[[sa, sb], [sb, sd]]`` when
+    ``has_shape`` (subpixel._rays' arithmetic: the same numbers), else are 1 (a circle).
 
     ``prior_px`` 0 = no radius prior; ``edge_sigma`` NaN = chosen in the first iteration from
     ``sigmas[:n_narrow]`` and those of the rest at most ``wide_frac * r``; no ``final_flat``, no
@@ -684,6 +714,14 @@ def refine_disc(img, x, y, r, c, s, rel, half_width, first_extra, iterations, st
     nan = _NAN
     H, W = img.shape
     n = c.size
+    rel = np.ones(n)
+    if has_shape:
+        det = sa * sd - sb * sb
+        for i in range(n):
+            rel[i] = math.sqrt(det / ((sd * c[i] * c[i] - 2.0 * sb * c[i] * s[i]) + sa * s[i] * s[i]))
+        rmean = _mean(rel, n)
+        for i in range(n):
+            rel[i] = rel[i] / rmean
     has_prior = prior_px > 0
     choose_any = math.isnan(edge_sigma)
     sig_e = edge_sigma
@@ -1148,11 +1186,11 @@ SIGNATURES = [      # (sample_rows, for the tests only, compiles on first use)
     (_hist_median, [_f64(_i64_1, _i64, _i64, _f64)]),
     (_solve_gram, [nt.void(_f64_2, _i64, nt.boolean, _f64, _f64, _f64_1)]),
     (_line, [_F2(_f64_1, _f64_1, _f32_1, _b1, _i64)]),
-    (refine_disc, [_DISC_OUT(_u8_2, _f64, _f64, _f64, _f64_1r, _f64_1r, _f64_1r, _f64, _f64, _i64, _f64, _f64,
-                             _f64, _f64, _f64, _f64, _f64_1, _i64, _f64, _CACHE_T)]),
+    (refine_disc, [_DISC_OUT(_u8_2, _f64, _f64, _f64, _f64_1r, _f64_1r, _f64, _f64, _f64, nt.boolean, _f64, _f64,
+                             _i64, _f64, _f64, _f64, _f64, _f64, _f64, _f64_1, _i64, _f64, _CACHE_T)]),
     (profile_radius, [_f64(_u8_2, _f64, _f64, _f64_1r, _f64_2r, _f64_2r, _f64)]),
-    (beam_fit, [_BEAM_OUT(_u8_2, _f64_3, _f64_3, _f64, _f64, _f64, _f64_1r, _f64_1r, _f64, _f64, _f64, _f64,
-                          _f64, _i64, _f64, _f64, _f64, _f64_1, _f64_2)]),
     (measure, [nt.Tuple((_f64, _f64, nt.boolean, _f64, _f64))(
         _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64_1, _f64_1, _f64_2, _f64_1)]),
+    (beam_fit, [_BEAM_OUT(_u8_2, _f64_3, _f64_3, _f64, _f64, _f64, _f64_1r, _f64_1r, _f64, _f64, _f64, _f64,
+                          _f64, _i64, _f64, _f64, _f64, _f64_1, _f64_2)]),
 ] + _SEARCH_SIGNATURES
