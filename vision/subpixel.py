@@ -589,12 +589,18 @@ def profile_radius(image: np.ndarray, x_px: float, y_px: float, r_lo: float, r_h
     by a parabola. A size check that does not lean on a radius prior: a smaller glint or a
     larger blob shows its own radius here. NaN when the peak is at the range's ends.
     """
+    kern = active_kernels()
+    if kern is not None and image.dtype == np.uint8 and image.ndim == 2:
+        # (the offsets made in the kernel from the radii and the directions: a tracked ball's
+        # expected radius changes every few frames, a miss of _profile_offsets' cache)
+        rad = np.arange(max(float(r_lo), 0.5), float(r_hi) + 1e-9, float(step_px))
+        if len(rad) < 5:
+            return math.nan
+        c, s = _profile_directions(int(n_rays))
+        return kern.profile_radius(np.ascontiguousarray(image), float(x_px), float(y_px), rad, c, s, float(step_px))
     rad, ox, oy = _profile_offsets(float(r_lo), float(r_hi), float(step_px), int(n_rays))
     if len(rad) < 5:
         return math.nan
-    kern = active_kernels()
-    if kern is not None and image.dtype == np.uint8 and image.ndim == 2:
-        return kern.profile_radius(np.ascontiguousarray(image), float(x_px), float(y_px), rad, ox, oy, float(step_px))
     mapx = (x_px + ox).astype(np.float32)
     mapy = (y_px + oy).astype(np.float32)
     P = cv2.remap(image, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
@@ -605,6 +611,16 @@ def profile_radius(image: np.ndarray, x_px: float, y_px: float, r_lo: float, r_h
     den = g[j - 1] - 2 * g[j] + g[j + 1]
     sh = 0.5 * (g[j - 1] - g[j + 1]) / den if den < 0 else 0.0
     return float(rad[1 + j] + step_px * min(max(float(sh), -1.0), 1.0))
+
+
+@lru_cache(maxsize=16)
+def _profile_directions(n_rays: int) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of :func:`profile_radius`'s ray angles (as _profile_offsets computes them)."""
+    th = np.arange(n_rays) * (2 * math.pi / n_rays)
+    c, s = np.cos(th), np.sin(th)
+    for a in (c, s):
+        a.setflags(write=False)
+    return c, s
 
 
 @lru_cache(maxsize=256)

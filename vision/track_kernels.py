@@ -813,11 +813,12 @@ def refine_disc(img, x, y, r, c, s, sa, sb, sd, has_shape, half_width, first_ext
 
 # --- the size check (vision.subpixel.profile_radius) ------------------------------------------
 @njit(**_JIT)
-def profile_radius(img, x, y, rad, ox, oy, step):
-    """profile_radius from its sample offsets (``_profile_offsets``): the radius of the strongest
-    mean |radial derivative|, parabola-refined (float32, as the reference); NaN at the ends."""
+def profile_radius(img, x, y, rad, cth, sth, step):
+    """profile_radius from its radii and ray directions (the offsets are their products, as
+    ``_profile_offsets``' outer products): the radius of the strongest mean |radial derivative|,
+    parabola-refined (float32, as the reference); NaN at the ends."""
     H, W = img.shape
-    nr, L = ox.shape
+    nr, L = cth.size, rad.size
     if L < 5:
         return _NAN
     # (the samples are whole grey levels: their differences and sums are exact in any float type,
@@ -827,9 +828,10 @@ def profile_radius(img, x, y, rad, ox, oy, step):
     mx = np.empty(L, np.float32)
     my = np.empty(L, np.float32)
     for i in range(nr):
+        ci, si = cth[i], sth[i]
         for t in range(L):
-            mx[t] = np.float32(x + ox[i, t])
-            my[t] = np.float32(y + oy[i, t])
+            mx[t] = np.float32(x + ci * rad[t])
+            my[t] = np.float32(y + si * rad[t])
         _sample_ray_replicate(img, 0, 0, W, H, mx, my, L, row)
         for t in range(L - 2):
             gs[t] += abs(row[t + 2] - row[t])
@@ -1188,7 +1190,7 @@ SIGNATURES = [      # (sample_rows, for the tests only, compiles on first use)
     (_line, [_F2(_f64_1, _f64_1, _f32_1, _b1, _i64)]),
     (refine_disc, [_DISC_OUT(_u8_2, _f64, _f64, _f64, _f64_1r, _f64_1r, _f64, _f64, _f64, nt.boolean, _f64, _f64,
                              _i64, _f64, _f64, _f64, _f64, _f64, _f64, _f64_1, _i64, _f64, _CACHE_T)]),
-    (profile_radius, [_f64(_u8_2, _f64, _f64, _f64_1r, _f64_2r, _f64_2r, _f64)]),
+    (profile_radius, [_f64(_u8_2, _f64, _f64, _f64_1, _f64_1r, _f64_1r, _f64)]),
     (measure, [nt.Tuple((_f64, _f64, nt.boolean, _f64, _f64))(
         _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64_1, _f64_1, _f64_2, _f64_1)]),
     (beam_fit, [_BEAM_OUT(_u8_2, _f64_3, _f64_3, _f64, _f64, _f64, _f64_1r, _f64_1r, _f64, _f64, _f64, _f64,
