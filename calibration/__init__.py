@@ -3,7 +3,8 @@ and volts, and fitting a new camera and rig. Imports no other package of ours.
 
 Data and files: ``camera_model`` (pinhole + OpenCV distortion, ROS camera_info layout), ``rig``
 (the rig's types), ``rig_file`` (reading with validation, writing readable YAML), ``validate``
-(key-naming checks), ``provenance`` (tool, version, date, command line of a file).
+(key-naming checks), ``provenance`` (tool, version, date, command line of a file), ``compiled``
+(numba kernel modules loaded and compiled on first use: shared by the renderer and the vision).
 
 Maps: ``beam_map`` (distorted pixels <-> the plane of the ball's centre <-> position from the left
 end <-> volts; the beam's lines in the image), ``silhouette`` (the sphere's image: perspective

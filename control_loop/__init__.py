@@ -8,5 +8,8 @@ One module per topic: ``params`` (the plant's parameters), ``lagrange`` / ``newt
 ``friction`` (the models), ``linearize`` / ``paper`` / ``design`` (the paper's linear model and
 design report), ``kalman`` (estimation), ``controllers`` and ``ltr`` / ``ltr_report`` (state
 feedback, LQG/LTR), ``sensors`` (readings, the ideal sensor, the encoder), ``references`` (the
-paper's experiments), ``simulate`` (the sampled-data loop), ``metrics``, ``plotting``.
+paper's experiments), ``simulate`` (the sampled-data loop), ``metrics``, ``plotting``;
+``compiled`` / ``plant_kernels`` / ``filter_kernels``: the plant's RK4 sample and the filter's
+update and predict compiled (numba, loaded when a simulation first needs them; the Python and
+filterpy code stays the reference).
 """

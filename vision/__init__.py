@@ -10,6 +10,11 @@ through a :class:`calibration.rig.Rig`) -> ``sensor`` (:class:`vision.sensor.Bal
 tracker, one frame after another) -> ``track`` (CSV rows, summary), with ``overlay`` and
 ``plotting`` (lazy matplotlib) beside it. ``types``: the plain data that crosses the borders.
 
+The per-frame arithmetic has a compiled twin (numba, loaded when a sensor is built): ``kernels``
+(the choice, ``SensorParams.kernels``), ``track_kernels`` (sub-pixel fit, size check, beam edge,
+pixels -> metres) and ``search_kernels`` (coarse copy, levels, components); the numpy code above
+stays the reference they are tested against.
+
 ``vision.synthetic``, beside it on the same floor, renders given states as frames with exact
 ground truth.
 """
