@@ -38,19 +38,10 @@ _MEASURES = 10      # columns of label_blobs' measures, see there
 def coarse_levels(up, x0, y0, x1, y1, s, area_px, ball_fraction, min_contrast):
     """The coarse copy of ``up[y0:y1, x0:x1]`` at scale ``s`` (detector._candidates) and its
     levels (threshold.region_levels): (sub, threshold, background, ball); ``up`` C-contiguous."""
-    if s > 1:
-        w, h = (x1 - x0) // s, (y1 - y0) // s
-    else:
-        w, h = x1 - x0, y1 - y0
+    w, h = (x1 - x0) // s, (y1 - y0) // s
     sub = np.empty((h, w), np.uint8)
     # (rows sliced at x0 first: an index offset inside the loop keeps it from being vectorised)
-    if s == 1:
-        for y in range(h):
-            row = up[y0 + y, x0:]
-            o = sub[y]
-            for x in range(w):
-                o[x] = row[x]
-    elif s == 2:
+    if s == 2:
         for y in range(h):
             ra, rb = up[y0 + 2 * y, x0:], up[y0 + 2 * y + 1, x0:]
             o = sub[y]
@@ -58,7 +49,7 @@ def coarse_levels(up, x0, y0, x1, y1, s, area_px, ball_fraction, min_contrast):
                 xa = 2 * x
                 o[x] = (np.uint16(ra[xa]) + np.uint16(ra[xa + 1]) + np.uint16(rb[xa]) + np.uint16(rb[xa + 1])
                         + np.uint16(2)) >> np.uint16(2)
-    else:
+    else:       # (s = 1 too: a whole grey level times 1.0 rounds to itself)
         scale = np.float32(1.0) / np.float32(s * s)
         acc = np.zeros(w, np.int32)
         for y in range(h):

@@ -47,7 +47,7 @@ def _fma32(typingctx, a, b, c):
 
 
 # --- image sampling (cv2.remap, INTER_LINEAR, float32 maps) ---------------------------------
-@njit(inline="always", **_JIT)     # (a call per sample would double its cost)
+@njit(**_JIT)
 def _sample(img, x0, y0, w, h, sx, sy, border):
     """One bilinear sample of the ``w x h`` window at (x0, y0) of ``img`` at window coordinates
     (sx, sy) (float32), as ``cv2.remap`` of that window computes it: 0..255 as float."""
