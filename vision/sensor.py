@@ -69,8 +69,8 @@ class SensorParams:
         a few cm of the pivot) is not given: status ``no_angle``.
     kernels : {"compiled", "numpy"}
         The per-frame arithmetic: the numba kernels (:mod:`vision.kernels`; compiled on the first
-        run of an install, ~10 s, loaded from numba's cache after that) or the numpy reference
-        (the same results to rounding, ~10x slower).
+        run of an install, ~20 s on a 2-core machine, loaded from numba's cache after that) or the
+        numpy reference (the same results to rounding, 3-6x slower).
     """
 
     detector: DetectorParams = DetectorParams()

@@ -25,7 +25,8 @@ from numba.extending import intrinsic
 from vision.search_kernels import SIGNATURES as _SEARCH_SIGNATURES
 from vision.search_kernels import coarse_levels, label_blobs  # noqa: F401  (re-exported: one kernel set)
 
-_JIT = dict(cache=True, nogil=True, error_model="numpy")
+# (the GIL is kept: refine_disc updates the edge models' cache, which two threads must not do at once)
+_JIT = dict(cache=True, error_model="numpy")
 _SQRT1_2 = 0.7071067811865476
 _NAN = np.nan
 BORDER_CONSTANT, BORDER_REPLICATE = 0, 1
