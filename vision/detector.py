@@ -35,9 +35,9 @@ from dataclasses import replace
 
 from calibration.rig import DetectionSettings
 from vision.appearance import FitImage, detection_image, to_grey
-from vision.blobs import Blob, find_blobs
+from vision.blobs import Blob, blobs_above
 from vision.subpixel import DiscFit, profile_radius, refine_disc
-from vision.threshold import binarize, region_levels
+from vision.threshold import coarse_levels
 from vision.types import Detection, Status
 
 
@@ -535,10 +535,12 @@ def detection_from_fit(fit: DiscFit, status: Status, score: float, note: str = "
     k = DetectorParams.edge_bias_coeff if edge_bias_coeff is None else edge_bias_coeff
     es, rr = float(fit.edge_sigma_px), float(fit.radius_px)
     b = k * es * es / rr if math.isfinite(es) and rr > 0 else 0.0
-    c = fit.cov_px2 + b * b * np.eye(2)
+    (c00, c01), (_, c11) = fit.cov_px2.tolist()     # (+ b^2 I in scalars: the same sums, no arrays)
+    b2 = b * b
+    c00, c01, c11 = c00 + b2, c01 + 0.0, c11 + b2
     return Detection(status, fit.x_px, fit.y_px, fit.radius_px,
-                     sigma_px=float(math.sqrt(max(c[0, 0], c[1, 1]))), score=float(min(1.0, score)),
-                     note=note, cov_px2=(float(c[0, 0]), float(c[0, 1]), float(c[1, 1])),
+                     sigma_px=float(math.sqrt(max(c00, c11))), score=float(min(1.0, score)),
+                     note=note, cov_px2=(c00, c01, c11),
                      contrast=float(fit.contrast), edge_sigma_px=float(fit.edge_sigma_px))
 
 
@@ -547,14 +549,10 @@ def _candidates(up: np.ndarray, region: tuple[int, int, int, int], r_exp: float,
                 min_circularity: float | None = None) -> list[tuple[Blob, float, float, float]]:
     """Blobs of the region's coarse copy passing the area and circularity gates, full-res coords."""
     x0, y0, x1, y1 = region
-    sub = up[y0:y1, x0:x1]
     s = max(1, int(r_exp / params.coarse_radius_px)) if r_exp > 0 else 1
-    if s > 1:
-        w, h = (x1 - x0) // s, (y1 - y0) // s
-        sub = cv2.resize(sub[:h * s, :w * s], (w, h), interpolation=cv2.INTER_AREA)
     rc = r_exp / s
     area = math.pi * rc * rc if r_exp > 0 else 0.0
-    lev = region_levels(sub, area, min_contrast=params.min_contrast)
+    sub, lev = coarse_levels(up, region, s, area, min_contrast=params.min_contrast)
     if lev.threshold >= 256:
         return []
     if r_exp > 0:
@@ -567,8 +565,7 @@ def _candidates(up: np.ndarray, region: tuple[int, int, int, int], r_exp: float,
     # bright part of the beam touching it, at a higher one it stands alone
     for frac in params.threshold_levels:
         thr = int(lev.background + frac * lev.contrast)
-        mask = binarize(sub, thr)
-        for b in find_blobs(mask, lo, hi):
+        for b in blobs_above(sub, thr, lo, hi):
             streak = (params.min_streak_axis_ratio <= b.axis_ratio < params.streak_axis_ratio
                       and b.ellipse_fill >= params.min_streak_fill)
             if b.circularity < (settings.min_circularity if min_circularity is None else min_circularity) \

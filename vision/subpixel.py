@@ -42,7 +42,8 @@ from functools import lru_cache
 
 import cv2
 import numpy as np
-from scipy.special import ndtr
+
+from vision.kernels import active_kernels
 from vision.small_arrays import median
 
 
@@ -113,6 +114,8 @@ def _bases(m: int, step: float, d0: float, sigma: float, e_lo: float, e_n: int, 
     e : (E,) float64
         The trial edges.
     """
+    from scipy.special import ndtr     # (on first use: scipy.special is ~0.15 s of a tracker's start-up)
+
     d = d0 + step * np.arange(m)
     e = e_lo + step * np.arange(e_n)
     u = d[None, :] - e[:, None]
@@ -198,6 +201,12 @@ def _edges_choose(P: np.ndarray, step: float, d0: float, sigmas: tuple, e_lo: fl
 def _sigmas_for(r: float) -> tuple[float, ...]:
     """The edge widths tried for a disc of radius ``r`` (see ``_WIDE_SIGMAS``)."""
     return _SIGMAS + tuple(s for s in _WIDE_SIGMAS if s <= _WIDE_FRAC * r)
+
+
+@lru_cache(maxsize=64)
+def _circle_cached(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_circle`, cached."""
+    return _circle(n)
 
 
 def _circle(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -302,6 +311,12 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
     -------
     DiscFit
     """
+    kern = active_kernels()
+    if (kern is not None and not (final_flat or robust_start) and iterations >= 1 and step_px in _EXACT_STEPS
+            and image.dtype == np.uint8 and image.ndim == 2):
+        return _refine_disc_compiled(kern, image, x_px, y_px, radius_px, half_width_px, first_extra_px,
+                                     iterations, step_px, min_contrast, min_ray_fraction, radius_prior_px,
+                                     radius_prior_sigma, edge_sigma_px, shape_px2)
     H, W = image.shape
     x, y, r = float(x_px), float(y_px), max(float(radius_px), 1.5)
     if radius_prior_px is not None and radius_prior_px > 0:
@@ -428,6 +443,46 @@ def refine_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: float, *
     return DiscFit(x, y, r, cov, used, n, con_med, rms, float(sig_e), float(r_free))
 
 
+# --- the compiled path (vision.kernels) ------------------------------------------------------
+#: sample steps whose grids the kernel builds exactly as the reference does (multiples of a power of
+#: two: the reference's ``round(d0, 6)`` changes nothing)
+_EXACT_STEPS = (0.25, 0.5, 1.0)
+_ALL_SIGMAS = np.array(_SIGMAS + _WIDE_SIGMAS)
+_BASES_CACHE: list = []
+
+
+def _refine_disc_compiled(kern, image, x_px, y_px, radius_px, half_width_px, first_extra_px, iterations,
+                          step_px, min_contrast, min_ray_fraction, radius_prior_px, radius_prior_sigma,
+                          edge_sigma_px, shape_px2) -> DiscFit:
+    """:func:`refine_disc` by ``vision.track_kernels.refine_disc`` (the ray set is made here, as
+    the reference makes it; the iterations are one kernel call)."""
+    x, y, r = float(x_px), float(y_px), max(float(radius_px), 1.5)
+    has_prior = radius_prior_px is not None and radius_prior_px > 0
+    if has_prior:
+        r = float(radius_prior_px)
+    n = int(min(96, max(16, round(2 * math.pi * r))))
+    c, s, _ = _circle_cached(n)
+    sa = sb = sd = 0.0
+    if shape_px2 is not None:
+        (sa, sb), (_, sd) = np.asarray(shape_px2, dtype=np.float64).tolist()
+        if not has_prior and not radius_px:      # (the mean radius: only then the reference's _rays)
+            r = _rays(n, np.asarray(shape_px2, dtype=np.float64).tobytes())[4]
+    if not _BASES_CACHE:
+        _BASES_CACHE.append(kern.new_bases_cache())
+    # (the rays' relative radii are made in the kernel: a tracked ball's silhouette conic changes
+    # every few frames, and _rays' numpy calls cost more than the rest of this glue)
+    out = kern.refine_disc(np.ascontiguousarray(image), x, y, r, c, s, sa, sb, sd, shape_px2 is not None,
+                           float(half_width_px), float(first_extra_px), int(iterations),
+                           float(step_px), float(min_contrast), float(min_ray_fraction),
+                           float(radius_prior_px) if has_prior else 0.0, float(radius_prior_sigma),
+                           math.nan if edge_sigma_px is None else float(edge_sigma_px), _ALL_SIGMAS, len(_SIGMAS),
+                           _WIDE_FRAC, _BASES_CACHE[0])
+    if out[0] != kern.OK:
+        return _FAIL
+    _, x, y, r, cxx, cxy, cyy, used, con, rms, sig_e, r_free = out
+    return DiscFit(x, y, r, np.array([[cxx, cxy], [cxy, cyy]]), used, n, con, rms, sig_e, r_free)
+
+
 def _consensus_centre(c: np.ndarray, s: np.ndarray, dist: np.ndarray, good: np.ndarray, r: float,
                       tol: float) -> tuple[np.ndarray, np.ndarray | None]:
     """Centre shift most edge points agree with, for a known radius, and its inliers.
@@ -534,6 +589,15 @@ def profile_radius(image: np.ndarray, x_px: float, y_px: float, r_lo: float, r_h
     by a parabola. A size check that does not lean on a radius prior: a smaller glint or a
     larger blob shows its own radius here. NaN when the peak is at the range's ends.
     """
+    kern = active_kernels()
+    if kern is not None and image.dtype == np.uint8 and image.ndim == 2:
+        # (the offsets made in the kernel from the radii and the directions: a tracked ball's
+        # expected radius changes every few frames, a miss of _profile_offsets' cache)
+        rad = np.arange(max(float(r_lo), 0.5), float(r_hi) + 1e-9, float(step_px))
+        if len(rad) < 5:
+            return math.nan
+        c, s = _profile_directions(int(n_rays))
+        return kern.profile_radius(np.ascontiguousarray(image), float(x_px), float(y_px), rad, c, s, float(step_px))
     rad, ox, oy = _profile_offsets(float(r_lo), float(r_hi), float(step_px), int(n_rays))
     if len(rad) < 5:
         return math.nan
@@ -547,6 +611,16 @@ def profile_radius(image: np.ndarray, x_px: float, y_px: float, r_lo: float, r_h
     den = g[j - 1] - 2 * g[j] + g[j + 1]
     sh = 0.5 * (g[j - 1] - g[j + 1]) / den if den < 0 else 0.0
     return float(rad[1 + j] + step_px * min(max(float(sh), -1.0), 1.0))
+
+
+@lru_cache(maxsize=16)
+def _profile_directions(n_rays: int) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of :func:`profile_radius`'s ray angles (as _profile_offsets computes them)."""
+    th = np.arange(n_rays) * (2 * math.pi / n_rays)
+    c, s = np.cos(th), np.sin(th)
+    for a in (c, s):
+        a.setflags(write=False)
+    return c, s
 
 
 @lru_cache(maxsize=256)
