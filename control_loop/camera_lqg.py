@@ -31,7 +31,7 @@ the defaults reach (and the search behind them) are in :class:`CameraLqgDesign`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -39,13 +39,15 @@ from control_loop.controllers import (ControllerOutput, DesignModel, ObserverCon
                                       lqr_gain, saturate)
 from control_loop.friction_comp import CoulombCompensator, FrictionCompensation
 from control_loop.kalman import BallKalman
+from control_loop.latency_id import LatencyBank, LatencyIdentification
 from control_loop.linearize import discretize, linearize
 from control_loop.motor import BW500_MOTOR, MotorParams, with_motor
 from control_loop.params import PAPER, PlantParams
 from control_loop.sensors import NOISE
 
-__all__ = ["CameraLqgDesign", "CameraModel", "camera_model", "incremental_model",
-           "camera_lqg_gains", "estimator_noise", "IncrementalController", "build_camera_lqg"]
+__all__ = ["CameraLqgDesign", "LATE_LATENCY_DESIGN", "CameraModel", "camera_model",
+           "incremental_model", "camera_lqg_gains", "estimator_noise", "GainSet",
+           "IncrementalController", "build_camera_lqg"]
 
 
 @dataclass(frozen=True)
@@ -123,6 +125,32 @@ class CameraLqgDesign:
     reference_filter_s: float = 0.3
     dither_N: float = 0.0
     dither_period_samples: int = 4
+    identification: LatencyIdentification | None = LatencyIdentification()
+    late: "CameraLqgDesign | None" = field(default_factory=lambda: LATE_LATENCY_DESIGN)
+    late_from_extra_samples: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not self.late_from_extra_samples > 0:
+            raise ValueError(f"CameraLqgDesign.late_from_extra_samples must be > 0, got "
+                             f"{self.late_from_extra_samples!r}")
+        if self.late is not None and self.late.motor != self.motor:
+            raise ValueError("CameraLqgDesign.late must model the same motor")
+
+    def for_extra_latency(self, extra_samples: float) -> "CameraLqgDesign":
+        """The weights for a camera ``extra_samples`` later than its own timing says: these,
+        or ``late`` from ``late_from_extra_samples`` on."""
+        if self.late is not None and extra_samples >= self.late_from_extra_samples - 1e-9:
+            return self.late
+        return self
+
+
+#: The weights the default switches to when it identifies half a sample or more of camera
+#: latency beyond the camera's own (see ``CameraLqgDesign``). Its own entries for the
+#: identification and a further design are unused.
+LATE_LATENCY_DESIGN = CameraLqgDesign(
+    Q_diag=(800.98, 171.35, 7.3717, 0.043665, 0.014058), R_lqr=29.484, integral_weight=175.835,
+    disturbance_sigma_N=0.048937, force_noise_N=0.064235, ball_velocity_sigma_mps=0.0075116,
+    friction=FrictionCompensation(rate_radps=0.0079425), identification=None, late=None)
 
 
 @dataclass(frozen=True)
@@ -198,6 +226,22 @@ def estimator_noise(model: CameraModel, d: CameraLqgDesign) -> np.ndarray:
     return 0.5 * (Q + Q.T)
 
 
+@dataclass(frozen=True)
+class GainSet:
+    """The feedback of one design: ``(Kx (1, 5), Kv, Ki)`` of :func:`camera_lqg_gains` and its
+    friction compensation's parameters (None: none)."""
+
+    Kx: np.ndarray
+    Kv: float
+    Ki: float
+    friction: FrictionCompensation | None
+
+
+def gain_set(model: "CameraModel", d: CameraLqgDesign) -> GainSet:
+    Kx, Kv, Ki = camera_lqg_gains(model, d)
+    return GainSet(Kx=Kx, Kv=Kv, Ki=Ki, friction=d.friction)
+
+
 class IncrementalController(ObserverController):
     """State feedback on the increment of the command, with the input disturbance cancelled
     and the bearing's Coulomb friction compensated.
@@ -219,13 +263,24 @@ class IncrementalController(ObserverController):
 
     def __init__(self, name: str, Kx: np.ndarray, Kv: float, Ki: float, estimator: BallKalman,
                  model: DesignModel, friction: FrictionCompensation | None = None,
-                 reference_filter_s: float = 0.0, **kwargs) -> None:
+                 reference_filter_s: float = 0.0, schedule: tuple | None = None,
+                 **kwargs) -> None:
         super().__init__(name, Kx, estimator, model.A, model.B, model.C,
                          tracking="prefilter+integral", Ki=Ki, Ts=model.Ts_s, **kwargs)
         self.Kv = float(Kv)
         # the beam's angular acceleration: row 3 of the continuous model, F as state 4
         accel = np.asarray(model.A_c, float)[3, :5]
         self.friction = None if friction is None else CoulombCompensator(friction, accel, self.Ts)
+        # one GainSet per filter of a latency bank: the feedback follows the filter in use
+        self.schedule = None if schedule is None else tuple(schedule)
+        if self.schedule is not None:
+            n_f = len(getattr(estimator, "filters", ()))
+            if n_f != len(self.schedule):
+                raise ValueError(f"a schedule of {len(self.schedule)} gain sets for an estimator "
+                                 f"of {n_f} filters")
+            if any((g.friction is None) != (friction is None) for g in self.schedule):
+                raise ValueError("every design of a schedule compensates the friction, or none")
+        self._in_use = getattr(estimator, "active", None)
         if not reference_filter_s >= 0:
             raise ValueError(f"reference_filter_s must be >= 0, got {reference_filter_s!r}")
         self.reference_filter_s = float(reference_filter_s)
@@ -242,6 +297,27 @@ class IncrementalController(ObserverController):
         if self.friction is not None:
             self.friction.reset()
 
+    def _follow_schedule(self) -> None:
+        """Take the gains of the bank's filter in use, if it changed."""
+        active = getattr(self.estimator, "active", None)
+        if self.schedule is None or active == self._in_use:
+            return
+        g = self.schedule[active]
+        self.K = np.atleast_2d(np.asarray(g.Kx, float))
+        self.Kv = float(g.Kv)
+        self.Ki = float(g.Ki)
+        if self.friction is not None:
+            self.friction.retune(g.friction, self.Ts)
+        self._in_use = active
+
+    def use_latency(self, latency_samples: float) -> None:
+        """The loop as it runs once the bank has identified ``latency_samples`` (its nearest
+        candidate): filter and gains (for the margins after identification)."""
+        if not hasattr(self.estimator, "use"):
+            raise ValueError(f"{self.name}: its estimator identifies no latency")
+        self.estimator.use(latency_samples)
+        self._follow_schedule()
+
     def step(self, z, sigma_m, r_m: float) -> ControllerOutput:
         """One sample: ``z = [position (m), camera angle (rad)]`` (NaN = missing), force out."""
         est = self.estimator
@@ -251,6 +327,7 @@ class IncrementalController(ObserverController):
             self._r = self._r_pole * self._r + (1.0 - self._r_pole) * r_m
             r_m = self._r
         corr = est.correct(z, sigma_m)
+        self._follow_schedule()
         x_all = est.x_plant
         n = self.K.shape[1]
         x_used = x_all[:n]
@@ -288,17 +365,40 @@ def build_camera_lqg(d: CameraLqgDesign | None = None, latency_samples: float = 
                      u_limit_N: float | None = PAPER.u_max_N,
                      gate_probability: float | None = 0.999, name: str = "camera-lqg"
                      ) -> IncrementalController:
-    """The default controller, its filter told ``latency_samples`` of camera latency."""
+    """The default controller, its filter told ``latency_samples`` of camera latency.
+
+    With ``d.identification`` (the default) the filter is a :class:`LatencyBank` around that
+    latency, and the feedback follows the filter in use: ``d`` at the nominal latency,
+    ``d.for_extra_latency(extra)`` at the others (``LATE_LATENCY_DESIGN`` from half a sample
+    on); each candidate's filter has its design's noise.
+    """
     d = CameraLqgDesign() if d is None else d
     model = camera_model(d.motor)
-    Kx, Kv, Ki = camera_lqg_gains(model, d)
     em = model.estimator
-    est = BallKalman(em.A, em.B, em.C, estimator_noise(model, d),
-                     (d.position_sigma_m, d.angle_sigma_rad), latency_samples=latency_samples,
-                     gate_probability=gate_probability,
-                     partial_step=em.partial_step(latency_samples))
-    return IncrementalController(name, Kx, Kv, Ki, est, model.design, u_limit_N=u_limit_N,
+    L0 = float(latency_samples)
+
+    def make_filter(L: float, dd: CameraLqgDesign = d) -> BallKalman:
+        return BallKalman(em.A, em.B, em.C, estimator_noise(model, dd),
+                          (d.position_sigma_m, d.angle_sigma_rad), latency_samples=L,
+                          gate_probability=gate_probability, partial_step=em.partial_step(L))
+
+    def control_filter(L: float) -> BallKalman | None:
+        dd = d.for_extra_latency(L - L0)
+        return None if dd is d else make_filter(L, dd)
+
+    g = gain_set(model, d)
+    schedule = None
+    if d.identification is None:
+        est = make_filter(L0)
+    else:
+        # the candidates scored with one noise model (this design's): the scores compare
+        # latencies; the controller reads its design's filter at the identified one
+        est = LatencyBank(make_filter, L0, d.identification, model.design.Ts_s,
+                          control_filter=control_filter)
+        schedule = [gain_set(model, d.for_extra_latency(L - L0)) for L in est.latencies_samples]
+    return IncrementalController(name, g.Kx, g.Kv, g.Ki, est, model.design, u_limit_N=u_limit_N,
                                  outputs=("position", "camera_angle"),
                                  extra_gain=[d.disturbance_gain], friction=d.friction,
                                  reference_filter_s=d.reference_filter_s, dither_N=d.dither_N,
-                                 dither_period_samples=d.dither_period_samples)
+                                 dither_period_samples=d.dither_period_samples,
+                                 schedule=schedule)

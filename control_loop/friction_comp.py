@@ -107,6 +107,13 @@ class CoulombCompensator:
     def reset(self) -> None:
         self.level_N = float(self.params.level_prior_N)
 
+    def retune(self, params: FrictionCompensation, Ts_s: float) -> None:
+        """New parameters, the learnt level kept: the friction is the rig's, whichever design
+        compensates it (``control_loop.camera_lqg`` switches designs when it identifies more
+        camera latency)."""
+        self.params = params
+        self.horizon_s = float(Ts_s if params.horizon_s is None else params.horizon_s)
+
     def learn(self, rate_hat_radps: float, d_hat_N: float) -> None:
         """One learning step from the estimated beam rate and input disturbance."""
         p = self.params

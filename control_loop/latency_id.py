@@ -1,0 +1,294 @@
+"""The camera's true latency identified online: a bank of filters, one per candidate latency.
+
+What this module is for: the delay from a frame's exposure to its use that a real rig has and
+its user does not know (the frames' time stamps give the camera's own timing; the grabber's
+buffering, the USB stack, the PC's scheduling add to it unseen). A filter told too little
+latency turns the loop's phase margin at crossover into an unmodelled lag: the default
+controller keeps the ball with at most one extra sample (delay margin 1.03 samples,
+``ballbeam design --loop``) and loses it with one sample more in ~4 s.
+
+How: the same filter (model, noise, gate) runs once per candidate latency, all fed the same
+frames and the same force; each filter's innovations are scored by their Gaussian
+log-likelihood, forgotten over a window, and the controller uses the filter whose score leads
+the one in use by a margin (a multiple-model identifier with hysteresis). A filter with the
+wrong latency sees the ball where its model put it one delay too early or too late: while the
+ball moves at 0.1 m/s, 50 ms of delay is 5 mm against the camera's 0.1 mm, so a step of the
+reference identifies the latency within a few samples. While the ball rests nothing tells the
+candidates apart, and nothing needs to: an unmodelled delay that matters makes the loop
+oscillate, and the oscillation is the excitation. An outlier (a gross error every filter
+gates) would score every candidate by its own luck: each component's score is capped at the
+gate.
+
+What it is not for: the latency the camera's timing gives (``control_loop.timing``: the
+nominal candidate) or the filter itself (``control_loop.kalman``). The class here has the
+estimator's interface (``correct``, ``predict``, ``x_plant``, ``model``, ``p``), so any
+controller of this package runs on it unchanged.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from control_loop.kalman import BallKalman, CorrectionResult, innovation
+
+__all__ = ["LatencyIdentification", "LatencyEstimate", "LatencyBank"]
+
+
+@dataclass(frozen=True)
+class LatencyIdentification:
+    """Parameters of :class:`LatencyBank`.
+
+    Attributes
+    ----------
+    extra_samples : tuple of float
+        Candidate latencies as offsets from the nominal one, samples; 0 (the nominal filter,
+        in use at the start) must be among them. None below 0: the nominal latency is what the
+        frames' own timing gives (exposure, readout, processing), and what a rig adds to it
+        (buffering, transfer, scheduling) is delay, never less. Half a sample apart: the
+        default loop keeps its ball with up to 1.03 samples unmodelled, and half a sample
+        apart the nearest candidate is at most a quarter of a sample off. Up to 2 samples
+        (100 ms more than the camera's 27 ms).
+    window_s : float
+        Time constant of the scores' forgetting, s: 20 s, four of the square wave's level
+        changes' worth of evidence. While the loop is quiet the candidates' scores hardly
+        differ, and a long window keeps what the last transient told; a shorter one (5 s)
+        lets the lead of the true latency over its neighbour half a sample away (1-1.6 nats
+        per second of a settled loop) saturate below the switching margin.
+    switch_nats : float
+        The lead (log-likelihood, nats) a candidate needs over the filter in use to take over:
+        10 (a likelihood ratio of 22 000). In nominal runs (ideal sensor, dry friction, 4
+        seeds, 40 s) no other candidate led the nominal one by more than 1.2 nats.
+    cap_nis : float
+        Cap of one component's normalised innovation squared in a score, 16 (4 sigma): an
+        outlier that every filter gates then costs them all about the same.
+    """
+
+    extra_samples: tuple = (0.0, 0.5, 1.0, 1.5, 2.0)
+    window_s: float = 20.0
+    switch_nats: float = 10.0
+    cap_nis: float = 16.0
+
+    def __post_init__(self) -> None:
+        extra = tuple(float(v) for v in self.extra_samples)
+        if 0.0 not in extra or min(extra) < 0 or not all(math.isfinite(v) for v in extra):
+            raise ValueError(f"LatencyIdentification.extra_samples must be finite, >= 0 and "
+                             f"contain 0, got {self.extra_samples!r}")
+        for name in ("window_s", "switch_nats", "cap_nis"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"LatencyIdentification.{name} must be > 0, got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class LatencyEstimate:
+    """What a bank identified over a run.
+
+    Attributes
+    ----------
+    nominal_samples : float
+        The latency it started from (the camera's timing), samples.
+    latency_samples : float
+        The latency of the filter in use at the end, samples.
+    first_switch_s : float
+        When it first left the nominal filter, s from the run's start (NaN: never).
+    settled_s : float
+        When it switched to the filter in use at the end, s (NaN: never switched).
+    switches : tuple of (float, float)
+        ``(t_s, latency_samples)`` of every switch.
+    Ts_s : float
+    """
+
+    nominal_samples: float
+    latency_samples: float
+    first_switch_s: float
+    settled_s: float
+    switches: tuple
+    Ts_s: float
+
+    @property
+    def extra_samples(self) -> float:
+        """Identified latency beyond the nominal one, samples."""
+        return self.latency_samples - self.nominal_samples
+
+    def describe(self) -> str:
+        """One line for a report."""
+        ms = 1e3 * self.Ts_s
+        if not self.switches:
+            return (f"camera latency: the nominal {self.nominal_samples * ms:.0f} ms "
+                    f"({self.nominal_samples:.2f} samples) kept; no other candidate led")
+        return (f"camera latency identified: {self.latency_samples * ms:.0f} ms "
+                f"({self.latency_samples:.2f} samples, {self.extra_samples:+.2f} beyond the "
+                f"camera's own {self.nominal_samples * ms:.0f} ms), first change at "
+                f"{self.first_switch_s:.2f} s, the final one at {self.settled_s:.2f} s "
+                f"({len(self.switches)} switch{'es' if len(self.switches) != 1 else ''})")
+
+
+class LatencyBank:
+    """Filters at several latencies; the controller reads the one the frames favour.
+
+    The candidates are scored with one filter design (only the latency differs: a score then
+    compares latencies, not noise models). The filter the controller reads can be another
+    design's at the identified latency (``control_filter``): it takes over the identifying
+    filter's estimate and covariance when that candidate takes the lead, and runs beside the
+    bank from then on.
+
+    Parameters
+    ----------
+    make_filter : callable
+        ``make_filter(latency_samples) -> BallKalman``: the identifying filter at a latency.
+    nominal_latency_samples : float
+        The latency the camera's timing gives (the filter in use at the start).
+    params : LatencyIdentification
+    Ts_s : float
+        Sample time.
+    control_filter : callable, optional
+        ``control_filter(latency_samples) -> BallKalman or None``: the filter the controller
+        reads at that latency (None: the identifying one). Same state layout (the same model
+        at the same latency).
+    """
+
+    def __init__(self, make_filter, nominal_latency_samples: float,
+                 params: LatencyIdentification = LatencyIdentification(), Ts_s: float = 0.05,
+                 control_filter=None) -> None:
+        self.params = params
+        self.Ts_s = float(Ts_s)
+        L0 = float(nominal_latency_samples)
+        if not (math.isfinite(L0) and L0 >= 0):
+            raise ValueError(f"nominal latency must be finite and >= 0 samples, got {L0!r}")
+        self.nominal_latency_samples = L0
+        cands = sorted({round(L0 + float(e), 9) for e in params.extra_samples})
+        self.latencies_samples = np.array(cands)
+        self.filters = [make_filter(L) for L in cands]
+        ps = {f.p for f in self.filters}
+        if len(ps) != 1:
+            raise ValueError(f"the bank's filters take different numbers of outputs: {sorted(ps)}")
+        self._control_filter = control_filter
+        self.nominal_index = cands.index(round(L0, 9))
+        self.active = self.nominal_index
+        self._control = self._hand_over(self.active)
+        self.scores = np.zeros(len(cands))
+        self._forget = math.exp(-self.Ts_s / params.window_s)
+        self._k = 0
+        #: (sample, index) of every switch of the filter in use
+        self.switches: list[tuple[int, int]] = []
+        self.p = self.filters[0].p
+        self.sigma = self.filters[0].sigma
+
+    def _hand_over(self, index: int) -> BallKalman | None:
+        """The control filter for candidate ``index``, started from its identifying filter's
+        estimate (None: that filter itself)."""
+        if self._control_filter is None:
+            return None
+        f = self._control_filter(float(self.latencies_samples[index]))
+        if f is None:
+            return None
+        src = self.filters[index]
+        if f.kf.x.shape != src.kf.x.shape or f.p != src.p:
+            raise ValueError("a control filter must have its identifying filter's state layout")
+        f.kf.x = src.kf.x.copy()
+        f.kf.P = src.kf.P.copy()
+        return f
+
+    # the estimator interface ---------------------------------------------------------------
+    @property
+    def estimator(self) -> BallKalman:
+        """The filter the controller reads."""
+        return self.filters[self.active] if self._control is None else self._control
+
+    @property
+    def model(self):
+        return self.estimator.model
+
+    @property
+    def fixed_gain(self):
+        return self.estimator.fixed_gain
+
+    @property
+    def steady(self):
+        return self.estimator.steady
+
+    @property
+    def kf(self):
+        return self.estimator.kf
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.estimator.x
+
+    @property
+    def P(self) -> np.ndarray:
+        return self.estimator.P
+
+    @property
+    def x_plant(self) -> np.ndarray:
+        return self.estimator.x_plant
+
+    @property
+    def latency_samples(self) -> float:
+        """The latency of the filter in use, samples."""
+        return float(self.latencies_samples[self.active])
+
+    def _switch(self, index: int) -> None:
+        self.active = index
+        self._control = self._hand_over(index)
+
+    def use(self, latency_samples: float) -> None:
+        """Put the candidate nearest ``latency_samples`` in use (an analysis of the loop after
+        identification; the run itself switches on evidence only)."""
+        self._switch(int(np.argmin(np.abs(self.latencies_samples - float(latency_samples)))))
+
+    def correct(self, z, sigma_m=None) -> CorrectionResult:
+        """Score every filter on this frame (before its update), switch if one leads by
+        ``switch_nats``, correct them all; returns the correction of the filter in use."""
+        self.scores = self._forget * self.scores + self._loglik(z, sigma_m)
+        best = int(np.argmax(self.scores))
+        if best != self.active and self.scores[best] - self.scores[self.active] > self.params.switch_nats:
+            self._switch(best)
+            self.switches.append((self._k, best))
+        self._k += 1
+        results = [f.correct(z, sigma_m) for f in self.filters]
+        if self._control is not None:
+            return self._control.correct(z, sigma_m)
+        return results[self.active]
+
+    def predict(self, u: float) -> None:
+        """Every filter's time update with the same force."""
+        for f in self.filters:
+            f.predict(u)
+        if self._control is not None:
+            self._control.predict(u)
+
+    def estimate(self) -> LatencyEstimate:
+        """What has been identified so far."""
+        sw = tuple((k * self.Ts_s, float(self.latencies_samples[i])) for k, i in self.switches)
+        return LatencyEstimate(nominal_samples=self.nominal_latency_samples,
+                               latency_samples=self.latency_samples,
+                               first_switch_s=sw[0][0] if sw else float("nan"),
+                               settled_s=sw[-1][0] if sw else float("nan"),
+                               switches=sw, Ts_s=self.Ts_s)
+
+    # scoring ------------------------------------------------------------------------------
+    def _loglik(self, z, sigma_m) -> np.ndarray:
+        """Each filter's log-likelihood of this frame (components apart, each capped)."""
+        out = np.zeros(len(self.filters))
+        if z is None:
+            return out
+        z = np.atleast_1d(np.asarray(z, float)).reshape(-1)
+        ok = np.isfinite(z)
+        if not np.any(ok):
+            return out
+        sig = self.sigma.copy()
+        if sigma_m is not None:
+            s_in = np.broadcast_to(np.asarray(sigma_m, float), (self.p,))
+            good = np.isfinite(s_in) & (s_in > 0)
+            sig[good] = s_in[good]
+        R = np.diag(sig ** 2)
+        zz = np.where(ok, z, 0.0)
+        cap = self.params.cap_nis
+        for i, f in enumerate(self.filters):
+            y, S = innovation(f.kf.x, f.kf.P, zz, f.kf.H, R)
+            s = np.diag(S)[ok]
+            nis = np.minimum(y[ok, 0] ** 2 / s, cap)
+            out[i] = -0.5 * float(np.sum(nis + np.log(s)))
+        return out
