@@ -1,6 +1,7 @@
 """The loop goals over many seeds: overshoot, settling, limit cycle, chatter, lost runs.
 
 Run: python benchmarks/bench_controllers.py [--seeds 8] [--camera] [--jobs N] [--check-serial]
+[--controllers camera-lqg] [--cases faults,+1]
 
 One seed of ``ballbeam demo`` is one sample of a noisy, friction-driven process: the limit cycle
 of the same controller varies from seed to seed (sticking and breakaway amplify small
@@ -27,7 +28,10 @@ Columns (definitions in ``control_loop.metrics``): overshoot of the full steps a
 start-up step apart; 2% settling of the worst full step ("k never": k seeds in which a full
 step did not settle); limit cycle = peak-to-peak over the settled tails; chatter = RMS of the
 sample-to-sample change of the belt force over the settled tails (the motor's output);
-"lost" = end stop, a tail swinging over 50 mm, or not settled by the end.
+"lost" = end stop, a tail swinging over 50 mm, or not settled by the end; "latency id" (a
+controller that identifies the camera's latency online, ``control_loop.latency_id``): the
+extra latency it ended with (samples beyond the camera's own 0.54, "x k": in k seeds), when it
+first left the nominal filter and when it switched to the final one.
 """
 from __future__ import annotations
 
@@ -58,9 +62,11 @@ CAMERA_CASES = (
     ("camera, +1 sample", dict(friction=True, sensor="camera", extra=1.0)),
 )
 
-#: the figures one run gives, in this order
+#: the figures one run gives, in this order (the last three: the latency identification of
+#: a controller that has one, NaN otherwise)
 FIELDS = ("overshoot_pct", "startup_overshoot_pct", "settling_time_s", "limit_cycle_pp_m",
-          "chatter_N", "control_rms", "lost")
+          "chatter_N", "control_rms", "lost", "identified_extra_samples", "first_switch_s",
+          "settled_s")
 
 
 def _hybrid(kind: str):
@@ -119,7 +125,11 @@ def run_case(kind: str, seed: int, friction: bool, sensor: str, sigma_m: float =
     log = simulate(ctrl, make_scenario("square", duration_s), sens, np.random.default_rng(ss[1]),
                    params=params, faults=faults, motor=BW500_MOTOR if timing == "camera" else None)
     m = log_metrics(log)
-    return tuple(float(getattr(m, f)) for f in FIELDS)
+    est = getattr(ctrl.estimator, "estimate", None)
+    e = est() if est is not None else None
+    ident = ((e.extra_samples, e.first_switch_s, e.settled_s) if e is not None
+             else (float("nan"),) * 3)
+    return tuple(float(getattr(m, f)) for f in FIELDS[:7]) + tuple(float(v) for v in ident)
 
 
 def _job(args):
@@ -157,7 +167,7 @@ def _fmt(values, scale=1.0, fmt="{:.1f}", never: bool = False) -> str:
 def format_rows(results: dict, n_seeds: int) -> str:
     hdr = (f"{'case':<22} {'controller':<15} {'overshoot %':>19} {'start-up os %':>19} "
            f"{'settling s':>25} {'limit cycle mm':>20} {'chatter N':>18} {'control RMS N':>18} "
-           f"{'lost':>6}")
+           f"{'lost':>6}  {'latency id':<10}")
     lines = [hdr, "-" * len(hdr)]
     for (label, kind), runs in results.items():
         r = np.asarray(runs, float)
@@ -165,8 +175,23 @@ def format_rows(results: dict, n_seeds: int) -> str:
             f"{label:<22} {kind:<15} {_fmt(r[:, 0]):>19} {_fmt(r[:, 1]):>19} "
             f"{_fmt(r[:, 2], fmt='{:.2f}', never=True):>25} {_fmt(r[:, 3], 1e3):>20} "
             f"{_fmt(r[:, 4], fmt='{:.2f}'):>18} {_fmt(r[:, 5], fmt='{:.2f}'):>18} "
-            f"{int(np.sum(r[:, 6])):>3d}/{n_seeds}")
+            f"{int(np.sum(r[:, 6])):>3d}/{n_seeds}  {identification_cell(r[:, 7:10])}")
     return "\n".join(lines)
+
+
+def identification_cell(r: np.ndarray) -> str:
+    """The identified extra latency (samples, how many seeds each) and when: the first switch
+    away from the nominal filter and the switch to the final one (median [min-max] s)."""
+    extra = r[:, 0]
+    if np.all(np.isnan(extra)):
+        return "-"
+    vals, counts = np.unique(np.round(extra[np.isfinite(extra)], 2), return_counts=True)
+    found = " ".join(f"{v:+g}x{c}" for v, c in zip(vals, counts))
+    moved = np.isfinite(r[:, 1])
+    if not np.any(moved):
+        return f"{found} (no switch)"
+    return (f"{found}; first {_fmt(r[moved, 1], fmt='{:.2f}')} s, final "
+            f"{_fmt(r[moved, 2], fmt='{:.2f}')} s ({int(np.sum(moved))} switched)")
 
 
 def main(argv=None) -> int:
@@ -181,6 +206,9 @@ def main(argv=None) -> int:
                     help="also run the first case serially and check every figure is identical")
     ap.add_argument("--controllers", default=",".join(CONTROLLERS),
                     help=f"comma-separated (default {','.join(CONTROLLERS)})")
+    ap.add_argument("--cases", default=None,
+                    help="run only the cases whose label contains one of these comma-separated "
+                         "words (e.g. 'faults,+1'; default: all)")
     ap.add_argument("--swap", action="store_true",
                     help="instead: the paper's two controllers and their gain/estimator swaps "
                          "under the paper's timing (no latency, ideal force), ideal sensor "
@@ -197,6 +225,11 @@ def main(argv=None) -> int:
                                                timing="paper")),
                  ("paper timing, 0.03 mm", dict(friction=True, sensor="ideal", sigma_m=0.03e-3,
                                                 timing="paper"))]
+    if args.cases:
+        words = [w.strip() for w in args.cases.split(",") if w.strip()]
+        cases = [c for c in cases if any(w in c[0] for w in words)]
+        if not cases:
+            ap.error(f"--cases {args.cases!r} matches none of the cases")
     seeds = range(args.seeds)
     t0 = time.perf_counter()
     timing = ("the paper's timing (no latency, ideal force source)" if args.swap else

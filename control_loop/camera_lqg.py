@@ -144,13 +144,23 @@ class CameraLqgDesign:
         return self
 
 
-#: The weights the default switches to when it identifies half a sample or more of camera
-#: latency beyond the camera's own (see ``CameraLqgDesign``). Its own entries for the
-#: identification and a further design are unused.
+#: The weights the default switches to when it has identified half a sample or more of camera
+#: latency beyond the camera's own (``CameraLqgDesign.late``). Its own identification and
+#: further design are unused. Chosen by a scripted random search around the default at 1.54
+#: samples (the camera's 0.54 plus the fault case's one; ideal sensor at the camera's sigmas,
+#: dry friction, 10% lost frames, 2% outliers, the latency known; seeds 100-103, not the
+#: benchmark's 0-7): median + half the worst limit cycle, lost runs penalised, and a disk
+#: margin at the plant input below 0.3 at that latency penalised. Against the default's
+#: weights at that latency (the camera, seeds 0-3: median 17 mm, one run lost): the position weighted
+#: more and the beam's angle and rate less, the disturbance walk slower (0.07 N against 0.1:
+#: with the frames 77 ms late a fast disturbance state chases the friction's reversals after
+#: they have passed), more process noise on the force (0.06 N) and the ball (7.4 mm/s), and a
+#: sharper compensation (8 mrad/s). Its disk margin at 1.54 samples: 0.27 (the default's
+#: weights there: 0.33).
 LATE_LATENCY_DESIGN = CameraLqgDesign(
-    Q_diag=(800.98, 171.35, 7.3717, 0.043665, 0.014058), R_lqr=29.484, integral_weight=175.835,
-    disturbance_sigma_N=0.048937, force_noise_N=0.064235, ball_velocity_sigma_mps=0.0075116,
-    friction=FrictionCompensation(rate_radps=0.0079425), identification=None, late=None)
+    Q_diag=(800.0, 170.0, 10.8, 0.036, 0.0128), R_lqr=58.0, integral_weight=245.0,
+    disturbance_sigma_N=0.07, force_noise_N=0.061, ball_velocity_sigma_mps=0.0074,
+    friction=FrictionCompensation(rate_radps=0.008), identification=None, late=None)
 
 
 @dataclass(frozen=True)

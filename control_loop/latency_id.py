@@ -108,8 +108,8 @@ class LatencyEstimate:
 
     @property
     def extra_samples(self) -> float:
-        """Identified latency beyond the nominal one, samples."""
-        return self.latency_samples - self.nominal_samples
+        """Identified latency beyond the nominal one, samples (rounded to 1e-9)."""
+        return round(self.latency_samples - self.nominal_samples, 9)
 
     def describe(self) -> str:
         """One line for a report."""
@@ -157,14 +157,15 @@ class LatencyBank:
         if not (math.isfinite(L0) and L0 >= 0):
             raise ValueError(f"nominal latency must be finite and >= 0 samples, got {L0!r}")
         self.nominal_latency_samples = L0
-        cands = sorted({round(L0 + float(e), 9) for e in params.extra_samples})
+        # L0 + 0.0 is L0 itself: the nominal filter is the one the loop would run without a bank
+        cands = [L0 + e for e in sorted({float(e) for e in params.extra_samples})]
         self.latencies_samples = np.array(cands)
         self.filters = [make_filter(L) for L in cands]
         ps = {f.p for f in self.filters}
         if len(ps) != 1:
             raise ValueError(f"the bank's filters take different numbers of outputs: {sorted(ps)}")
         self._control_filter = control_filter
-        self.nominal_index = cands.index(round(L0, 9))
+        self.nominal_index = cands.index(L0)
         self.active = self.nominal_index
         self._control = self._hand_over(self.active)
         self.scores = np.zeros(len(cands))
