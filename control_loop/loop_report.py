@@ -206,6 +206,11 @@ def loop_report(design: CameraLqgDesign | None = None) -> LoopReport:
         des = d if kind == "camera-lqg" else None
         rows.append(margin_row(kind, L, BW500_MOTOR, NOISE.camera_position_sigma_m,
                                "demo: latency, motor, camera sigma", des))
+        if kind == "camera-lqg" and d.identification is not None and d.late is not None:
+            # the loop once the latency bank has identified the extra sample: the late
+            # design's filter and gains, that latency known ('+1' is then a second sample)
+            rows.append(margin_row(kind, L + 1.0, BW500_MOTOR, NOISE.camera_position_sigma_m,
+                                   "+1 identified: late design, known", d.late))
         rows.append(margin_row(kind, 0.0, None, NOISE.position_sigma_m,
                                "paper: no latency, ideal force, 0.5 mm", des))
     model = camera_model(d.motor)
@@ -222,16 +227,22 @@ def loop_report(design: CameraLqgDesign | None = None) -> LoopReport:
               "theta_s": theta, "theta_extra_s": theta_x, "mt_bound": mt, "mt_bound_extra": mt_x,
               "disk_bound": 1.0 / (mt - 0.5), "disk_bound_extra": 1.0 / (mt_x - 0.5)}
     notes = (
-        "Goals: disk margin >= 0.45 nominal (camera-lqg: met) and >= 0.2 with the extra sample "
-        "(not met). No linear bound forbids 0.2 (above); what does is the dry friction. The "
-        "margins come from the loop's crossover at the plant input (~10 rad/s here), where one "
-        "unmodelled sample costs 0.05 s x 10 rad/s = 29 deg. The designs that keep 0.2 with it "
-        "(increment weight R >= 3000, delay margin >= 1.6 samples) are slow enough at the "
-        "input that the bearing's stick-slip grows to 8 mm and more (camera, dry friction), "
-        "and they still lose the ball in the fault runs (10% lost frames + 2% outliers + the "
-        "extra sample: saturation and the friction compensation's switching in a loop with "
-        "0.2 of margin); the chosen R = 70 keeps the limit cycle under 5 mm with disk margin "
-        "0.50 and is only just stable with the extra sample (CameraLqgDesign, docs/PAPER.md).",
+        "Goals: disk margin >= 0.45 nominal (camera-lqg: met) and >= 0.2 with the extra sample: "
+        "not met by any fixed loop here, met by the default once it has identified the sample "
+        "(the row '+1 identified'). No linear bound forbids 0.2 (above); what does, for a fixed "
+        "loop, is the dry friction. The margins come from the loop's crossover at the plant input "
+        "(~10 rad/s here), where one unmodelled sample costs 0.05 s x 10 rad/s = 29 deg. The "
+        "fixed designs that keep 0.2 with it (increment weight R >= 3000, delay margin >= 1.6 "
+        "samples) are slow enough at the input that the bearing's stick-slip grows to 8 mm and "
+        "more (camera, dry friction), and they still lose the ball in the fault runs; the chosen "
+        "R = 70 keeps the limit cycle under 5 mm with disk margin 0.50 and is only just stable "
+        "with the extra sample. So the default does not stay blind to it: a bank of filters at "
+        "the camera's latency +0, +1, +2 samples scores the frames' innovations "
+        "(control_loop.latency_id) and, once one leads by 10 nats, the loop takes that filter "
+        "and the late design's gains (LATE_LATENCY_DESIGN, disk margin at the identified "
+        "latency in the row above). The switch is not a linear loop: the margins hold before "
+        "it (the first row's 'disk +1') and after it, not while the bank decides "
+        "(first switch after 1-3.5 s in the fault runs: benchmarks/bench_controllers.py).",
     )
     return LoopReport(rows=tuple(rows), latency_samples=L, design=d, Kx=Kx, Kv=Kv, Ki=Ki,
                       poles_radps=poles, bounds=bounds, notes=notes)

@@ -33,11 +33,25 @@ def test_one_extra_sample_is_z_to_the_minus_one():
     np.testing.assert_allclose(P1, P0 / z[:, None, None], rtol=1e-9)
 
 
-@pytest.mark.parametrize("kind", ["camera-lqg", "lqg-ltr", "pole-placement"])
+@pytest.mark.parametrize("kind", ["camera-lqg", "camera-lqg late", "lqg-ltr", "pole-placement"])
 def test_controller_matrices_reproduce_the_runtime_controller(kind):
     # Drive the runtime controller (steady-state filter gain, no gate, zero reference, linear
-    # range) and its state-space (y -> -u) with the same measurements: same forces.
-    ctrl = build_controller(kind, latency_samples=L_CAM, gate_probability=None, u_limit_N=None)
+    # range) and its state-space (y -> -u) with the same measurements: same forces. The
+    # default's latency identification is a switch between such loops: "camera-lqg" is the
+    # nominal loop (no bank), "camera-lqg late" the loop once one extra sample has been
+    # identified (filter and gains of the late design; the bank's switching held off).
+    design = None
+    if kind.startswith("camera-lqg"):
+        from control_loop.camera_lqg import CameraLqgDesign
+        from control_loop.latency_id import LatencyIdentification
+
+        ident = None if kind == "camera-lqg" else LatencyIdentification(switch_nats=1e12)
+        design = CameraLqgDesign(identification=ident)
+    ctrl = build_controller(kind.split()[0], latency_samples=L_CAM, gate_probability=None,
+                            u_limit_N=None, design=design)
+    if kind == "camera-lqg late":
+        ctrl.use_latency(L_CAM + 1.0)
+        assert ctrl.estimator.latency_samples == pytest.approx(L_CAM + 1.0)
     sig = np.asarray(SIG2[:len(ctrl.outputs)])
     parts = lm.controller_parts(ctrl, sig)
     Ac, Bc, Cc, Dc = lm.observer_controller_ss(parts)
@@ -48,7 +62,7 @@ def test_controller_matrices_reproduce_the_runtime_controller(kind):
     Q = m.Q + 1e-12 * np.eye(m.F.shape[0])      # the regulariser the steady state uses
     ctrl.estimator.kf.Q = Q
     ctrl.estimator.kf.P = steady_state_gain(m.F, m.H, Q, np.diag(sig ** 2)).P_pred
-    if kind == "camera-lqg":
+    if kind.startswith("camera-lqg"):
         ctrl.friction = None                           # nonlinear: the margins leave it out
     rng = np.random.default_rng(0)
     xc = np.zeros(Ac.shape[0])
