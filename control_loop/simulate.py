@@ -282,7 +282,7 @@ def controller_outputs(controller) -> tuple[str, ...]:
 
 
 def simulate(controller, scenario: Scenario, sensor: Sensor, rng: np.random.Generator,
-             params: PlantParams = PAPER, faults: MeasurementFaults = MeasurementFaults(), substeps: int = 10,
+             params: PlantParams = PAPER, faults: MeasurementFaults | None = None, substeps: int = 10,
              u_limit_N: float | None = None, motor: MotorParams | None = None,
              encoder: QuantisedEncoder | None = None) -> SimLog:
     """Run the sampled-data loop for ``scenario.duration_s``.
@@ -300,7 +300,8 @@ def simulate(controller, scenario: Scenario, sensor: Sensor, rng: np.random.Gene
         For the faults (the sensor has its own).
     params : PlantParams
         Plant parameters (friction, actuator limit ``u_max_N``).
-    faults : MeasurementFaults
+    faults : MeasurementFaults, optional
+        Lost frames, outliers, unmodelled latency; None: none.
     substeps : int
         RK4 steps per sample.
     u_limit_N : float, optional
@@ -311,6 +312,7 @@ def simulate(controller, scenario: Scenario, sensor: Sensor, rng: np.random.Gene
     encoder : QuantisedEncoder, optional
         Needed by controllers whose outputs include "encoder".
     """
+    faults = MeasurementFaults() if faults is None else faults
     Ts = params.Ts_s
     n = int(round(scenario.duration_s / Ts))
     limit = params.u_max_N if u_limit_N is None else u_limit_N
