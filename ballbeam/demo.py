@@ -169,6 +169,18 @@ def _make_sensor(opts: DemoOptions, rng: np.random.Generator, plant: PlantParams
 
 def run_one(controller: str, opts: DemoOptions):
     """One closed-loop run; returns ``(SimLog, RunMetrics)``."""
+    log, met, _ = _run_with_controller(controller, opts)
+    return log, met
+
+
+def latency_estimate(ctrl):
+    """What the controller's latency bank identified (``LatencyEstimate``), or None when its
+    estimator identifies none."""
+    est = getattr(getattr(ctrl, "estimator", None), "estimate", None)
+    return est() if callable(est) else None
+
+
+def _run_with_controller(controller: str, opts: DemoOptions):
     params = PAPER_DRY if opts.friction else PAPER
     scenario = make_scenario(opts.scenario, opts.duration_s)
     # Separate streams so that all controllers of --compare see the same sensor noise draws.
@@ -182,7 +194,7 @@ def run_one(controller: str, opts: DemoOptions):
                                extra_latency_samples=opts.extra_latency_samples)
     log = simulate(ctrl, scenario, sensor, np.random.default_rng(seeds[1]), params=params,
                    faults=faults, motor=BW500_MOTOR if opts.motor else None, encoder=encoder)
-    return log, log_metrics(log, [p[0] for p in scenario.pushes])
+    return log, log_metrics(log, [p[0] for p in scenario.pushes]), ctrl
 
 
 def json_safe(obj):
@@ -267,10 +279,19 @@ def run_demo(opts: DemoOptions = DemoOptions(), command: str | None = None) -> D
     out.mkdir(parents=True, exist_ok=True)
     names = list(COMPARE) if opts.compare else [opts.controller]
     logs, mets, files, notes = [], [], [], []
+    latency_ids = {}
     for name in names:
-        log, met = run_one(name, opts)
+        log, met, ctrl = _run_with_controller(name, opts)
         logs.append(log)
         mets.append(met)
+        est = latency_estimate(ctrl)
+        if est is not None:
+            notes.append(f"{name}: {est.describe()}")
+            latency_ids[name] = {"nominal_samples": est.nominal_samples,
+                                 "identified_samples": est.latency_samples,
+                                 "extra_samples": est.extra_samples,
+                                 "first_switch_s": est.first_switch_s, "settled_s": est.settled_s,
+                                 "switches": [list(sw) for sw in est.switches]}
         if met.lost:
             notes.append(f"{name}: LOST at {met.lost_at_s:.2f} s: {met.lost_why}")
         path = out / f"{opts.scenario}_{name}.csv"
@@ -284,6 +305,7 @@ def run_demo(opts: DemoOptions = DemoOptions(), command: str | None = None) -> D
         "command": command if command is not None else " ".join(sys.argv),
         "metrics": {n: m.as_dict() for n, m in zip(names, mets)},
         "lost": {n: m.lost for n, m in zip(names, mets)},
+        "latency_identification": latency_ids,
         "timings_s": {n: lg.timings_s for n, lg in zip(names, logs)},
     }
     mpath = out / "metrics.json"
