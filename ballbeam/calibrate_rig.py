@@ -25,7 +25,7 @@ from calibration.provenance import make_provenance
 from calibration.report import teach_in_report_dict
 from calibration.rig import BeamGeometry, DetectionSettings, Rig, VoltageMap
 from calibration.rig_file import load_camera
-from calibration.silhouette import SilhouetteTable, expected_radius_px
+from calibration.silhouette import SilhouetteTable, ball_centre_to_plane, expected_radius_px
 from calibration.rig_pose import (
     MIN_TILT_RAD,
     MeasuredValue,
@@ -376,11 +376,15 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
                                "(measured angle " + ", ".join(f"{angles[i][0]:+.3f}" for i in dropped)
                                + " rad): misplaced ball, or a wrong --ball-at position?")
     first = None     # the pose fit of the teach-in images alone, when they have tilted ones
-    if sweep and ball_plane is None and camera_calibrated:
+    if sweep and camera_calibrated:
         rig_sw = rig0
-        if tilted:   # the sweep's balls searched with the pivot and height the tilted images give
+        if tilted and ball_plane is None:   # the sweep's balls searched with the pivot and height the tilted images give
             first = _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings, res, typed)
             rig_sw = build_rig(first[0], camera, first[1], detection=settings)
+        elif tilted:
+            on_plane = _fit_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam, settings,
+                                     res, typed, ball_plane, face_plane, plane_rms_px, projective)
+            rig_sw = build_rig(on_plane[0], camera, on_plane[1], detection=settings)
         n0 = len(points)
         for path in sweep:
             found_sw = _sweep_ball(path, rig_sw)
@@ -412,9 +416,13 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
                 fitted = first
         res, beam, more, geometry = fitted
         notes += more
+    elif tilted and camera_calibrated:
+        res, beam, more, geometry = _fit_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam,
+                                                  settings, res, typed, ball_plane, face_plane, plane_rms_px,
+                                                  projective)
+        notes += more
     elif tilted:
-        why = "--plane fixes the plane already" if ball_plane is not None else \
-            "the pose fit needs a calibrated camera (--camera)"
+        why = "the pose fit needs a calibrated camera (--camera)"
         notes.append(f"{len(tilted)} tilted teach-in image(s) not used for the pivot and the ball centre's "
                      f"height: {why}; the level images alone were fitted")
         res = fit_teach_in([points[i] for i in level] + axis, camera, beam, ball_plane, face_plane, plane_rms_px,
@@ -478,6 +486,140 @@ def _level_geometry(res: TeachInResult, camera: CameraModel, beam: BeamGeometry,
                                  "not measured: give teach-in images with the beam tilted (and --camera) to "
                                  "measure it" + ("" if key in typed else "; the default is the BW500's")))
     return out
+
+
+#: a priori errors of the fit on a known plane (below): a ball centre's, in pixels (the detector's
+#: centres on another renderer's balls, shaded, with highlights: 0.1-0.5 px off the true
+#: silhouette's, tests/data/pov), and a beam angle's, rad (the edge seen on the beam's face, not
+#: in the ball's plane: 0.5-1.5 mrad off there); each image's own sigmas when larger
+CENTRE_SIGMA_PX = 0.2
+ANGLE_SIGMA_RAD = 1.0e-3
+
+
+def fit_pivot_height_on_plane(centres_m: np.ndarray, angles_rad: np.ndarray, positions_m: np.ndarray,
+                              beam: BeamGeometry, fit_pivot: bool = True, fit_height: bool = True, *,
+                              centre_sigma_m: float | np.ndarray = 1e-4,
+                              angle_sigma_rad: float | np.ndarray = ANGLE_SIGMA_RAD
+                              ) -> tuple[float, float, float, float, np.ndarray]:
+    """The pivot and the ball centre's height from tilted images when the plane is known.
+
+    ``centres_m`` (N, 2) are the balls' centres in the plane of a rig built with ``beam``'s
+    pivot ``p0`` and height ``h0`` (its origin where those put the pivot axis, X along the
+    level line, Y up); the level images put every level ball at ``(s - p0, h0)`` whatever the
+    true pivot ``p`` and height ``h``: the true axis is at ``(p - p0, h0 - h)`` and a ball at
+    ``s`` on the beam tilted by ``a`` at ``(p - p0, h0 - h) + R(a) (s - p, h)``. A NaN position
+    (a sweep image) is fitted. The measured angles are fitted too, each held to its measurement
+    by ``angle_sigma_rad`` (an angle error moves a ball far from the pivot by its distance times
+    the error: with the centres alone the fit would take the angles as exact); the centres
+    weigh by ``centre_sigma_m``.
+
+    Returns
+    -------
+    pivot_m, height_m, sigma_pivot_m, sigma_height_m, residuals_m (N, 2)
+        Sigmas from the a priori errors (scaled up by the residuals when they are larger);
+        NaN without redundancy.
+    """
+    from scipy.optimize import least_squares
+
+    c = np.asarray(centres_m, np.float64).reshape(-1, 2)
+    a_meas = np.asarray(angles_rad, np.float64).ravel()
+    s = np.asarray(positions_m, np.float64).ravel()
+    n = len(a_meas)
+    sc = np.broadcast_to(np.asarray(centre_sigma_m, np.float64), (n,))
+    sa = np.broadcast_to(np.asarray(angle_sigma_rad, np.float64), (n,))
+    p0, h0 = beam.pivot_from_left_m, beam.ball_centre_height_m
+    iu = np.flatnonzero(~np.isfinite(s))
+    k0 = int(fit_pivot) + int(fit_height)
+
+    def unpack(v):
+        p = v[0] if fit_pivot else p0
+        h = v[int(fit_pivot)] if fit_height else h0
+        ss = s.copy()
+        ss[iu] = v[k0:k0 + len(iu)]
+        return p, h, ss, v[k0 + len(iu):]
+
+    def centre_resid(v):
+        p, h, ss, a = unpack(v)
+        x = ss - p
+        mx = (p - p0) + x * np.cos(a) + h * np.sin(a)
+        my = (h0 - h) - x * np.sin(a) + h * np.cos(a)
+        return np.column_stack([c[:, 0] - mx, c[:, 1] - my])
+
+    def resid(v):
+        return np.concatenate([(centre_resid(v) / sc[:, None]).ravel(), (unpack(v)[3] - a_meas) / sa])
+
+    s_start = p0 + (c[iu, 0] - h0 * np.sin(a_meas[iu])) / np.cos(a_meas[iu])
+    x0 = np.concatenate([[p0] if fit_pivot else [], [h0] if fit_height else [], s_start, a_meas])
+    sol = least_squares(resid, x0, method="lm" if 3 * n >= len(x0) else "trf", xtol=1e-14, ftol=1e-14)
+    p, h, _, _ = unpack(sol.x)
+    dof = 3 * n - len(x0)
+    sig_p = sig_h = math.nan
+    if dof > 0 and k0:
+        try:
+            scale = max(1.0, float(sol.fun @ sol.fun) / dof)
+            cov = np.linalg.inv(sol.jac.T @ sol.jac) * scale
+            if fit_pivot:
+                sig_p = math.sqrt(max(cov[0, 0], 0.0))
+            if fit_height:
+                sig_h = math.sqrt(max(cov[int(fit_pivot), int(fit_pivot)], 0.0))
+        except np.linalg.LinAlgError:
+            pass
+    return float(p), float(h), sig_p, sig_h, centre_resid(sol.x)
+
+
+def _fit_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam, settings, res0, typed,
+                  ball_plane, face_plane, plane_rms_px, projective):
+    """With the plane from the pattern (``--plane``): the pivot and the height from the tilted
+    images (:func:`fit_pivot_height_on_plane`), the level line fitted again with them, the
+    angles measured again on the new rig; returns (result, beam, notes, geometry)."""
+    fit_p, fit_h = "pivot_from_left_m" not in typed, "ball_centre_height_m" not in typed
+    b, res = beam, res0
+    ang = {i: angles[i][0] for i in tilted}
+    for _ in range(3):
+        rig = build_rig(res, camera, b, detection=settings)
+        c = np.array([ball_centre_to_plane(rig, np.array([[dets[i].x_px, dets[i].y_px]]), dets[i].radius_px)[0]
+                      for i in tilted])
+        # a pixel at the ball, in metres: the ball's radius over its apparent one
+        m_per_px = np.array([b.ball_radius_m / max(dets[i].radius_px, 1.0) for i in tilted])
+        sig_a = np.array([max(ANGLE_SIGMA_RAD, angles[i][1] if math.isfinite(angles[i][1]) else 0.0)
+                          for i in tilted])
+        p, h, sp, sh, r = fit_pivot_height_on_plane(c, np.array([ang[i] for i in tilted]),
+                                                    np.array([points[i].position_m for i in tilted]), b,
+                                                    fit_p, fit_h, centre_sigma_m=CENTRE_SIGMA_PX * m_per_px,
+                                                    angle_sigma_rad=sig_a)
+        b = replace(b, pivot_from_left_m=p, ball_centre_height_m=h)
+        res = fit_teach_in([points[i] for i in level] + axis, camera, b, ball_plane, face_plane, plane_rms_px,
+                           projective)
+        rig = build_rig(res, camera, b, detection=settings)
+        for i, (a, _) in zip(tilted, _angles([greys[i] for i in tilted], rig, [dets[i] for i in tilted],
+                                             [ang[i] for i in tilted])):
+            if math.isfinite(a):
+                ang[i] = a
+    notes = []
+    geometry = [g for g in _level_geometry(res, camera, b, dets, level, typed) if g.key == "ball_radius_m"]
+    for key, fitted, v, sg, max_sigma, lo, hi, effect in (
+            ("pivot_from_left_m", fit_p, p, sp, max(0.01, 0.05 * beam.length_m), 0.0, beam.length_m,
+             sp * (1 - math.cos(0.1))),
+            ("ball_centre_height_m", fit_h, h, sh, 0.010, 0.0, 0.5, sh * math.sin(0.1))):
+        if fitted and not (math.isfinite(v) and lo <= v <= hi and sg <= max_sigma):
+            geometry.append(MeasuredValue(
+                key, float(getattr(beam, key)), math.nan, "assumed", math.nan,
+                f"the tilted images did not measure it ({v * 1e3:.1f} +/- {sg * 1e3:.1f} mm; needs sigma <= "
+                f"{max_sigma * 1e3:.0f} mm within {lo * 1e3:.0f}..{hi * 1e3:.0f} mm): assumed "
+                f"{getattr(beam, key) * 1e3:.1f} mm; type it (--" + ("pivot" if key.startswith("pivot")
+                                                                   else "ball-height")
+                + ") or add images tilted further, with the ball near the ends"))
+        else:
+            geometry.append(measured_or_typed(key, v, sg, beam, typed, effect))
+    b = replace(beam, **{g.key: g.value for g in geometry})
+    if (b.pivot_from_left_m, b.ball_centre_height_m) != (p, h):
+        res = fit_teach_in([points[i] for i in level] + axis, camera, b, ball_plane, face_plane, plane_rms_px,
+                           projective)
+    rms = float(np.sqrt(np.mean(r ** 2))) if r.size else math.nan
+    notes.append(f"the pivot and the ball centre's height from {len(tilted)} tilted image(s) with the pattern's "
+                 f"plane held: RMS {rms * 1e3:.3f} mm off the rigid beam")
+    res = replace(res, model=f"{res.model}; pivot and ball-centre height from {len(tilted)} tilted images")
+    return res, b, notes, geometry
 
 
 def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings, res0, typed):

@@ -20,7 +20,13 @@ blob centre within 3 px of the true silhouette centre counts as found; their pos
 centres mapped through our calibrated rig at the true angle (the best a centre finder alone can
 do with this map), so the columns compare finding and centring.
 
-Usage: ``python benchmarks/bench_pov.py [--data tests/data/pov] [--rig NAME ...]``
+A second table (``--mode both``, the default) calibrates each rig again with its
+``noball/board_on_beam`` view as ``--plane`` (the chessboard flat on the beam's front face, the
+offset from its surface to the ball-centre plane typed, as a user measures it with a ruler):
+the plane's tilt about the beam's axis, which ball centres cannot see, then comes from the
+board.
+
+Usage: ``python benchmarks/bench_pov.py [--data tests/data/pov] [--rig NAME ...] [--mode both]``
 """
 from __future__ import annotations
 
@@ -54,19 +60,29 @@ def load(d: Path) -> tuple[list[dict], dict]:
     return rows, yaml.safe_load(open(d / "rig_truth.yaml"))
 
 
-def calibrate(d: Path, rows: list[dict], truth: dict, workdir: Path):
-    """The rig from the set's own images (module docstring); returns (rig, report geometry, notes)."""
+def calibrate(d: Path, rows: list[dict], truth: dict, workdir: Path, plane: bool = False):
+    """The rig from the set's own images (module docstring); returns (rig, report geometry, notes).
+
+    ``plane``: also the view of the board flat on the beam's front face (``--plane``), with the
+    offset from its surface back to the ball-centre plane typed (``--plane-offset``: a ruler's
+    measurement; 1-2% of the camera's distance off is corrected from the teach-in distances).
+    """
     b = truth["board"]
     cols, nrows = (int(v) for v in b["inner_corners_cols_x_rows"].split("x"))
+    spec = PatternSpec("chessboard", cols, nrows, float(b["square_m"]))
     boards = sorted(str(d / r["file"]) for r in rows if r["kind"] == "board")
-    res = calibrate_files(boards, PatternSpec("chessboard", cols, nrows, float(b["square_m"])))
+    res = calibrate_files(boards, spec)
     cam_file = save_camera(res.camera, workdir / "camera.yaml")
     teach = [(float(r["position_m"]), d / r["file"]) for r in rows if r["kind"] == "teach"]
     sweep = [d / r["file"] for r in rows if r["kind"] == "sweep"]
     L = float(truth["beam"]["length_m"])
+    extra = {}
+    if plane:
+        extra = dict(plane_image=sorted((d / "noball").glob("board_on_beam.*"))[0], pattern=spec,
+                     plane_offset_m=float(b["board_on_beam_plane_offset_m"]))
     rig, _res, notes = calibrate_beam(beam=BeamGeometry(length_m=L, pivot_from_left_m=L / 2), ball_at=teach,
                                       camera_file=cam_file, rig_dir=workdir, command="bench_pov", typed=frozenset(),
-                                      sweep=sweep)
+                                      sweep=sweep, **extra)
     return rig, rig.provenance.get("report", {}).get("geometry", {}), notes
 
 
@@ -85,12 +101,12 @@ def _baseline_centre(method: str, grey: np.ndarray, r_px: float, polarity: str):
     return None if not kps else (float(kps[0].pt[0]), float(kps[0].pt[1]))
 
 
-def evaluate(d: Path) -> dict:
+def evaluate(d: Path, plane: bool = False) -> dict:
     rows, truth = load(d)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         try:
-            rig, geometry, notes = calibrate(d, rows, truth, Path(tmp))
+            rig, geometry, notes = calibrate(d, rows, truth, Path(tmp), plane)
         except Exception as exc:   # a calibration that fails is a row of the table, with why
             return {"rig": d.name, "error": f"{type(exc).__name__}: {exc}"}
         t_cal = time.perf_counter() - t0
@@ -138,14 +154,29 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", default=str(ROOT / "tests" / "data" / "pov"))
     ap.add_argument("--rig", nargs="*", default=None, help="only these rigs")
+    ap.add_argument("--mode", choices=("images", "plane", "both"), default="both",
+                    help="images: calibrated from the teach-in, sweep and board views, only the length "
+                         "typed; plane: also the board flat on the beam (--plane) with its offset typed; "
+                         "both (default): the two tables")
     args = ap.parse_args()
     cv2.setNumThreads(1)
     data = Path(args.data)
     names = args.rig or sorted(p.name for p in data.iterdir() if (p / "truth.csv").exists())
+    modes = ("images", "plane") if args.mode == "both" else (args.mode,)
+    for k, mode in enumerate(modes):
+        if k:
+            print()
+        print("calibrated from the images, only the beam's length typed" if mode == "images" else
+              "calibrated with the board flat on the beam's front face too (--plane; the offset from its "
+              "surface to the ball-centre plane typed)")
+        table(data, names, mode == "plane")
+
+
+def table(data: Path, names: list, plane: bool) -> None:
     t0 = time.perf_counter()
-    res = [evaluate(data / n) for n in names]
+    res = [evaluate(data / n, plane) for n in names]
     head = (f"{'rig':20s} {'found':>7s} {'rms mm':>7s} {'max mm':>7s} {'ang mrad':>8s} {'false':>6s} | "
-            f"{'h mm (true)':>14s} {'pivot mm (true)':>16s} {'R mm (true)':>12s} | "
+            f"{'h mm (true)':>23s} {'pivot mm (true)':>23s} {'R mm (true)':>21s} | "
             f"{'Hough found rms/max':>20s} {'false':>5s} | {'SBD found rms/max':>18s} {'false':>5s}")
     print(head)
     print("-" * len(head))
@@ -157,15 +188,18 @@ def main() -> None:
 
         def geo(key, tkey):
             v = g.get(key, {}).get("value_m", math.nan)
-            return f"{1e3 * v:6.1f} ({1e3 * float(tb[tkey]):5.1f})"
+            sg = g.get(key, {}).get("sigma_m", math.nan)
+            how = g.get(key, {}).get("how", "")
+            sg = "assumed" if how == "assumed" else ("" if sg is None or not math.isfinite(sg) else f"+/-{1e3 * sg:.1f}")
+            return f"{1e3 * v:6.1f} {sg:>8s} ({1e3 * float(tb[tkey]):5.1f})"
 
         def base(k):
             return f"{r['found'][k]:>3d}/{r['visible']:<3d} {r['rms_mm'][k]:5.2f}/{r['max_mm'][k]:5.2f}"
 
         print(f"{r['rig']:20s} {r['found']['ours']:>3d}/{r['visible']:<3d} {r['rms_mm']['ours']:7.3f} "
               f"{r['max_mm']['ours']:7.3f} {r['angle_rms_mrad']:8.2f} {r['false']['ours']:>2d}/{r['noball']:<3d} | "
-              f"{geo('ball_centre_height_m', 'ball_centre_height_m'):>14s} {geo('pivot_from_left_m', 'pivot_from_left_m'):>16s} "
-              f"{geo('ball_radius_m', 'ball_radius_m'):>12s} | {base('Hough'):>20s} {r['false']['Hough']:>5d} | "
+              f"{geo('ball_centre_height_m', 'ball_centre_height_m'):>23s} {geo('pivot_from_left_m', 'pivot_from_left_m'):>23s} "
+              f"{geo('ball_radius_m', 'ball_radius_m'):>21s} | {base('Hough'):>20s} {r['false']['Hough']:>5d} | "
               f"{base('SBD'):>18s} {r['false']['SBD']:>5d}")
     print(f"\nfound: status ok (ours) / centre within 3 px of the true silhouette's (baselines); errors over the "
           f"found frames, beam at up to +/-0.15 rad; false: an answer on a frame without a ball "

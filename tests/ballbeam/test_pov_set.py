@@ -38,8 +38,15 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "pov"
 # little (its bound: 3 reported sigmas, None below); orange_rods_colour (an orange ball on two
 # rods, two lamps' highlights, colour JPEG: the highlight moves with the ball as consistently as
 # the ball) 16/16 0.89 / 2.67 mm, 3.1 mrad, h -1.2, pivot +0.5. Pivot bounds at least 1.5 mm.
+#
+# With the board's view flat on the beam (``--plane``, the offset to the ball-centre plane typed
+# as a user measures it: the plane's tilt about the beam's axis from the board, the pivot and
+# the height from the tilted images on it): orange_rods 16/16 0.080 / 0.195 mm, 0.28 mrad, h
+# -0.4, pivot +0.7; red_large 16/16 0.275 / 0.584 mm, 0.32 mrad, h +0.1, pivot +0.1.
 BOUNDS = {
     "ivory_groove": (16, 0.3, 0.6, 1.1, 1.0, 1.5),
+    "orange_rods --plane": (16, 0.15, 0.35, 0.5, 1.0, 1.5),
+    "red_large --plane": (16, 0.42, 0.9, 0.6, 1.0, 1.5),
     "red_large": (15, 0.8, 1.7, 1.1, 2.5, 1.5),
     "black_glossy": (15, 1.35, 4.3, 10.0, 3.9, 1.5),
     "yellow_far": (15, 1.25, 2.2, 5.3, None, 3.8),
@@ -47,7 +54,7 @@ BOUNDS = {
 }
 
 
-def _calibrate(d: Path, out: Path, capsys) -> Path:
+def _calibrate(d: Path, out: Path, capsys, plane: bool = False) -> Path:
     rows = list(csv.DictReader(open(d / "truth.csv")))
     truth = yaml.safe_load(open(d / "rig_truth.yaml"))
     b = truth["board"]
@@ -61,6 +68,10 @@ def _calibrate(d: Path, out: Path, capsys) -> Path:
         if r["kind"] == "teach":
             argv += ["--ball-at", r["position_m"], str(d / r["file"])]
     argv += ["--sweep", *[str(d / r["file"]) for r in rows if r["kind"] == "sweep"]]
+    if plane:
+        argv += ["--plane", str(sorted((d / "noball").glob("board_on_beam.*"))[0]),
+                 "--plane-offset", str(b["board_on_beam_plane_offset_m"]), "--pattern", "chessboard",
+                 "--size", b["inner_corners_cols_x_rows"], "--spacing", str(b["square_m"])]
     assert main(argv) == 0
     capsys.readouterr()
     return out / "rig.yaml"
@@ -68,9 +79,9 @@ def _calibrate(d: Path, out: Path, capsys) -> Path:
 
 @pytest.mark.parametrize("name", sorted(BOUNDS))
 def test_a_pov_rig_calibrated_from_its_images_measures_its_frames(name, tmp_path, capsys):
-    d = DATA / name
+    d = DATA / name.split()[0]
     n_found, rms_mm, max_mm, ang_mrad, h_mm, pivot_mm = BOUNDS[name]
-    rig = load_rig(_calibrate(d, tmp_path, capsys))
+    rig = load_rig(_calibrate(d, tmp_path, capsys, plane=name.endswith("--plane")))
     truth = yaml.safe_load(open(d / "rig_truth.yaml"))["beam"]
     # the geometry the images measured (nothing but the length was typed)
     height = rig.provenance["report"]["geometry"]["ball_centre_height_m"]
