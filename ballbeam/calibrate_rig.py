@@ -634,7 +634,8 @@ def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings
         for _ in range(3):
             pts = [PosePoint(points[i].position_m, dets[i].x_px, dets[i].y_px, ang[i], dets[i].radius_px,
                              points[i].label) for i in use]
-            fit = fit_rig_pose(pts, camera, b, plane, fit_pivot=fit_p, fit_height=fit_h)
+            fit = fit_rig_pose(pts, camera, b, plane, fit_pivot=fit_p, fit_height=fit_h,
+                               angle_sigma_rad=ANGLE_SIGMA_RAD, centre_sigma_px=CENTRE_SIGMA_PX)
             b = replace(b, pivot_from_left_m=fit.pivot_from_left_m, ball_centre_height_m=fit.ball_centre_height_m)
             plane = fit.plane(camera)
             rig = Rig(camera=camera, plane=plane, beam=b, detection=settings)
@@ -685,7 +686,8 @@ def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings
             continue
         pts_k = [q for q, j in zip(pts, use) if j != i]
         try:
-            fk = fit_rig_pose(pts_k, camera, b, plane, fit_pivot=fit_p, fit_height=fit_h)
+            fk = fit_rig_pose(pts_k, camera, b, plane, fit_pivot=fit_p, fit_height=fit_h,
+                              angle_sigma_rad=ANGLE_SIGMA_RAD, centre_sigma_px=CENTRE_SIGMA_PX)
         except CalibrationError:
             loo.append(math.nan)
             continue

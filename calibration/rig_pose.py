@@ -175,7 +175,8 @@ def initial_pose(camera: CameraModel, plane: PlaneMap, beam: BeamGeometry) -> tu
 
 
 def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeometry, plane: PlaneMap,
-                 *, fit_pivot: bool | None = None, fit_height: bool | None = None) -> RigPoseFit:
+                 *, fit_pivot: bool | None = None, fit_height: bool | None = None,
+                 angle_sigma_rad: float | None = None, centre_sigma_px: float = 1.0) -> RigPoseFit:
     """Pose, pivot and ball-centre height from teach-in points (module docstring).
 
     Parameters
@@ -191,6 +192,15 @@ def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeo
         A first map of the level beam (the line map of the level points), for the start.
     fit_pivot, fit_height : bool, optional
         Default: fitted when there are tilted points.
+    angle_sigma_rad : float, optional
+        The tilted points' measured angles' a priori error: they are fitted too, each held to
+        its measurement by this (an angle error moves a ball far from the pivot by its distance
+        times the error, and an exact angle would put that on the pivot and the height). None:
+        the angles taken as exact.
+    centre_sigma_px : float
+        The ball centres' a priori error, pixels. With ``angle_sigma_rad`` the sigmas come from
+        these errors (scaled up by the residuals when they are larger); without, from the
+        residuals alone.
 
     Raises
     ------
@@ -230,6 +240,9 @@ def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeo
     # PITCH_PRIOR_RAD
     n_fixed = 6 + int(fit_pivot) + int(fit_height)
     iu = np.flatnonzero(unknown)
+    # the tilted points' angles as parameters, held to their measurements
+    ia = np.flatnonzero(tilted) if angle_sigma_rad is not None else np.zeros(0, int)
+    sc = float(centre_sigma_px) if angle_sigma_rad is not None else 1.0
 
     def unpack(v):
         i = 6
@@ -243,15 +256,28 @@ def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeo
         if not len(iu):
             return s
         out = s.copy()
-        out[iu] = v[n_fixed:]
+        out[iu] = v[n_fixed:n_fixed + len(iu)]
         return out
 
-    def resid(v):
+    def angles(v):
+        if not len(ia):
+            return a
+        out = a.copy()
+        out[ia] = v[n_fixed + len(iu):]
+        return out
+
+    def centre_resid(v):
         R, tvec, p, h = unpack(v)
-        P = ball_centre_rig(positions(v), a, p, h)
+        P = ball_centre_rig(positions(v), angles(v), p, h)
         Pc = P @ R.T + tvec
         u = Pc[:, :2] / Pc[:, 2:3]
-        return np.concatenate([(f * (u - u_obs)).ravel(), [v[0] / PITCH_PRIOR_RAD]])
+        return f * (u - u_obs)
+
+    def resid(v):
+        out = [(centre_resid(v) / sc).ravel(), [v[0] / PITCH_PRIOR_RAD / sc]]
+        if len(ia):
+            out.append((v[n_fixed + len(iu):] - a[ia]) / float(angle_sigma_rad))
+        return np.concatenate(out)
 
     # a sweep image's ball starts where the start's map puts it along the beam
     s_start = []
@@ -260,15 +286,18 @@ def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeo
         h_ = np.array([und[0], und[1], 1.0]) @ plane.H.T
         X, Y = h_[0] / h_[2], h_[1] / h_[2]
         s_start.append(p0 + X * math.cos(a[i]) - Y * math.sin(a[i]))
-    x0 = np.concatenate([np.zeros(3), tvec0, [p0] if fit_pivot else [], [h0] if fit_height else [], s_start])
+    x0 = np.concatenate([np.zeros(3), tvec0, [p0] if fit_pivot else [], [h0] if fit_height else [], s_start,
+                         a[ia]])
     sol = least_squares(resid, x0, method="lm", xtol=1e-14, ftol=1e-14, max_nfev=2000)
     if not sol.success and sol.status <= 0:
         raise CalibrationError(f"the teach-in pose fit did not converge ({sol.message})")
     R, tvec, p, h = unpack(sol.x)
     rvec = cv2.Rodrigues(R)[0].ravel()
-    r = sol.fun[:-1].reshape(-1, 2)
-    dof = max(r.size - len(x0), 1)
+    r = centre_resid(sol.x)
+    dof = max(r.size + len(ia) - len(x0), 1)
     s2 = float(sol.fun @ sol.fun) / dof
+    if angle_sigma_rad is not None:
+        s2 = max(1.0, s2)     # the a priori errors, or the residuals when they say more
     sig_p = sig_h = math.nan
     try:
         J = sol.jac

@@ -32,7 +32,9 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "pov"
 # rig: (found of 16 at least, position RMS mm, max mm, beam angle RMS mrad, ball-centre height
 # mm, pivot mm) bounds. Measured (bench_pov.py): ivory 16/16 0.19 / 0.34 mm, 0.70 mrad, h -0.2
 # mm, pivot +0.2 mm; red_large 16/16 0.52 / 1.14, 0.71 mrad, h +1.4, pivot -0.6; black_glossy
-# 16/16 0.90 / 2.85, 6.7 mrad (one frame's edge 22 mrad off), h -2.6, pivot +0.1; yellow_far (a
+# 16/16 0.88 / 2.81, 7.2 mrad (one frame's edge 22 mrad off), h -2.8 +/- 5.4, pivot +3.0 +/- 1.9
+# (its fit holds each measured angle to 1 mrad, not exactly: the pivot moved 3 mm, within the
+# reported sigma; a pivot 3 mm off moves positions by 0.015 mm at 0.1 rad); yellow_far (a
 # 7 px ball 2.2 m away, two tilted images) 16/16 0.82 / 1.45 mm, 3.5 mrad, pivot -2.5 mm, h
 # 15.8 +/- 7.5 mm against 30: the far camera hardly sees the height, and the report says how
 # little (its bound: 3 reported sigmas, None below); orange_rods_colour (an orange ball on two
@@ -48,7 +50,7 @@ BOUNDS = {
     "orange_rods --plane": (16, 0.15, 0.35, 0.5, 1.0, 1.5),
     "red_large --plane": (16, 0.42, 0.9, 0.6, 1.0, 1.5),
     "red_large": (15, 0.8, 1.7, 1.1, 2.5, 1.5),
-    "black_glossy": (15, 1.35, 4.3, 10.0, 3.9, 1.5),
+    "black_glossy": (15, 1.35, 4.3, 11.0, 4.2, 4.5),
     "yellow_far": (15, 1.25, 2.2, 5.3, None, 3.8),
     "orange_rods_colour": (15, 1.35, 4.0, 4.7, 1.8, 1.5),
 }
