@@ -189,10 +189,20 @@ class PixelTracker:
             # a told colour is a hint: a wide first look, then the colour the ball has here
             first = find_ball(img, self._settings(tolerance=P.hint_tolerance), params=self._detector)
             if first.status not in (Status.OK, Status.AMBIGUOUS):
-                return first
+                # the wide look can take in a background of a similar hue (a beige wall next
+                # to a green ball) and merge it with the ball: the told colour at its own
+                # tolerance then
+                plain = find_ball(img, self._settings(), params=self._detector)
+                if plain.status is not Status.OK:
+                    return first
+                first = plain
             seen, _ = ball_colour([img], [(first.x_px, first.y_px)], [first.radius_px])
             second = find_ball(img, self._settings(colour=seen), params=self._detector)
-            return second if second.status is Status.OK else first
+            if second.status is not Status.OK:
+                return first
+            # the colour read inside the ball can miss its darker limb (a smaller circle, off
+            # towards the lit side): the fit with the better edge wins
+            return first if first.status is Status.OK and first.score > second.score else second
         if st.polarity is None and s.polarity == "auto" and not uses_colour(img, s):
             tries = [find_ball(img, self._settings(polarity=p), params=self._detector) for p in POLARITIES]
             ok = [(d.score, i) for i, d in enumerate(tries) if d.status is Status.OK]
