@@ -45,8 +45,13 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "pov"
 # as a user measures it: the plane's tilt about the beam's axis from the board, the pivot and
 # the height from the tilted images on it): orange_rods 16/16 0.080 / 0.195 mm, 0.28 mrad, h
 # -0.4, pivot +0.7; red_large 16/16 0.275 / 0.584 mm, 0.32 mrad, h +0.1, pivot +0.1.
+#
+# steel_rods (a polished steel ball on two rods: its top mirrors the wall behind it, so the
+# found outline is small and low, 1-2 px): 15/16 0.47 / 0.85 mm, 4.3 mrad, h -4.9 +/- 2.6 mm,
+# pivot -0.1; the height bound is the reported sigma's 3x (None).
 BOUNDS = {
     "ivory_groove": (16, 0.3, 0.6, 1.1, 1.0, 1.5),
+    "steel_rods": (14, 0.75, 1.3, 6.5, None, 1.5),
     "orange_rods --plane": (16, 0.15, 0.35, 0.5, 1.0, 1.5),
     "red_large --plane": (16, 0.42, 0.9, 0.6, 1.0, 1.5),
     "red_large": (15, 0.8, 1.7, 1.1, 2.5, 1.5),

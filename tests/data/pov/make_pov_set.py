@@ -752,6 +752,28 @@ def all_rigs() -> list[Rig]:
             colour_stats=True, hand_every=3, hand_teach=(3,), board_depth_m=(0.5, 0.75),
             teach_tilt_range=(0.08, 0.15), track_end_angles=True, jpeg_optimize=True,
             noball_angles=(0.0, -0.12)),
+        # ---- appended in the second session: the classic lab rig ------------------------------
+        Rig(name="steel_rods",
+            title="polished steel ball on two steel rods, light wall, camera a little above",
+            varies="reflective (polished steel) ball, fully visible on two rods (its lower part "
+                   "behind the front rod), reflecting the wall, the table and the lamp; 25 mm "
+                   "ball; 0.60 m beam, pivot at 0.30 m; camera 5 deg above, yawed 6 deg; mild "
+                   "barrel distortion; one lamp and a dim fill; 640x480 mono",
+            inc="steel_rods.inc", width=640, height=480, fx=690.0, fy=690.0, cx=321.5, cy=238.4,
+            dist=(-0.05, 0.015, 0.0, 0.0, 0.0),
+            cam_pos=(0.02 + 0.95 * math.sin(math.radians(6)) * math.cos(math.radians(5)),
+                     0.01 + 0.95 * math.sin(math.radians(5)),
+                     0.95 * math.cos(math.radians(6)) * math.cos(math.radians(5))),
+            cam_target=(0.02, 0.01, 0.0), cam_roll_deg=0.0,
+            length_m=0.60, pivot_from_left_m=0.30, ball_radius_m=0.0125, beam_kind="rods",
+            beam={"rod_r": 0.004, "rod_spacing_m": 0.016, "rod_w": 0.008},
+            lamps=[_lamp((0.3, 1.0, 0.9), (1.2, 1.18, 1.12), 1.6),
+                   _lamp((-0.9, 0.3, 0.9), (0.35, 0.36, 0.40), 1.6)],
+            board=(9, 6, 0.025),
+            room={"wall_z": -0.22, "table_y": -0.24, "table_front_z": 0.10},
+            ball_look="polished steel ball (reflects the room: darker than the wall in grey, a "
+                      "bright lamp highlight)",
+            polarity="mixed (reflective)", mono=True, noball_angles=(0.0, 0.12)),
     ]
     return rigs
 
