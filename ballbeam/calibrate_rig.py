@@ -68,7 +68,8 @@ def level_subset(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGe
     tol = max(0.002, 0.005 * beam.length_m)
     while len(idx) > 2:
         try:
-            res = fit_teach_in([points[i] for i in idx], camera, beam, projective=projective if len(idx) >= 3 else False)
+            # (a projective map through three points fits them exactly: it cannot tell which is off)
+            res = fit_teach_in([points[i] for i in idx], camera, beam, projective=projective if len(idx) >= 4 else False)
         except CalibrationError:
             break
         off = np.abs(np.asarray(res.off_line_m))
@@ -77,6 +78,16 @@ def level_subset(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGe
             break
         idx.pop(worst)
     return idx
+
+
+def _enough_level(level: list[int], points, why: str) -> None:
+    """Refuse, naming the images, when fewer than two level teach-in images are left."""
+    if len(level) >= 2:
+        return
+    have = ", ".join(Path(points[i].label).name for i in level) or "none"
+    raise CalibrationError(f"teach-in: {len(level)} level image(s) left ({have}): {why}; the ball-centre "
+                           "line needs two or more with the beam level (three or more, spread over the "
+                           "beam, check each other), besides the tilted ones")
 
 
 def _angles(greys: list[np.ndarray], rig: Rig, dets: list, priors: list[float] | None = None
@@ -335,12 +346,15 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
         names = ", ".join(Path(points[i].label).name for i in unmeasured)
         notes.append(f"{names}: the beam's angle could not be measured there: not used")
         level = [i for i in level if i not in unmeasured]
+        _enough_level(level, points, f"the beam's angle could not be measured in {names}")
         res = fit_teach_in([points[i] for i in level] + axis, camera, beam, ball_plane, face_plane, plane_rms_px,
                            projective)
         rig0 = build_rig(res, camera, beam, detection=settings)
     tilted = [i for i, (a, _) in enumerate(angles) if math.isfinite(a) and abs(a) >= MIN_TILT_RAD]
     if any(i in tilted for i in level):     # (a tilted image that happened to fit the line)
         level = [i for i in level if i not in tilted]
+        _enough_level(level, points, "the others are tilted (" + ", ".join(
+            Path(points[i].label).name for i in tilted) + ")")
         res = fit_teach_in([points[i] for i in level] + axis, camera, beam, ball_plane, face_plane, plane_rms_px,
                            projective)
     dropped = [i for i in range(len(points)) if i not in level and i not in tilted and i not in unmeasured]

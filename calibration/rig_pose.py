@@ -288,6 +288,10 @@ def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeo
         s_start.append(p0 + X * math.cos(a[i]) - Y * math.sin(a[i]))
     x0 = np.concatenate([np.zeros(3), tvec0, [p0] if fit_pivot else [], [h0] if fit_height else [], s_start,
                          a[ia]])
+    n_eq = resid(x0).size
+    if n_eq < len(x0):
+        raise CalibrationError(f"the teach-in pose fit has {len(pts)} ball centres for {len(x0)} unknowns "
+                               "(pose, pivot, height, sweep positions, angles): give more teach-in images")
     sol = least_squares(resid, x0, method="lm", xtol=1e-14, ftol=1e-14, max_nfev=2000)
     if not sol.success and sol.status <= 0:
         raise CalibrationError(f"the teach-in pose fit did not converge ({sol.message})")

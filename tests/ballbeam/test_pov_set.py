@@ -115,3 +115,42 @@ def test_a_pov_rig_calibrated_from_its_images_measures_its_frames(name, tmp_path
     assert math.sqrt(np.mean(err_mm ** 2)) <= rms_mm
     assert np.max(np.abs(err_mm)) <= max_mm
     assert 1e3 * math.sqrt(np.mean(np.square(ang))) <= ang_mrad
+
+
+def _camera(d: Path, out: Path) -> Path:
+    rows = list(csv.DictReader(open(d / "truth.csv")))
+    b = yaml.safe_load(open(d / "rig_truth.yaml"))["board"]
+    cam = out / "camera.yaml"
+    assert main(["calibrate", "camera", *[str(d / r["file"]) for r in rows if r["kind"] == "board"],
+                 "--pattern", "chessboard", "--size", b["inner_corners_cols_x_rows"], "--spacing",
+                 str(b["square_m"]), "-o", str(cam)]) == 0
+    return cam
+
+
+def test_the_fewest_teach_in_images_calibrate_or_are_refused_by_name(tmp_path, capsys):
+    """Three level images and one tilted: the pose fit has one redundant equation too few for
+    its leave-one-out checks (they are skipped, not a crash) and still measures the height
+    (ivory_groove: 37.1 +/- 3.4 mm against 36.7). Two level and one tilted: which two are
+    level cannot be told from three centres; the refusal names the images and what is
+    needed (it was 'got positions []')."""
+    d = DATA / "ivory_groove"
+    cam = _camera(d, tmp_path)
+    teach = {r["file"]: r["position_m"] for r in csv.DictReader(open(d / "truth.csv")) if r["kind"] == "teach"}
+
+    def run(files):
+        argv = ["calibrate", "beam", "--length", "0.8", "--camera", str(cam), "-o", str(tmp_path / "rig.yaml"),
+                "--force"]
+        for f in files:
+            argv += ["--ball-at", teach[f], str(d / f)]
+        code = main(argv)
+        return code, capsys.readouterr()
+
+    code, _ = run(["teach/teach_00.png", "teach/teach_02.png", "teach/teach_04.png", "teach/teach_06.png"])
+    assert code == 0
+    rig = load_rig(tmp_path / "rig.yaml")
+    h = rig.provenance["report"]["geometry"]["ball_centre_height_m"]
+    assert h["how"] == "measured"
+    assert abs(h["value_m"] - 0.036735) <= 3 * h["sigma_m"]
+    code, out = run(["teach/teach_00.png", "teach/teach_02.png", "teach/teach_06.png"])
+    assert code != 0
+    assert "level image(s) left" in out.err and "teach_06.png" in out.err
