@@ -12,8 +12,16 @@ nor the plane's tilt about the line. A tilted image fixes them: the centre's hei
 ``-(s - p) sin a`` (the pivot along the beam, to first order in ``a``) and its distance along
 the beam by ``h sin a`` (the height, to first order). The conditioning is ``1 / sin a``: a
 0.1 mm error in a centre at ``a = 0.1 rad`` is about 1 mm in ``h``; several tilted images at the
-largest angles the rig allows average that down. The residuals are in pixels; the covariance of
-``p`` and ``h`` is scaled by the residuals' own variance.
+largest angles the rig allows average that down. The residuals are in pixels. The measured
+angles are fitted too, each held to its measurement by ``ANGLE_SIGMA_RAD``, the centres weighed
+by ``CENTRE_SIGMA_PX``: the covariance of ``p`` and ``h`` comes from these a priori errors,
+scaled up by the residuals when they say more (with the angles taken as exact and the residuals
+alone, a fit of two tilted images reported 0.04 mm for an 11 mm error).
+
+When the plane is known (a pattern flat on the beam, ``--plane``), the plane's tilt about the
+beam's axis, which ball centres cannot see, is the pattern's, and
+:func:`fit_pivot_height_on_plane` fits only ``p`` and ``h`` (and the sweep images' positions and
+the angles) to the centres in that plane.
 
 Pure functions of pixel points; the angles come from the beam's edges in each image (measured by
 the vision: ``ballbeam.calibrate_rig``). Not for the lens (``intrinsics``).
@@ -342,3 +350,81 @@ def ball_radius_from_images(camera: CameraModel, fit: RigPoseFit, points: Sequen
         return math.nan, math.nan
     e = np.asarray(est)
     return float(np.median(e)), float(np.std(e) / math.sqrt(len(e))) if len(e) > 1 else math.nan
+
+
+#: a priori errors of the pose fits (fit_rig_pose with angle_sigma_rad, and the fit on a known
+#: plane, fit_pivot_height_on_plane): a ball centre's, in pixels (the detector's
+#: centres on another renderer's balls, shaded, with highlights: 0.1-0.5 px off the true
+#: silhouette's, tests/data/pov), and a beam angle's, rad (the edge seen on the beam's face, not
+#: in the ball's plane: 0.5-1.5 mrad off there); each image's own sigmas when larger
+CENTRE_SIGMA_PX = 0.2
+ANGLE_SIGMA_RAD = 1.0e-3
+
+
+def fit_pivot_height_on_plane(centres_m: np.ndarray, angles_rad: np.ndarray, positions_m: np.ndarray,
+                              beam: BeamGeometry, fit_pivot: bool = True, fit_height: bool = True, *,
+                              centre_sigma_m: float | np.ndarray = 1e-4,
+                              angle_sigma_rad: float | np.ndarray = ANGLE_SIGMA_RAD
+                              ) -> tuple[float, float, float, float, np.ndarray]:
+    """The pivot and the ball centre's height from tilted images when the plane is known.
+
+    ``centres_m`` (N, 2) are the balls' centres in the plane of a rig built with ``beam``'s
+    pivot ``p0`` and height ``h0`` (its origin where those put the pivot axis, X along the
+    level line, Y up); the level images put every level ball at ``(s - p0, h0)`` whatever the
+    true pivot ``p`` and height ``h``: the true axis is at ``(p - p0, h0 - h)`` and a ball at
+    ``s`` on the beam tilted by ``a`` at ``(p - p0, h0 - h) + R(a) (s - p, h)``. A NaN position
+    (a sweep image) is fitted. The measured angles are fitted too, each held to its measurement
+    by ``angle_sigma_rad`` (an angle error moves a ball far from the pivot by its distance times
+    the error: with the centres alone the fit would take the angles as exact); the centres
+    weigh by ``centre_sigma_m``.
+
+    Returns
+    -------
+    pivot_m, height_m, sigma_pivot_m, sigma_height_m, residuals_m (N, 2)
+        Sigmas from the a priori errors (scaled up by the residuals when they are larger);
+        NaN without redundancy.
+    """
+    c = np.asarray(centres_m, np.float64).reshape(-1, 2)
+    a_meas = np.asarray(angles_rad, np.float64).ravel()
+    s = np.asarray(positions_m, np.float64).ravel()
+    n = len(a_meas)
+    sc = np.broadcast_to(np.asarray(centre_sigma_m, np.float64), (n,))
+    sa = np.broadcast_to(np.asarray(angle_sigma_rad, np.float64), (n,))
+    p0, h0 = beam.pivot_from_left_m, beam.ball_centre_height_m
+    iu = np.flatnonzero(~np.isfinite(s))
+    k0 = int(fit_pivot) + int(fit_height)
+
+    def unpack(v):
+        p = v[0] if fit_pivot else p0
+        h = v[int(fit_pivot)] if fit_height else h0
+        ss = s.copy()
+        ss[iu] = v[k0:k0 + len(iu)]
+        return p, h, ss, v[k0 + len(iu):]
+
+    def centre_resid(v):
+        p, h, ss, a = unpack(v)
+        x = ss - p
+        mx = (p - p0) + x * np.cos(a) + h * np.sin(a)
+        my = (h0 - h) - x * np.sin(a) + h * np.cos(a)
+        return np.column_stack([c[:, 0] - mx, c[:, 1] - my])
+
+    def resid(v):
+        return np.concatenate([(centre_resid(v) / sc[:, None]).ravel(), (unpack(v)[3] - a_meas) / sa])
+
+    s_start = p0 + (c[iu, 0] - h0 * np.sin(a_meas[iu])) / np.cos(a_meas[iu])
+    x0 = np.concatenate([[p0] if fit_pivot else [], [h0] if fit_height else [], s_start, a_meas])
+    sol = least_squares(resid, x0, method="lm" if 3 * n >= len(x0) else "trf", xtol=1e-14, ftol=1e-14)
+    p, h, _, _ = unpack(sol.x)
+    dof = 3 * n - len(x0)
+    sig_p = sig_h = math.nan
+    if dof > 0 and k0:
+        try:
+            scale = max(1.0, float(sol.fun @ sol.fun) / dof)
+            cov = np.linalg.inv(sol.jac.T @ sol.jac) * scale
+            if fit_pivot:
+                sig_p = math.sqrt(max(cov[0, 0], 0.0))
+            if fit_height:
+                sig_h = math.sqrt(max(cov[int(fit_pivot), int(fit_pivot)], 0.0))
+        except np.linalg.LinAlgError:
+            pass
+    return float(p), float(h), sig_p, sig_h, centre_resid(sol.x)

@@ -1,11 +1,11 @@
 """The pivot and the ball centre's height from tilted images on a known plane
-(``ballbeam.calibrate_rig.fit_pivot_height_on_plane``), on exact and noisy synthetic centres."""
+(``calibration.rig_pose.fit_pivot_height_on_plane``), on exact and noisy synthetic centres."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from ballbeam.calibrate_rig import fit_pivot_height_on_plane
+from calibration.rig_pose import fit_pivot_height_on_plane
 from calibration.rig import BeamGeometry
 
 ASSUMED = BeamGeometry(length_m=0.8, pivot_from_left_m=0.40, ball_centre_height_m=0.018, ball_radius_m=0.02)
