@@ -22,6 +22,7 @@ from numba import njit
 from numba import types as nt
 from numba.extending import intrinsic
 
+from calibration.lens_kernels import distort_normalised
 from vision.search_kernels import SIGNATURES as _SEARCH_SIGNATURES
 from vision.search_kernels import coarse_levels, label_blobs  # noqa: F401  (re-exported: one kernel set)
 
@@ -234,16 +235,7 @@ def undistort(u, v, cam):
         deltaY = k[2] * (r2 + 2 * y * y) + 2 * k[3] * x * y + k[10] * r2 + k[11] * r2 * r2
         x = (x0 - deltaX) * icdist
         y = (y0 - deltaY) * icdist
-        r2 = x * x + y * y
-        r4 = r2 * r2
-        r6 = r4 * r2
-        a1 = 2 * x * y
-        a2 = r2 + 2 * x * x
-        a3 = r2 + 2 * y * y
-        cdist = 1 + k[0] * r2 + k[1] * r4 + k[4] * r6
-        icdist2 = 1.0 / (1 + k[5] * r2 + k[6] * r4 + k[7] * r6)
-        xd = x * cdist * icdist2 + k[2] * a1 + k[3] * a2 + k[8] * r2 + k[9] * r4
-        yd = y * cdist * icdist2 + k[2] * a3 + k[3] * a1 + k[10] * r2 + k[11] * r4
+        xd, yd = distort_normalised(x, y, k)
         ex = xd * fx + cx - u
         ey = yd * fy + cy - v
         error = math.sqrt(ex * ex + ey * ey)

@@ -29,6 +29,7 @@ import numpy as np
 from numba import njit
 from numba import types as nt
 
+from calibration.lens_kernels import distort_normalised
 from vision.synthetic.noise import GAMMA, HALF, MIX1, MIX2, SHIFT, Z_SCALE
 
 _JIT = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
@@ -74,18 +75,7 @@ def _project(X, Y, Z, R, t, cam):
     yc = R[1, 0] * X + R[1, 1] * Y + R[1, 2] * Z + t[1]
     zc = R[2, 0] * X + R[2, 1] * Y + R[2, 2] * Z + t[2]
     iz = 1.0 / zc if zc != 0.0 else 1.0
-    x = xc * iz
-    y = yc * iz
-    r2 = x * x + y * y
-    r4 = r2 * r2
-    r6 = r4 * r2
-    a1 = 2 * x * y
-    a2 = r2 + 2 * x * x
-    a3 = r2 + 2 * y * y
-    cdist = 1 + cam[4] * r2 + cam[5] * r4 + cam[8] * r6
-    icdist2 = 1.0 / (1 + cam[9] * r2 + cam[10] * r4 + cam[11] * r6)
-    xd = x * cdist * icdist2 + cam[6] * a1 + cam[7] * a2 + cam[12] * r2 + cam[13] * r4
-    yd = y * cdist * icdist2 + cam[6] * a3 + cam[7] * a1 + cam[14] * r2 + cam[15] * r4
+    xd, yd = distort_normalised(xc * iz, yc * iz, cam[4:16])
     return xd * cam[0] + cam[2], yd * cam[1] + cam[3]
 
 
