@@ -505,6 +505,24 @@ def _level_geometry(res: TeachInResult, camera: CameraModel, beam: BeamGeometry,
     return out
 
 
+def _poorly_measured(key: str, value_m: float, sigma_m: float, beam: BeamGeometry) -> str | None:
+    """Why a fitted pivot or height is held at its assumption (the report's note), or None.
+
+    A value the tilted images measure worse than its assumption would be known (sigma over 5%
+    of the length, at least 10 mm, for the pivot; over 10 mm for the height), or outside the
+    rig's physical range, is not taken."""
+    if key == "pivot_from_left_m":
+        max_sigma, lo, hi, option = max(0.01, 0.05 * beam.length_m), 0.0, beam.length_m, "--pivot"
+    else:
+        max_sigma, lo, hi, option = 0.010, 0.0, 0.5, "--ball-height"
+    if math.isfinite(value_m) and lo <= value_m <= hi and sigma_m <= max_sigma:
+        return None
+    return (f"the tilted images did not measure it ({value_m * 1e3:.1f} +/- {sigma_m * 1e3:.1f} mm; needs sigma "
+            f"<= {max_sigma * 1e3:.0f} mm within {lo * 1e3:.0f}..{hi * 1e3:.0f} mm): assumed "
+            f"{getattr(beam, key) * 1e3:.1f} mm; type it ({option}) or add images tilted further, with the "
+            "ball near the ends")
+
+
 def _fit_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam, settings, res0, typed,
                   ball_plane, face_plane, plane_rms_px, projective):
     """With the plane from the pattern (``--plane``): the pivot and the height from the tilted
@@ -535,18 +553,11 @@ def _fit_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam
                 ang[i] = a
     notes = []
     geometry = [g for g in _level_geometry(res, camera, b, dets, level, typed) if g.key == "ball_radius_m"]
-    for key, fitted, v, sg, max_sigma, lo, hi, effect in (
-            ("pivot_from_left_m", fit_p, p, sp, max(0.01, 0.05 * beam.length_m), 0.0, beam.length_m,
-             sp * (1 - math.cos(0.1))),
-            ("ball_centre_height_m", fit_h, h, sh, 0.010, 0.0, 0.5, sh * math.sin(0.1))):
-        if fitted and not (math.isfinite(v) and lo <= v <= hi and sg <= max_sigma):
-            geometry.append(MeasuredValue(
-                key, float(getattr(beam, key)), math.nan, "assumed", math.nan,
-                f"the tilted images did not measure it ({v * 1e3:.1f} +/- {sg * 1e3:.1f} mm; needs sigma <= "
-                f"{max_sigma * 1e3:.0f} mm within {lo * 1e3:.0f}..{hi * 1e3:.0f} mm): assumed "
-                f"{getattr(beam, key) * 1e3:.1f} mm; type it (--" + ("pivot" if key.startswith("pivot")
-                                                                   else "ball-height")
-                + ") or add images tilted further, with the ball near the ends"))
+    for key, fitted, v, sg, effect in (("pivot_from_left_m", fit_p, p, sp, sp * (1 - math.cos(0.1))),
+                                       ("ball_centre_height_m", fit_h, h, sh, sh * math.sin(0.1))):
+        why = _poorly_measured(key, v, sg, beam) if fitted else None
+        if why is not None:
+            geometry.append(MeasuredValue(key, float(getattr(beam, key)), math.nan, "assumed", math.nan, why))
         else:
             geometry.append(measured_or_typed(key, v, sg, beam, typed, effect))
     b = replace(beam, **{g.key: g.value for g in geometry})
@@ -586,16 +597,11 @@ def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings
         # a value the tilted images measure worse than the assumption would be known (few or
         # barely tilted images, a far camera), or outside the rig's physical range, is not
         # taken: the assumed one is held and the fit redone with it
-        checks = (("pivot_from_left_m", fit_p, fit.pivot_from_left_m, fit.sigma_pivot_m,
-                   max(0.01, 0.05 * beam.length_m), 0.0, beam.length_m),
-                  ("ball_centre_height_m", fit_h, fit.ball_centre_height_m, fit.sigma_height_m, 0.010, 0.0, 0.5))
-        for key, fitted, v, sg, max_sigma, lo, hi in checks:
-            if fitted and not (math.isfinite(v) and lo <= v <= hi and sg <= max_sigma):
-                held[key] = (f"the tilted images did not measure it ({v * 1e3:.1f} +/- {sg * 1e3:.1f} mm; needs "
-                             f"sigma <= {max_sigma * 1e3:.0f} mm within {lo * 1e3:.0f}..{hi * 1e3:.0f} mm): "
-                             f"assumed {getattr(beam, key) * 1e3:.1f} mm; type it (--"
-                             + ("pivot" if key.startswith("pivot") else "ball-height") + ") or add images tilted "
-                             "further, with the ball near the ends")
+        for key, fitted, v, sg in (("pivot_from_left_m", fit_p, fit.pivot_from_left_m, fit.sigma_pivot_m),
+                                   ("ball_centre_height_m", fit_h, fit.ball_centre_height_m, fit.sigma_height_m)):
+            why = _poorly_measured(key, v, sg, beam) if fitted else None
+            if why is not None:
+                held[key] = why
         if not held:
             break
         fit_p = fit_p and "pivot_from_left_m" not in held
