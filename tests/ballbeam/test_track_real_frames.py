@@ -50,3 +50,23 @@ def test_pixel_mode_tracks_the_real_webcam_recording(tmp_path, capsys):
     assert np.count_nonzero(sharp <= 3.0) >= 30
     assert sharp.max() <= 6.0
     assert np.median(blurred) <= 4.5
+
+
+def test_a_told_colour_finds_the_ball_where_the_wide_first_look_merges_it_with_the_wall():
+    """Frame 1049, cold: a sharp green ball on the beige plate. The told colour's wide first
+    look (tolerance 30) takes the beige in with the ball and finds no circle; the told colour
+    at its own tolerance finds it (it was no_ball). Our centre is 3.0 px from the label here:
+    the colour fit misses the ball's dark limb by 2-3 px of radius on this footage (the
+    benchmark's misses); the bound, 4 px, catches a lost ball or a circle elsewhere."""
+    import cv2
+
+    from calibration.rig import DetectionSettings
+    from vision.pixel_tracker import PixelTracker
+    from vision.types import Frame, Status
+
+    lab = next(r for r in csv.DictReader(open(DATA / "labels.csv")) if r["file"].endswith("test1_f01049.jpg"))
+    img = cv2.imread(str(DATA / lab["file"]), cv2.IMREAD_COLOR)
+    det = PixelTracker(DetectionSettings(polarity="auto", ball_radius_px=28.0, ball_colour_bgr=(2, 70, 8))).measure(
+        Frame(img, 0.0, 0))
+    assert det.status is Status.OK
+    assert np.hypot(det.x_px - float(lab["x_px"]), det.y_px - float(lab["y_px"])) <= 4.0
