@@ -15,7 +15,9 @@ above, below and rotated, lens distortion applied after tracing). For each rig:
 
 Columns: found (ok) of the frames with a visible ball; position error RMS / max (mm) against the
 truth, all angles up to +/-0.15 rad; the beam angle's RMS error (mrad); false: ``ok`` on a frame
-without a ball; the measured geometry beside the truth. Baselines (same frames): their circle or
+without a ball; true rig: the same frames through the rig as rendered (``rig_truth.yaml``'s
+camera, pose and beam, the calibrated appearance), found and RMS: the detector's share of the
+error, the rest is the calibration's; the measured geometry beside the truth. Baselines (same frames): their circle or
 blob centre within 3 px of the true silhouette centre counts as found; their positions are their
 centres mapped through our calibrated rig at the true angle (the best a centre finder alone can
 do with this map), so the columns compare finding and centring.
@@ -36,6 +38,7 @@ import math
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -46,7 +49,7 @@ from ballbeam.calibrate_rig import calibrate_beam
 from calibration.beam_map import image_to_plane, plane_to_position
 from calibration.intrinsics import calibrate_files
 from calibration.patterns import PatternSpec
-from calibration.rig import BeamGeometry
+from calibration.rig import BeamGeometry, PlaneMap, Rig
 from calibration.rig_file import save_camera
 from vision.appearance import to_grey
 from vision.sensor import BallSensor
@@ -101,6 +104,20 @@ def _baseline_centre(method: str, grey: np.ndarray, r_px: float, polarity: str):
     return None if not kps else (float(kps[0].pt[0]), float(kps[0].pt[1]))
 
 
+def true_rig(truth: dict, rig: Rig) -> Rig:
+    """The rig as rendered (``rig_truth.yaml``: intrinsics, lens, pose, beam), with ``rig``'s
+    detection settings (the appearance calibrated from the images): tracking with it separates
+    the detector's error from the calibration's."""
+    c, b = truth["camera"], truth["beam"]
+    K = c["camera_matrix"]
+    cam = replace(rig.camera, fx_px=K[0][0], fy_px=K[1][1], cx_px=K[0][2], cy_px=K[1][2],
+                  distortion=tuple(float(v) for v in c["dist_coeffs"]))
+    plane = PlaneMap.from_pose(cam, np.asarray(c["rvec_cam_rig"], float), np.asarray(c["t_cam_rig_m"], float))
+    beam = BeamGeometry(length_m=b["length_m"], pivot_from_left_m=b["pivot_from_left_m"],
+                        ball_centre_height_m=b["ball_centre_height_m"], ball_radius_m=b["ball_radius_m"])
+    return replace(rig, camera=cam, plane=plane, beam=beam)
+
+
 def evaluate(d: Path, plane: bool = False) -> dict:
     rows, truth = load(d)
     with tempfile.TemporaryDirectory() as tmp:
@@ -112,6 +129,8 @@ def evaluate(d: Path, plane: bool = False) -> dict:
         t_cal = time.perf_counter() - t0
     out = {"rig": d.name, "calibration_s": t_cal, "geometry": geometry, "truth_beam": truth["beam"],
            "polarity": rig.detection.polarity, "colour": rig.detection.ball_colour_bgr}
+    rig_true = true_rig(truth, rig)
+    with_true = []          # ours again, through the true rig: the detector's share of the error
     methods = {"ours": [], "Hough": [], "SBD": []}
     found = {k: 0 for k in methods}
     false = {k: 0 for k in methods}
@@ -128,6 +147,9 @@ def evaluate(d: Path, plane: bool = False) -> dict:
         noball += not has_ball
         if has_ball:
             a_true, p_true = float(r["beam_angle_rad"]), float(r["position_m"])
+            _, mt = BallSensor(rig_true).measure(Frame(img, 0.0, 0))
+            if mt.status is Status.OK:
+                with_true.append(mt.position_m - p_true)
             if m.status is Status.OK:
                 found["ours"] += 1
                 methods["ours"].append(m.position_m - p_true)
@@ -146,6 +168,8 @@ def evaluate(d: Path, plane: bool = False) -> dict:
     out.update(visible=visible, noball=noball, found=found, false=false,
                rms_mm={k: 1e3 * float(np.sqrt(np.mean(np.square(v)))) if v else math.nan for k, v in methods.items()},
                max_mm={k: 1e3 * float(np.max(np.abs(v))) if v else math.nan for k, v in methods.items()},
+               true_rig_rms_mm=1e3 * float(np.sqrt(np.mean(np.square(with_true)))) if with_true else math.nan,
+               true_rig_found=len(with_true),
                angle_rms_mrad=1e3 * float(np.sqrt(np.mean(np.square(angle_err)))) if angle_err else math.nan)
     return out
 
@@ -175,7 +199,8 @@ def main() -> None:
 def table(data: Path, names: list, plane: bool) -> None:
     t0 = time.perf_counter()
     res = [evaluate(data / n, plane) for n in names]
-    head = (f"{'rig':20s} {'found':>7s} {'rms mm':>7s} {'max mm':>7s} {'ang mrad':>8s} {'false':>6s} | "
+    head = (f"{'rig':20s} {'found':>7s} {'rms mm':>7s} {'max mm':>7s} {'ang mrad':>8s} {'false':>6s} "
+            f"{'true rig':>14s} | "
             f"{'h mm (true)':>23s} {'pivot mm (true)':>23s} {'R mm (true)':>21s} | "
             f"{'Hough found rms/max':>20s} {'false':>5s} | {'SBD found rms/max':>18s} {'false':>5s}")
     print(head)
@@ -197,12 +222,14 @@ def table(data: Path, names: list, plane: bool) -> None:
             return f"{r['found'][k]:>3d}/{r['visible']:<3d} {r['rms_mm'][k]:5.2f}/{r['max_mm'][k]:5.2f}"
 
         print(f"{r['rig']:20s} {r['found']['ours']:>3d}/{r['visible']:<3d} {r['rms_mm']['ours']:7.3f} "
-              f"{r['max_mm']['ours']:7.3f} {r['angle_rms_mrad']:8.2f} {r['false']['ours']:>2d}/{r['noball']:<3d} | "
+              f"{r['max_mm']['ours']:7.3f} {r['angle_rms_mrad']:8.2f} {r['false']['ours']:>2d}/{r['noball']:<3d}  "
+              f"{r['true_rig_found']:>3d} {r['true_rig_rms_mm']:7.3f} mm | "
               f"{geo('ball_centre_height_m', 'ball_centre_height_m'):>23s} {geo('pivot_from_left_m', 'pivot_from_left_m'):>23s} "
               f"{geo('ball_radius_m', 'ball_radius_m'):>21s} | {base('Hough'):>20s} {r['false']['Hough']:>5d} | "
               f"{base('SBD'):>18s} {r['false']['SBD']:>5d}")
     print(f"\nfound: status ok (ours) / centre within 3 px of the true silhouette's (baselines); errors over the "
-          f"found frames, beam at up to +/-0.15 rad; false: an answer on a frame without a ball "
+          f"found frames, beam at up to +/-0.15 rad; false: an answer on a frame without a ball; true rig: "
+          f"our detections mapped through the rig as rendered (found, rms): the detector's share of the error "
           f"({time.perf_counter() - t0:.0f} s)")
 
 
