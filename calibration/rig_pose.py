@@ -16,7 +16,9 @@ largest angles the rig allows average that down. The residuals are in pixels. Th
 angles are fitted too, each held to its measurement by ``ANGLE_SIGMA_RAD``, the centres weighed
 by ``CENTRE_SIGMA_PX``: the covariance of ``p`` and ``h`` comes from these a priori errors,
 scaled up by the residuals when they say more (with the angles taken as exact and the residuals
-alone, a fit of two tilted images reported 0.04 mm for an 11 mm error).
+alone, a fit with few tilted images and hardly any redundancy reports what its tiny residuals
+say, not what the angles' errors allow; `tests/calibration/test_fit_on_plane.py` checks the
+sigmas against the errors they claim).
 
 When the plane is known (a pattern flat on the beam, ``--plane``), the plane's tilt about the
 beam's axis, which ball centres cannot see, is the pattern's, and

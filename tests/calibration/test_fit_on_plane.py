@@ -31,8 +31,8 @@ def test_exact_centres_give_the_true_pivot_and_height():
 def test_the_sigmas_cover_the_errors_of_noisy_images():
     """Centres 0.1 mm and angles 1 mrad off (the a priori errors given): over 200 draws the
     height's and the pivot's errors are within 3 of their reported sigmas 99% of the time and
-    their RMS matches the sigmas within 30% (a sigma that claimed more than the data tell is
-    what let a two-image fit report 0.04 mm for an 11 mm error)."""
+    their RMS matches the sigmas within 30% (a sigma that claims more than the data tell makes
+    the report's 'measured' value look better than it is)."""
     rng = np.random.default_rng(0)
     s = np.array([0.1, 0.7, 0.25, 0.6, 0.15, 0.5])
     a_true = np.array([0.12, -0.1, -0.14, 0.09, 0.13, -0.12])
