@@ -301,6 +301,11 @@ class CorrectionResult:
     innovation_m: float = float("nan")
 
 
+#: the reasons of a correction, indexed by the compiled correction's code
+#: (``control_loop.filter_kernels.REASONS``, kept equal by a test)
+_REASONS = ("ok", "reacquired", "gated", "missing")
+
+
 class BallKalman:
     """Runtime Kalman filter around ``filterpy.kalman.KalmanFilter``.
 
@@ -384,6 +389,12 @@ class BallKalman:
         self._last_gated_y = None
         self.recovery_samples = int(recovery_samples)
         self._open_gate = 0
+        self._gate1_or_nan = float("nan") if self.gate is None else float(self.gate)
+        self._no_sigma = np.full(p, np.nan)
+        #: cap of a component's NIS in :attr:`last_loglik` (a latency bank's score)
+        self.cap_nis = 16.0
+        #: the last correction's log-likelihood of the prior (compiled path only; 0: none)
+        self.last_loglik = 0.0
         R = np.diag(sig ** 2)
         # A tiny regulariser keeps the DARE solvable on the exact (noise-free) delay states.
         Qreg = m.Q + 1e-12 * np.eye(N)
@@ -443,11 +454,16 @@ class BallKalman:
         sigma_m : float or (p,) array, optional
             This frame's one-sigma uncertainties; R = diag(sigma^2) for this update only.
         """
+        self.last_loglik = 0.0
         if z is None:
             return CorrectionResult(used=False, reason="missing")
         z = np.atleast_1d(np.asarray(z, float)).reshape(-1)
         if z.shape[0] != self.p:
             raise ValueError(f"expected {self.p} measurement components, got {z.shape[0]}")
+        if self.fixed_gain is None and self.p <= 2 and self.kf._alpha_sq == 1.0:
+            kern = plant_kernels()
+            if kern is not None:
+                return self._correct_compiled(kern, z, sigma_m)
         ok = np.isfinite(z)
         if not np.any(ok):
             return CorrectionResult(used=False, reason="missing")
@@ -519,6 +535,33 @@ class BallKalman:
             self.kf.x, self.kf.P, _, _, _ = update(self.kf.x, self.kf.P, zc, H, R)
         return CorrectionResult(used=True, reason=reason, nis=nis,
                                 innovation_m=float(y_all[0, 0]))
+
+    def _correct_compiled(self, kern, z: np.ndarray, sigma_m) -> CorrectionResult:
+        """:meth:`correct` by one compiled call (``control_loop.filter_kernels.gated_correct``,
+        the same logic; filterpy's update to rounding); also sets :attr:`last_loglik`."""
+        p = self.p
+        if sigma_m is None:
+            s_in = self._no_sigma
+        else:
+            s_in = np.asarray(sigma_m, float)
+            if s_in.shape != (p,) or not (s_in.flags.c_contiguous and s_in.flags.writeable):
+                s_in = np.array(np.broadcast_to(s_in, (p,)))
+        kf = self.kf
+        last = np.nan if self._last_gated_y is None else self._last_gated_y
+        (x, P, K, y, S, SI, code, used, nis, y0, self._rejections, last, self._open_gate,
+         self.last_loglik) = kern.filt.gated_correct(
+            kf.x, kf.P, kf.H, np.ascontiguousarray(z), self.sigma, s_in, self._gate1_or_nan,
+            self._rejections, last, self._open_gate, self.max_rejections,
+            self.reacquire_tolerance_m, self.recovery_samples, self.cap_nis)
+        self._last_gated_y = None if last != last else last
+        if used:
+            kf.x, kf.P = x, P
+            if K.size:                   # every component used: filterpy's attributes too
+                kf.y, kf.S, kf.SI, kf.K = y, S, SI, K
+                kf.z = z.reshape(-1, 1).copy()
+                kf.x_post, kf.P_post = x.copy(), P.copy()
+                kf._log_likelihood = kf._likelihood = kf._mahalanobis = None
+        return CorrectionResult(used=bool(used), reason=_REASONS[code], nis=nis, innovation_m=y0)
 
     def predict(self, u: float) -> None:
         """Time update with the force actually applied over the coming sample (newtons)."""

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from control_loop.compiled import plant_kernels
 from control_loop.kalman import BallKalman, CorrectionResult, innovation
 
 __all__ = ["LatencyIdentification", "LatencyEstimate", "LatencyBank"]
@@ -175,10 +176,17 @@ class LatencyBank:
         self.switches: list[tuple[int, int]] = []
         self.p = self.filters[0].p
         self.sigma = self.filters[0].sigma
+        # the filters' own compiled corrections score them (the score's R is each filter's
+        # nominal sigma, so the same as the bank's only when they all share it)
+        self._scored_by_filters = all(
+            f.fixed_gain is None and np.array_equal(f.sigma, self.sigma) for f in self.filters)
+        for f in self.filters:
+            f.cap_nis = params.cap_nis
 
-    def _hand_over(self, index: int) -> BallKalman | None:
+    def _hand_over(self, index: int, prior: tuple | None = None) -> BallKalman | None:
         """The control filter for candidate ``index``, started from its identifying filter's
-        estimate (None: that filter itself)."""
+        estimate (``prior``: its ``(x, P)`` before this frame's correction, when it has been
+        corrected already; None: that filter itself)."""
         if self._control_filter is None:
             return None
         f = self._control_filter(float(self.latencies_samples[index]))
@@ -187,8 +195,9 @@ class LatencyBank:
         src = self.filters[index]
         if f.kf.x.shape != src.kf.x.shape or f.p != src.p:
             raise ValueError("a control filter must have its identifying filter's state layout")
-        f.kf.x = src.kf.x.copy()
-        f.kf.P = src.kf.P.copy()
+        x, P = (src.kf.x, src.kf.P) if prior is None else prior
+        f.kf.x = x.copy()
+        f.kf.P = P.copy()
         return f
 
     # the estimator interface ---------------------------------------------------------------
@@ -230,9 +239,9 @@ class LatencyBank:
         """The latency of the filter in use, samples."""
         return float(self.latencies_samples[self.active])
 
-    def _switch(self, index: int) -> None:
+    def _switch(self, index: int, prior: tuple | None = None) -> None:
         self.active = index
-        self._control = self._hand_over(index)
+        self._control = self._hand_over(index, prior)
 
     def use(self, latency_samples: float) -> None:
         """Put the candidate nearest ``latency_samples`` in use (an analysis of the loop after
@@ -241,14 +250,25 @@ class LatencyBank:
 
     def correct(self, z, sigma_m=None) -> CorrectionResult:
         """Score every filter on this frame (before its update), switch if one leads by
-        ``switch_nats``, correct them all; returns the correction of the filter in use."""
-        self.scores = self._forget * self.scores + self._loglik(z, sigma_m)
+        ``switch_nats``, correct them all; returns the correction of the filter in use.
+
+        With the loop's kernels in force each filter's compiled correction also returns its
+        prior's score (the same sum, one call per filter instead of two); the candidate taking
+        over hands its prior on, as the reference order does."""
+        if self._scored_by_filters and plant_kernels() is not None:
+            priors = [(f.kf.x, f.kf.P) for f in self.filters]
+            results = [f.correct(z, sigma_m) for f in self.filters]
+            ll = np.array([f.last_loglik for f in self.filters])
+        else:
+            priors, results, ll = None, None, self._loglik(z, sigma_m)
+        self.scores = self._forget * self.scores + ll
         best = int(np.argmax(self.scores))
         if best != self.active and self.scores[best] - self.scores[self.active] > self.params.switch_nats:
-            self._switch(best)
+            self._switch(best, None if priors is None else priors[best])
             self.switches.append((self._k, best))
         self._k += 1
-        results = [f.correct(z, sigma_m) for f in self.filters]
+        if results is None:
+            results = [f.correct(z, sigma_m) for f in self.filters]
         if self._control is not None:
             return self._control.correct(z, sigma_m)
         return results[self.active]

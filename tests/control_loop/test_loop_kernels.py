@@ -95,6 +95,88 @@ def test_filter_cores_agree_with_filterpy(kind):
         assert np.abs(Pa - Pb).max() <= 1e-12 * np.abs(Pb).max()
 
 
+def _gating_frames():
+    """Frames that walk the gate's every branch: a single outlier (gated), a push (two agreeing
+    outliers: reacquired, then the gate open), an angle glitch alone (that component dropped),
+    a missing angle, a missing frame, per-frame sigmas as an array, a float, with a NaN."""
+    rng = np.random.default_rng(3)
+    frames = []
+    for k in range(80):
+        z = np.array([0.01 * np.sin(0.1 * k) + 1e-4 * rng.normal(), 0.002 * np.cos(0.1 * k)])
+        sig = np.array([1e-4, 5e-4])
+        if k in (10,):
+            z[0] += 0.05                                   # an outlier
+        if k in (30, 31, 32):
+            z[0] += 0.04 + 0.001 * (k - 30)                # a push: consistent large innovations
+        if k == 50:
+            z[1] += 0.3                                    # an angle glitch
+        if k == 55:
+            z[1] = np.nan                                  # the angle missing
+        if k == 60:
+            z[:] = np.nan                                  # the frame missing
+        if k == 65:
+            sig = 2e-4                                     # one sigma for both
+        if k == 66:
+            sig = np.array([np.nan, 5e-4])                 # the nominal position sigma
+        if k == 67:
+            sig = None
+        frames.append((z, sig))
+    return frames
+
+
+def test_compiled_correction_walks_the_gate_as_the_reference():
+    """BallKalman.correct's compiled call (filter_kernels.gated_correct) against the Python
+    logic with filterpy's update, frame by frame through every gating branch: the same reasons,
+    use, gate state; NIS and innovation within 1e-9 relative (a sum in another order), the
+    estimate and covariance within 1e-12 of their largest entry; and the kernel's reasons are
+    the filter's."""
+    from control_loop import filter_kernels, kalman
+
+    assert filter_kernels.REASONS == kalman._REASONS
+    out = {}
+    for mode in ("compiled", "numpy"):
+        with use_plant_kernels(mode):
+            est = build_controller("camera-lqg", latency_samples=0.54).estimator.filters[0]
+            trace = []
+            for k, (z, sig) in enumerate(_gating_frames()):
+                res = est.correct(z, sig)
+                trace.append((res, est.x.copy(), est.P.copy(),
+                              (est._rejections, est._last_gated_y, est._open_gate)))
+                est.predict(0.3 * np.sin(0.2 * k))
+            out[mode] = trace
+    reasons = [t[0].reason for t in out["numpy"]]
+    assert {"ok", "gated", "reacquired", "missing"} <= set(reasons)
+    for (ra, xa, Pa, ga), (rb, xb, Pb, gb) in zip(out["compiled"], out["numpy"]):
+        assert (ra.used, ra.reason) == (rb.used, rb.reason)
+        assert ga[0] == gb[0] and ga[2] == gb[2]
+        assert (ga[1] is None) == (gb[1] is None)
+        if gb[1] is not None:
+            assert ga[1] == pytest.approx(gb[1], rel=1e-9)
+        for a, b in ((ra.nis, rb.nis), (ra.innovation_m, rb.innovation_m)):
+            assert (np.isnan(a) and np.isnan(b)) or a == pytest.approx(b, rel=1e-9, abs=1e-15)
+        assert np.abs(xa - xb).max() <= 1e-12 * np.abs(xb).max()
+        assert np.abs(Pa - Pb).max() <= 1e-12 * np.abs(Pb).max()
+
+
+def test_latency_bank_scores_agree_with_the_reference():
+    """The bank's candidates scored by their compiled corrections (one call each) against its
+    own Python score: the same switches, scores within 1e-9 relative, on frames that move the
+    ball and include the gating branches."""
+    out = {}
+    for mode in ("compiled", "numpy"):
+        with use_plant_kernels(mode):
+            bank = build_controller("camera-lqg", latency_samples=0.54).estimator
+            scores = []
+            for k, (z, sig) in enumerate(_gating_frames()):
+                bank.correct(z, sig)
+                bank.predict(0.3 * np.sin(0.2 * k))
+                scores.append(bank.scores.copy())
+            out[mode] = (np.array(scores), list(bank.switches))
+    (sa, wa), (sb, wb) = out["compiled"], out["numpy"]
+    assert wa == wb
+    assert np.abs(sa - sb).max() <= 1e-9 * np.abs(sb).max()
+
+
 @pytest.mark.parametrize("kind", ["lqg-ltr", "pole-placement", "camera-lqg", "camera-lqg + motor"])
 def test_closed_loop_agrees_with_the_reference(kind):
     """10 s with dry friction, dropped frames, outliers and a known sample of latency (the
