@@ -10,12 +10,20 @@ Two images serve two purposes:
   s^2)``, ``d`` the chroma distance to the ball's colour and ``s`` the colour tolerance. A
   specular highlight (white: no chroma) is a hole in it, which the blob stage fills.
 * the **fit image** (:class:`FitImage`): where the ball's outline is sharpest, for the edge model
-  of :mod:`vision.subpixel`. The chroma of a video or JPEG frame is stored at half resolution
-  and its outline is soft, so for a colour rig the fit runs on the linear combination of the
-  B, G, R channels that best separates the ball from its surroundings near the candidate
-  (Fisher's discriminant between the pixels inside ``0.6 r`` and the ring ``1.4 r .. 2.2 r``):
-  luminance where the ball is darker or brighter than the wall, colour where it is not (an
-  orange ball on a beige wall). A linear combination keeps the edge profile a blurred step.
+  of :mod:`vision.subpixel`. For a colour rig the fit runs on the linear combination of the
+  pixel's CIE Lab ``L*, a*, b*`` (floating point) that best separates the ball from its
+  surroundings near the candidate (Fisher's discriminant between the pixels inside ``0.6 r``
+  and the ring ``1.4 r .. 2.2 r``): lightness where the ball is darker or brighter than the
+  wall, chroma where it is not (an orange ball on a beige wall; a green ball before green
+  stripes takes both). Lab rather than B, G, R: a ball's shading (its dark limb, away from the
+  lamp) scales all three channels, which a combination of B, G, R follows and the chroma does
+  not, so an outline fitted on B, G, R is pulled towards the lit side; L* (a cube root)
+  compresses that shading too. Measured (``bench_pov.py``, the "true rig" column, the
+  detector's own share): orange_rods_colour 0.53 -> 0.43 mm, green_clutter_colour 0.83 ->
+  0.55 mm, red_large 0.23 -> 0.15 mm; the real frames (``bench_real_frames.py``) 61 -> 65 of
+  79 found. Chroma alone (``a*, b*``) is better still on the POV orange ball (0.26 mm) but loses
+  the green ball before green stripes and the webcam's frames (their chroma is coarse and
+  noisy: 49 of 79).
 
 Learning a colour from images (:func:`ball_colour`) is for calibration: the median colour
 inside the ball where it is known.
@@ -94,23 +102,36 @@ def _disc_masks(shape: tuple[int, int], x: float, y: float, r: float, box: tuple
     return d2 < (_INNER * r) ** 2, (d2 > (_RING_LO * r) ** 2) & (d2 < (_RING_HI * r) ** 2)
 
 
-def fisher_weights(image_bgr: np.ndarray, x: float, y: float, r: float) -> np.ndarray | None:
-    """Channel weights ``w`` (3,) with ``image @ w`` separating the disc at (x, y, r) best from
-    its ring (Fisher's criterion), scaled to a unit step (ball minus ring = 1); None when the
-    region is too small or the disc and the ring do not differ."""
-    H, W = image_bgr.shape[:2]
+def _lab(crop_bgr: np.ndarray) -> np.ndarray:
+    """(h, w, 3) float32 CIE Lab ``L*`` (0..100), ``a*, b*`` (about -128..127) of a BGR crop:
+    floating-point Lab, no 8-bit quantisation of the chroma."""
+    return cv2.cvtColor(crop_bgr.astype(np.float32) * np.float32(1.0 / 255.0), cv2.COLOR_BGR2LAB)
+
+
+def fisher_weights(features: np.ndarray, x: float, y: float, r: float) -> np.ndarray | None:
+    """Weights ``w`` (k,) with ``features @ w`` separating the disc at (x, y, r) best from its ring
+    (Fisher's criterion), scaled to a unit step (ball minus ring = 1); None when the region is
+    too small or the disc and the ring do not differ.
+
+    Parameters
+    ----------
+    features : (h, w, k) array
+        Per-pixel features of a region; (x, y) in its pixel coordinates.
+    """
+    H, W = features.shape[:2]
     m = _RING_HI * r + 1
     box = (max(0, int(x - m)), max(0, int(y - m)), min(W, int(math.ceil(x + m)) + 1),
            min(H, int(math.ceil(y + m)) + 1))
     if box[2] - box[0] < 4 or box[3] - box[1] < 4:
         return None
-    crop = _bgr(image_bgr)[box[1]:box[3], box[0]:box[2]].astype(np.float64)
-    inside, ring = _disc_masks(image_bgr.shape[:2], x, y, r, box)
+    crop = features[box[1]:box[3], box[0]:box[2]].astype(np.float64)
+    inside, ring = _disc_masks(features.shape[:2], x, y, r, box)
     a, b = crop[inside], crop[ring]
     if len(a) < 6 or len(b) < 6:
         return None
-    # pooled covariance, plus one grey level^2 so that a flat channel does not blow up
-    Sw = np.cov(a.T) + np.cov(b.T) + np.eye(3)
+    k = crop.shape[2]
+    # pooled covariance, plus one unit^2 (a Lab unit) so that a flat feature does not blow up
+    Sw = np.cov(a.T).reshape(k, k) + np.cov(b.T).reshape(k, k) + np.eye(k)
     dm = a.mean(axis=0) - b.mean(axis=0)
     w = np.linalg.solve(Sw, dm)
     step = float(w @ dm)
@@ -138,30 +159,30 @@ class FitImage:
         self._settings = settings
         self.weights: np.ndarray | None = None
 
-    def around(self, x: float, y: float, r: float, weights: np.ndarray | None = None
-               ) -> tuple[np.ndarray, int, int]:
+    def around(self, x: float, y: float, r: float) -> tuple[np.ndarray, int, int]:
         """(image, x0, y0): the fit image of the region around (x, y) with radius ``r``, and the
         region's origin in the frame (pixel (x0, y0) of the frame is (0, 0) of the image).
 
-        For a colour rig the channel weights are learned at (x, y, r) unless given (a tracker
-        passes the last good frame's); ``self.weights`` holds the ones used.
+        For a colour rig the Lab weights are learned at (x, y, r); ``self.weights`` holds
+        the ones used (None: the likelihood itself was returned).
         """
         if not self.colour:
             if self._up is None:
                 self._up = ball_up(to_grey(self.image), self._settings.polarity)
             return self._up, 0, 0
-        w = weights if weights is not None else fisher_weights(self.image, x, y, r)
         H, W = self.image.shape[:2]
         m = 3.0 * r + 8
         x0, y0 = max(0, int(x - m)), max(0, int(y - m))
         x1, y1 = min(W, int(math.ceil(x + m)) + 1), min(H, int(math.ceil(y + m)) + 1)
         crop = _bgr(self.image)[y0:y1, x0:x1]
+        feat = _lab(crop)
+        w = fisher_weights(feat, x - x0, y - y0, r)
         if w is None:   # no colour contrast to learn from: the likelihood itself
             self.weights = None
             return chroma_likelihood(crop, self._settings.ball_colour_bgr, self._settings.colour_tolerance), x0, y0
         self.weights = w
         # unit step -> 128 grey levels, the ring's level at 64 (room for shading either way)
-        p = crop.astype(np.float32) @ (128.0 * w).astype(np.float32)
+        p = feat @ (128.0 * w).astype(np.float32)
         ring_level = float(np.median(p[_disc_masks(crop.shape[:2], x - x0, y - y0, r,
                                                    (0, 0, x1 - x0, y1 - y0))[1]]))
         return cv2.convertScaleAbs(p, alpha=1.0, beta=64.0 - ring_level), x0, y0
