@@ -13,7 +13,9 @@ Run: ``python benchmarks/bench_startup.py [--runs 5] [--cold]``
   (no numba at all, the reference's path) by the same hook.
 * ``--cold``: the kernels compiled from an empty cache (``NUMBA_CACHE_DIR`` set to a fresh
   directory) in a fresh process: the vision's set (tracking and full-frame search) and the
-  loop's (plant and filter), wall and CPU time.
+  loop's (plant and filter), wall and CPU time (this process's: a cold cache's kernels are
+  shared with helper processes on the spare cores, ``calibration.compiled.compile_in_parallel``,
+  whose CPU is not counted; ``BALLBEAM_SERIAL_COMPILE=1`` compiles one after the other).
 """
 from __future__ import annotations
 
@@ -51,6 +53,7 @@ sys.exit(main(sys.argv[2:]))
 _COLD = r"""
 import time
 c0, t0 = time.process_time(), time.perf_counter()
+import ballbeam     # (as the CLI: the loop's kernels compiled with helpers too)
 from vision.kernels import TRACK_KERNELS
 TRACK_KERNELS.load()
 c1, t1 = time.process_time(), time.perf_counter()

@@ -23,7 +23,11 @@ ours, has its own small copy of the idea (``control_loop.compiled``).
 from __future__ import annotations
 
 import importlib
+import os
+import shutil
+import subprocess
 import sys
+import tempfile
 import threading
 import time
 from types import ModuleType
@@ -71,15 +75,96 @@ class KernelSet:
                 from numba.core import event
 
                 with event.install_listener("numba:compile", announce):
+                    jobs = _jobs(mod)
+                    if jobs:
+                        jobs[0][0].compile(jobs[0][1])
+                    if announce.t0 is not None:
+                        # the cache is cold (the first kernel was compiled): share the rest
+                        # with helper processes on the other cores
+                        compile_in_parallel(self.module, jobs)
                     for dispatcher, signatures in mod.SIGNATURES:
                         for sig in signatures:
-                            dispatcher.compile(sig)
+                            dispatcher.compile(sig)      # the helpers' kernels: cache loads
                         dispatcher.disable_compile()
                 announce.finish()
                 self.compile_time_s = announce.seconds
                 self.load_time_s = time.perf_counter() - t0
                 self._mod = mod
         return self._mod
+
+
+def _jobs(mod: ModuleType) -> list:
+    """(dispatcher, signature) of every listed kernel, in the module's order."""
+    return [(d, sig) for d, sigs in mod.SIGNATURES for sig in sigs]
+
+
+def _claim(claim_dir: str, k: int) -> bool:
+    """Take job ``k`` (True) unless another process has (an exclusive file create: atomic)."""
+    try:
+        os.close(os.open(os.path.join(claim_dir, str(k)), os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+        return True
+    except FileExistsError:
+        return False
+
+
+def compile_in_parallel(module: str, jobs: list, helpers: int | None = None) -> int:
+    """Compile a kernel module's jobs here and in helper processes at once, into numba's cache.
+
+    The first run of an install compiles every kernel (LLVM's optimiser, one core, 10-20 s per
+    kernel set here); the kernels are independent, so helpers (``python -m
+    calibration.compiled MODULE DIR``, one per spare core, at most 3) take them from the end of
+    the list while this process takes them from the start, each job claimed once (a file
+    created exclusively in a scratch directory). A helper writes its kernels to numba's cache,
+    where this process's :meth:`KernelSet.load` then loads them; a helper that fails only
+    costs the time: whatever it did not compile is compiled here afterwards. The kernels and
+    their results are those of a serial compile (the same cache entries).
+
+    Parameters
+    ----------
+    module : str
+        The kernel module (``SIGNATURES``), importable by a fresh interpreter.
+    jobs : list of (dispatcher, signature)
+        Its jobs (:func:`_jobs`); job 0 is taken as done.
+    helpers : int, optional
+        Number of helper processes (default: the spare cores, at most 3; 0: none).
+
+    Returns
+    -------
+    int
+        The helpers started.
+    """
+    n = min(3, (os.cpu_count() or 1) - 1) if helpers is None else int(helpers)
+    if n <= 0 or len(jobs) < 3 or os.environ.get("BALLBEAM_SERIAL_COMPILE"):
+        return 0
+    claim_dir = tempfile.mkdtemp(prefix="ballbeam-compile-")
+    try:
+        _claim(claim_dir, 0)
+        # the helpers import what this process imports (its sys.path, e.g. a checkout)
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+        procs = []
+        for _ in range(n):
+            try:
+                procs.append(subprocess.Popen([sys.executable, "-m", "calibration.compiled", module, claim_dir],
+                                              stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                              stderr=subprocess.DEVNULL, env=env))
+            except OSError:
+                break
+        for k in range(1, len(jobs)):
+            if _claim(claim_dir, k):
+                jobs[k][0].compile(jobs[k][1])
+        for p in procs:
+            p.wait()
+        return len(procs)
+    finally:
+        shutil.rmtree(claim_dir, ignore_errors=True)
+
+
+def _helper(module: str, claim_dir: str) -> None:
+    """A helper of :func:`compile_in_parallel`: the unclaimed jobs, from the end of the list."""
+    jobs = _jobs(importlib.import_module(module))
+    for k in reversed(range(len(jobs))):
+        if _claim(claim_dir, k):
+            jobs[k][0].compile(jobs[k][1])
 
 
 def _announcer(label: str):
@@ -105,3 +190,7 @@ def _announcer(label: str):
                 print(f" {self.seconds:.1f} s", file=sys.stderr, flush=True)
 
     return Announce()
+
+
+if __name__ == "__main__":      # a helper of compile_in_parallel
+    _helper(sys.argv[1], sys.argv[2])

@@ -33,6 +33,10 @@ class LoopKernels:
 
     def __init__(self, module: str, label: str):
         self.module, self.label = module, label
+        #: ``parallel(module, jobs)``: compiles a cold cache's jobs (job 0 done) with helper
+        #: processes (the application sets ``calibration.compiled.compile_in_parallel``, which
+        #: this package may not import); None: one after the other here
+        self.parallel = None
         self.compile_time_s = 0.0
         self._mod: ModuleType | None = None
         self._lock = threading.Lock()
@@ -57,6 +61,12 @@ class LoopKernels:
                             pass
 
                     with event.install_listener("numba:compile", _Announce()):
+                        jobs = [(d, sig) for d, sigs in mod.SIGNATURES for sig in sigs]
+                        if jobs:
+                            jobs[0][0].compile(jobs[0][1])
+                        if seen["t0"] is not None and self.parallel is not None:
+                            # a cold cache: the rest shared with helper processes
+                            self.parallel(self.module, jobs)
                         for dispatcher, signatures in mod.SIGNATURES:
                             for sig in signatures:
                                 dispatcher.compile(sig)

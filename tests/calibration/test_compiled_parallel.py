@@ -1,0 +1,73 @@
+"""The first run's parallel compile (calibration.compiled.compile_in_parallel): helper processes
+share a cold cache's kernels, and what they compile is what a later run loads from the cache."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+_KERNELS = '''
+from numba import njit, types as nt
+{defs}
+SIGNATURES = [{sigs}]
+'''
+
+_RUN = textwrap.dedent('''
+    import json, sys
+    from calibration.compiled import KernelSet
+    ks = KernelSet("kmod", "test kernels")
+    mod = ks.load()
+    print(json.dumps({"compile_s": ks.compile_time_s,
+                      "values": [getattr(mod, f"k{i}")(2.0) for i in range(6)]}))
+''')
+
+
+def _write_module(tmp: Path) -> None:
+    defs = "\n".join(f"@njit(cache=True)\ndef k{i}(x):\n    s = 0.0\n    for j in range({i + 1}):\n"
+                     f"        s += x ** j\n    return s\n" for i in range(6))
+    sigs = ", ".join(f"(k{i}, [nt.float64(nt.float64)])" for i in range(6))
+    (tmp / "kmod.py").write_text(_KERNELS.format(defs=defs, sigs=sigs))
+
+
+def _run(tmp: Path, **env) -> tuple[dict, str]:
+    e = dict(os.environ, NUMBA_CACHE_DIR=str(tmp / "cache"),
+             PYTHONPATH=os.pathsep.join([str(tmp), str(ROOT)]), **env)
+    p = subprocess.run([sys.executable, "-c", _RUN], env=e, capture_output=True, text=True, timeout=300,
+                       cwd=tmp)
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout.strip().splitlines()[-1]), p.stderr
+
+
+def test_helpers_fill_the_cache_a_later_run_loads(tmp_path):
+    """A cold load with helpers compiles all six kernels (right values, the one-line message);
+    the next run compiles nothing: every kernel, the helpers' too, is in numba's cache."""
+    _write_module(tmp_path)
+    first, err = _run(tmp_path)
+    assert first["values"] == [sum(2.0 ** j for j in range(i + 1)) for i in range(6)]
+    assert first["compile_s"] > 0 and "compiling test kernels (first run only)" in err
+    again, err2 = _run(tmp_path)
+    assert again["compile_s"] == 0.0 and "compiling" not in err2
+    assert again["values"] == first["values"]
+
+
+def test_helpers_that_fail_cost_only_time(tmp_path, monkeypatch):
+    """Helpers that cannot import the module (here: told another name) compile nothing; this
+    process compiles every job itself and the kernels work."""
+    import importlib
+
+    from calibration.compiled import _jobs, compile_in_parallel
+
+    _write_module(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    mod = importlib.import_module("kmod")
+    jobs = _jobs(mod)
+    jobs[0][0].compile(jobs[0][1])
+    assert compile_in_parallel("no_such_kernel_module", jobs, helpers=1) == 1
+    assert all(d.signatures for d, _ in jobs)
+    assert [getattr(mod, f"k{i}")(2.0) for i in range(6)] == [sum(2.0 ** j for j in range(i + 1)) for i in range(6)]
