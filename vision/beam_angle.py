@@ -87,7 +87,8 @@ class BeamAngleParams:
     min_rows : int
         Fewer usable rows: no angle.
     min_row_fraction : float
-        A fit from fewer rows than this fraction of the stations is not trusted.
+        A fit from fewer rows than this fraction of the stations is not trusted (of the
+        stations the ball does not hide, when the ball is excluded).
     max_sigma_rad : float
         A fit less certain than this is not trusted.
     max_step_rad : float
@@ -258,11 +259,12 @@ def measure_beam_angle(image: np.ndarray, rig: Rig, prior_rad: float | None = No
     """
     if prior_rad is not None and math.isfinite(prior_rad):
         res = _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_px, params)
-        if _good(res, params) and abs(res.angle_rad - prior_rad) <= params.max_step_rad:
+        if (_good(res, params, rig, exclude_xy, exclude_radius_px)
+                and abs(res.angle_rad - prior_rad) <= params.max_step_rad):
             return res
         # the beam moved more than a frame's worth, or the edge was lost: search all angles
     res = _measure(image, rig, None, exclude_xy, exclude_radius_px, None, params)
-    return res if _good(res, params) else NO_ANGLE
+    return res if _good(res, params, rig, exclude_xy, exclude_radius_px) else NO_ANGLE
 
 
 def beam_edges(image: np.ndarray, rig: Rig, angle_rad: float = 0.0, *,
@@ -293,9 +295,25 @@ def beam_edges(image: np.ndarray, rig: Rig, angle_rad: float = 0.0, *,
     return sorted(peaks, key=lambda p: -abs(p[1]))
 
 
-def _good(res: BeamAngle, params: BeamAngleParams) -> bool:
-    return (res.ok and res.rows_used >= params.min_row_fraction * params.stations
-            and res.sigma_rad <= params.max_sigma_rad)
+def _good(res: BeamAngle, params: BeamAngleParams, rig: Rig | None = None,
+          exclude_xy: tuple[float, float] | None = None, exclude_radius_px: float = 0.0) -> bool:
+    """A measured angle to trust: certain enough, and from at least ``min_row_fraction`` of the
+    stations that could see the beam (the rows the ball hides are no evidence against an edge:
+    a ball near the beam's end hides a larger share of the few rows beside it)."""
+    if not (res.ok and res.sigma_rad <= params.max_sigma_rad):
+        return False
+    need = params.min_row_fraction * params.stations
+    if res.rows_used >= need:
+        return True
+    if rig is None or exclude_xy is None or not exclude_radius_px > 0:
+        return False
+    positions, _, _ = _stations(rig.beam.length_m, params.stations, params.span,
+                                float(params.band_px or rig.detection.search_margin_px))
+    pts, nrm = _geometry_at(rig, np.array([res.angle_rad]), positions)
+    rel = np.asarray(exclude_xy, np.float64)[None, :] - pts[0]
+    hidden = int(np.count_nonzero(np.abs(rel[:, 0] * nrm[0][:, 1] - rel[:, 1] * nrm[0][:, 0])
+                                  <= exclude_radius_px))
+    return res.rows_used >= params.min_row_fraction * (params.stations - hidden)
 
 
 def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_px, params) -> BeamAngle:
