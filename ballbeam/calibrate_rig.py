@@ -61,6 +61,11 @@ def read_image(path: str | Path) -> np.ndarray:
 #: centres' own error at a typical scale
 MAX_TILT_SIGMA_RAD = 0.003
 
+#: a typed radius whose outline the teach-in images show within this fraction is taken as seen
+#: (the apparent radius is measured to 1-3 % on the POV set's non-metal balls: 22.6 / 22.5 mm,
+#: 20.2 / 20.0, 19.0 / 19.0, 24.7 / 25.0); beyond it the detector is told the outline it sees
+SILHOUETTE_SCALE_TOL = 0.05
+
 
 def level_subset(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGeometry,
                  projective: bool | None) -> list[int]:
@@ -309,6 +314,25 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
         rho = [g for g in _level_geometry(res, camera, beam, dets, level, typed) if g.key == "ball_radius_m"][0]
         if math.isfinite(rho.value):
             beam = replace(beam, ball_radius_m=rho.value)
+    else:
+        # a typed radius is the ball's; the outline the images show may be smaller (a mirror-
+        # like ball whose rim reflects the wall behind it): the detector is told the outline
+        # it will find (silhouette_scale), the geometry keeps the typed radius
+        # (measured as without a typed radius: the first fits' outline, refitted with it as
+        # the prior; the first fits alone read small balls small by the edges' blur)
+        probe = replace(beam, ball_radius_m=_seen_radius_m(res, camera, beam, dets, level)[0])
+        rig_p = build_rig(res, camera, probe, detection=settings)
+        seen, s_seen = _seen_radius_m(res, camera, probe, refit(
+            [im for _, im in images], settings, dets, SilhouetteTable(rig_p, expected_radius_px(rig_p)).radius_at),
+            level)
+        k = seen / beam.ball_radius_m
+        tol = max(SILHOUETTE_SCALE_TOL, 3.0 * s_seen / beam.ball_radius_m if math.isfinite(s_seen) else 0.0)
+        if math.isfinite(k) and 0.5 <= k <= 1.5 and abs(k - 1.0) > tol:
+            settings = replace(settings, silhouette_scale=round(k, 4))
+            notes.append(f"the ball's outline in the teach-in images is {k:.3f} of the typed radius's "
+                         f"({seen * 1e3:.2f} against {beam.ball_radius_m * 1e3:.2f} mm; a mirror-like ball's "
+                         "rim reflects the background): the detector expects the outline it sees "
+                         "(detection.silhouette_scale), the geometry uses the typed radius")
     rig0 = build_rig(res, camera, beam, detection=settings)
     # the balls fitted again with the radius this rig expects (as the run-time sensor will), and
     # the level fit redone on them
@@ -484,18 +508,25 @@ def beam_thickness(greys: list[np.ndarray], rig: Rig, dets: list, level: list[in
                          "the front face, top edge to bottom edge, at the ball-centre plane's scale (report only)")
 
 
-def _level_geometry(res: TeachInResult, camera: CameraModel, beam: BeamGeometry, dets: list, level: list[int],
-                    typed: frozenset) -> list[MeasuredValue]:
-    """What the level images tell and what is assumed: the ball's radius from its apparent size
-    through the line map; the pivot and the height as typed or default."""
+def _seen_radius_m(res: TeachInResult, camera: CameraModel, beam: BeamGeometry, dets: list, level: list[int]
+                   ) -> tuple[float, float]:
+    """The ball's radius as the level images show it (its outline's apparent radius through the
+    line map; median over the images) and the median's standard error (NaN from one image)."""
     rig = Rig(camera=camera, plane=res.plane, beam=beam)
     rho = []
     for i in level:
         d = dets[i]
         XY = image_to_plane(rig, np.array([[d.x_px - d.radius_px, d.y_px], [d.x_px + d.radius_px, d.y_px]]))
         rho.append(0.5 * float(np.hypot(*(XY[1] - XY[0]))))
-    r = float(np.median(rho))
     sr = float(np.std(rho) / math.sqrt(len(rho))) if len(rho) > 1 else math.nan
+    return float(np.median(rho)), sr
+
+
+def _level_geometry(res: TeachInResult, camera: CameraModel, beam: BeamGeometry, dets: list, level: list[int],
+                    typed: frozenset) -> list[MeasuredValue]:
+    """What the level images tell and what is assumed: the ball's radius from its apparent size
+    through the line map; the pivot and the height as typed or default."""
+    r, sr = _seen_radius_m(res, camera, beam, dets, level)
     out = [measured_or_typed("ball_radius_m", r, sr, beam, typed, 0.0)]
     for key, effect in (("pivot_from_left_m", 0.1 * 0.1 / 2), ("ball_centre_height_m", 0.1)):
         how = "typed" if key in typed else "assumed"

@@ -121,6 +121,12 @@ class DetectionSettings:
         plane's up normal (negative: below it); found by the calibration (the first strong
         edge below the resting ball). The beam angle is measured on that edge only, not on a
         shadow or a rail behind the beam. NaN: the strongest edge near the beam.
+    silhouette_scale : float
+        The ball's outline as the detector sees it over the one its radius (``ball_radius_m``)
+        projects: 1 for most balls; below 1 for a mirror-like ball whose rim reflects the
+        background and vanishes into it (a polished steel ball looked 0.87 of its radius on the
+        POV set), so that the detector expects the outline it finds while the geometry keeps
+        the ball's true radius. Measured by the calibration when the radius is typed.
     """
 
     polarity: str = "bright"
@@ -131,6 +137,7 @@ class DetectionSettings:
     ball_colour_bgr: tuple[float, float, float] | None = None
     colour_tolerance: float = 15.0
     beam_edge_offset_px: float = float("nan")
+    silhouette_scale: float = 1.0
 
 
 @dataclass(frozen=True)

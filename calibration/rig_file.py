@@ -120,6 +120,8 @@ def _detection_dict(d: DetectionSettings) -> dict:
         out["colour_tolerance"] = d.colour_tolerance
     if d.beam_edge_offset_px == d.beam_edge_offset_px:   # (absent: the strongest edge)
         out["beam_edge_offset_px"] = round(float(d.beam_edge_offset_px), 2)
+    if d.silhouette_scale != 1.0:                        # (absent: the outline the radius gives)
+        out["silhouette_scale"] = round(float(d.silhouette_scale), 4)
     return out
 
 
@@ -246,7 +248,7 @@ def rig_from_dict(d: Any, base_dir: Path | None = None) -> Rig:
     det = d.get("detection", {})
     _check_keys(det, "detection",
                 {"polarity", "ball_radius_px", "min_circularity", "search_margin_px", "beam_angle_source",
-                 "ball_colour_bgr", "colour_tolerance", "beam_edge_offset_px"})
+                 "ball_colour_bgr", "colour_tolerance", "beam_edge_offset_px", "silhouette_scale"})
     dflt = DetectionSettings()
     colour = None
     if det.get("ball_colour_bgr") is not None:
@@ -275,6 +277,9 @@ def rig_from_dict(d: Any, base_dir: Path | None = None) -> Rig:
         # within the search band around the beam's image
         beam_edge_offset_px=require_number(det, "beam_edge_offset_px", "detection", lo=-float(max(w, h)),
                                            hi=float(max(w, h)), unit="px", default=dflt.beam_edge_offset_px),
+        # an outline half or one and a half times the ball's is another object
+        silhouette_scale=require_number(det, "silhouette_scale", "detection", lo=0.5, hi=1.5,
+                                        default=dflt.silhouette_scale),
     )
     prov = d.get("provenance", {})
     if not isinstance(prov, dict):

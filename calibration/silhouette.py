@@ -129,14 +129,15 @@ def ball_centre_to_plane(rig: Rig, xy_px: np.ndarray, radius_px: float = math.na
 def expected_radius_px(rig: Rig, position_m: float | None = None, beam_angle_rad: float = 0.0) -> float:
     """Apparent ball radius: ``detection.ball_radius_px`` or, when 0, from the geometry (the
     mean of the ball's horizontal and vertical diameters through the plane map, at
-    ``position_m``; default the pivot)."""
+    ``position_m``; default the pivot; times ``detection.silhouette_scale``)."""
     if rig.detection.ball_radius_px > 0:
         return rig.detection.ball_radius_px
     p = rig.beam.pivot_from_left_m if position_m is None else position_m
     XY = position_to_plane(rig, np.array([p]), beam_angle_rad)
     rho = rig.beam.ball_radius_m
     pts = plane_to_image(rig, np.vstack([XY - [[rho, 0]], XY + [[rho, 0]], XY - [[0, rho]], XY + [[0, rho]]]))
-    return 0.25 * (np.linalg.norm(pts[1] - pts[0]) + np.linalg.norm(pts[3] - pts[2]))
+    return (0.25 * rig.detection.silhouette_scale
+            * (np.linalg.norm(pts[1] - pts[0]) + np.linalg.norm(pts[3] - pts[2])))
 
 
 def silhouette_conics_px2(rig: Rig, xy_px: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -153,7 +154,8 @@ def silhouette_conics_px2(rig: Rig, xy_px: np.ndarray) -> tuple[np.ndarray, np.n
     -------
     (S, radius) : (N, 2, 2) and (N,) float64 arrays, or None without a pose
         NaN where the silhouette is undefined (the ray misses the plane, or the camera is
-        inside the sphere); ``radius`` is the mean semi-axis, pixels.
+        inside the sphere); ``radius`` is the mean semi-axis, pixels. Both scaled by
+        ``rig.detection.silhouette_scale`` (the outline the detector sees).
     """
     cam, pl = rig.camera, rig.plane
     if not pl.has_pose:
@@ -182,6 +184,9 @@ def silhouette_conics_px2(rig: Rig, xy_px: np.ndarray) -> tuple[np.ndarray, np.n
     ev = np.linalg.eigvalsh(np.where(bad[:, None, None], np.eye(2), S))
     rad = 0.5 * (np.sqrt(np.maximum(ev[:, 0], 0.0)) + np.sqrt(np.maximum(ev[:, 1], 0.0)))
     rad[bad] = np.nan
+    k = float(rig.detection.silhouette_scale)
+    if k != 1.0:                 # the outline the detector sees (DetectionSettings)
+        S, rad = S * (k * k), rad * k
     return S, rad
 
 

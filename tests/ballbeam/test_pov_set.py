@@ -48,10 +48,14 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "pov"
 #
 # steel_rods (a polished steel ball on two rods: its top mirrors the wall behind it, so the
 # found outline is small and low, 1-2 px): 15/16 0.47 / 0.85 mm, 4.3 mrad, h -4.9 +/- 2.6 mm,
-# pivot -0.1; the height bound is the reported sigma's 3x (None).
+# pivot -0.1; the height bound is the reported sigma's 3x (None). With its true radius typed
+# (``--ball-radius 0.0125``, as a user who knows the ball types it) the outline it shows is 0.875
+# of that radius's, which the calibration measures and tells the detector (silhouette_scale):
+# 15/16 0.48 / 0.86 mm, 4.5 mrad, h -4.8, pivot -0.2 (before: 13/16, a false ball 178 mm off).
 BOUNDS = {
     "ivory_groove": (16, 0.3, 0.6, 1.1, 1.0, 1.5),
     "steel_rods": (14, 0.75, 1.3, 6.5, None, 1.5),
+    "steel_rods --ball-radius": (14, 0.75, 1.3, 6.5, None, 1.5),
     "orange_rods --plane": (16, 0.15, 0.35, 0.5, 1.0, 1.5),
     "red_large --plane": (16, 0.42, 0.9, 0.6, 1.0, 1.5),
     "red_large": (15, 0.8, 1.7, 1.1, 2.5, 1.5),
@@ -61,7 +65,7 @@ BOUNDS = {
 }
 
 
-def _calibrate(d: Path, out: Path, capsys, plane: bool = False) -> Path:
+def _calibrate(d: Path, out: Path, capsys, plane: bool = False, typed_radius: bool = False) -> Path:
     rows = list(csv.DictReader(open(d / "truth.csv")))
     truth = yaml.safe_load(open(d / "rig_truth.yaml"))
     b = truth["board"]
@@ -75,6 +79,8 @@ def _calibrate(d: Path, out: Path, capsys, plane: bool = False) -> Path:
         if r["kind"] == "teach":
             argv += ["--ball-at", r["position_m"], str(d / r["file"])]
     argv += ["--sweep", *[str(d / r["file"]) for r in rows if r["kind"] == "sweep"]]
+    if typed_radius:
+        argv += ["--ball-radius", str(truth["beam"]["ball_radius_m"])]
     if plane:
         argv += ["--plane", str(sorted((d / "noball").glob("board_on_beam.*"))[0]),
                  "--plane-offset", str(b["board_on_beam_plane_offset_m"]), "--pattern", "chessboard",
@@ -88,7 +94,11 @@ def _calibrate(d: Path, out: Path, capsys, plane: bool = False) -> Path:
 def test_a_pov_rig_calibrated_from_its_images_measures_its_frames(name, tmp_path, capsys):
     d = DATA / name.split()[0]
     n_found, rms_mm, max_mm, ang_mrad, h_mm, pivot_mm = BOUNDS[name]
-    rig = load_rig(_calibrate(d, tmp_path, capsys, plane=name.endswith("--plane")))
+    rig = load_rig(_calibrate(d, tmp_path, capsys, plane=name.endswith("--plane"),
+                              typed_radius=name.endswith("--ball-radius")))
+    if name.endswith("--ball-radius"):
+        # the outline the images show (0.875 of the radius's), measured and told the detector
+        assert 0.83 <= rig.detection.silhouette_scale <= 0.92
     truth = yaml.safe_load(open(d / "rig_truth.yaml"))["beam"]
     # the geometry the images measured (nothing but the length was typed)
     height = rig.provenance["report"]["geometry"]["ball_centre_height_m"]

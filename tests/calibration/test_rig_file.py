@@ -92,6 +92,8 @@ def test_wrong_type_named(path, value, key):
     (("detection", "min_circularity"), 1.5, r"detection\.min_circularity: must be in \[0, 1\]"),
     (("detection", "polarity"), "grey", r"detection\.polarity: expected one of bright, dark"),
     (("plane", "plane_from_image"), [[0, 0, 0], [0, 0, 0], [0, 0, 1]], r"plane\.plane_from_image: singular"),
+    (("detection", "silhouette_scale"), 0.2, r"detection\.silhouette_scale: must be in \[0.5, 1.5\]"),
+    (("detection", "silhouette_scale"), "small", r"detection\.silhouette_scale: expected a number"),
 ])
 def test_unknown_version_and_non_physical_values_named(path, value, key):
     _refused(_edit(path, value), key)
@@ -194,3 +196,23 @@ def test_binary_file_refused_naming_it(tmp_path):
         load_rig(png)
     with pytest.raises(RigFileError, match=r"frame\.png: not a text file"):
         load_camera(png)
+
+
+def test_silhouette_scale_round_trips_and_scales_the_expected_outline(tmp_path):
+    """A rig whose ball shows a smaller outline than its radius (a mirror-like ball): the scale
+    is written, read back, and the detector's expected radius and conic scale by it while the
+    geometry (the radius) stays."""
+    from dataclasses import replace
+
+    from calibration.silhouette import expected_radius_px, silhouette_conics_px2
+
+    rig = _rig()
+    k = 0.875
+    small = replace(rig, detection=replace(rig.detection, silhouette_scale=k))
+    assert "silhouette_scale" not in rig_to_dict(rig)["detection"]        # (absent: 1)
+    assert load_rig(save_rig(small, tmp_path / "rig.yaml")).detection.silhouette_scale == k
+    assert expected_radius_px(small) == pytest.approx(k * expected_radius_px(rig), rel=1e-12)
+    pts = np.array([[300.0, 240.0], [500.0, 200.0]])
+    (S1, r1), (S2, r2) = silhouette_conics_px2(rig, pts), silhouette_conics_px2(small, pts)
+    assert np.allclose(S2, k * k * S1, rtol=1e-12) and np.allclose(r2, k * r1, rtol=1e-12)
+    assert small.beam == rig.beam
