@@ -63,6 +63,10 @@ NO_ANGLE = BeamAngle(math.nan, math.nan, 0)
 #: how far the edge may be from the one followed in earlier frames, and from the calibrated one, px
 _EDGE_WINDOW_PX = 6.0
 _CALIBRATED_EDGE_WINDOW_PX = 3.0
+#: the floor of a row's edge offset error in the line fit's weights, px: the parabola through a
+#: derivative sampled every pixel is off by up to ~0.1 px, and a real beam's edge is straight
+#: to about that
+EDGE_FLOOR_PX = 0.1
 #: fewer samples across the line (a band under 1.5 px) leave fewer than 3 derivative samples:
 #: no peak to refine (and the window's neighbours would wrap around), so no angle
 _MIN_PROFILE_SAMPLES = 4
@@ -437,7 +441,11 @@ def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, pa
         return NO_ANGLE
     edge_img = pts[use] + off[use, None] * nrm[use]
     XY = image_to_plane(rig, edge_img)
-    w = peak[use] ** 2
+    # weights: 1 / each row's offset variance, the noise's share (noise / step)^2 plus a floor
+    # (EDGE_FLOOR_PX: the parabola's sub-pixel error, the edge's own straightness): a few rows
+    # crossing a much stronger edge nearby (a bracket at the pivot) count about twice a typical
+    # row, not 16 times, and do not pull the line (black_glossy: 10 mrad with step^2 weights)
+    w = 1.0 / ((noise / peak[use].astype(np.float64)) ** 2 + EDGE_FLOOR_PX ** 2)
     X, Y = XY[:, 0], XY[:, 1]
     keep = np.ones(len(X), bool)
     a, b_ = _line(X, Y, w)
@@ -471,7 +479,7 @@ def _fit_compiled(kern, image, rig, angle, positions, t, tm, exclude_xy, exclude
     out = kern.beam_fit(np.ascontiguousarray(image), pts_tab, nrm_tab, float(grid[0]), _GEOM_STEP_RAD, float(angle), read_only(t), read_only(tm), ex_x, ex_y,
                         float(exclude_r) if exclude_xy is not None else 0.0,
                         math.nan if edge_offset is None else float(edge_offset), float(window), int(params.min_rows),
-                        float(params.min_step), float(params.min_snr), float(params.min_row_snr), cam.camera, cam.H)
+                        float(params.min_step), float(params.min_snr), float(params.min_row_snr), cam.camera, cam.H, EDGE_FLOOR_PX)
     if out[0] == kern.FALLBACK:
         return None
     if out[0] != kern.OK:

@@ -846,11 +846,10 @@ def profile_radius(img, x, y, rad, cth, sth, step):
 @njit(**_JIT)
 def _line(X, Y, w, keep, n):
     """beam_angle._line on the kept points: (a, b) of Y = a + b X, weighted."""
-    sw = np.float32(0.0)
+    sw64 = 0.0
     for i in range(n):
         if keep[i]:
-            sw += w[i]
-    sw64 = float(sw)
+            sw64 += w[i]
     sx = sy = 0.0
     for i in range(n):
         if keep[i]:
@@ -869,7 +868,7 @@ def _line(X, Y, w, keep, n):
 
 @njit(**_JIT)
 def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, ex_r, edge_offset,
-             window, min_rows, min_step, min_snr, min_row_snr, cam, Hm):
+             window, min_rows, min_step, min_snr, min_row_snr, cam, Hm, edge_floor):
     """beam_angle._fit at ``angle``: (status, angle, sigma, rows, edge offset); status FAIL
     (NO_ANGLE), OK, or FALLBACK (the angle is outside the geometry table: the caller computes it
     the reference's way)."""
@@ -1021,7 +1020,7 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
     # edge points into the plane of the ball's centre, the line fitted there
     X = np.empty(n_use)
     Y = np.empty(n_use)
-    w = np.empty(n_use, np.float32)
+    w = np.empty(n_use)
     offu = np.empty(n_use)
     cnt = 0
     for q in range(S):
@@ -1030,7 +1029,8 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
             ey = pts[q, 1] + off[q] * nrm[q, 1]
             ux, uy = undistort(ex, ey, cam)
             X[cnt], Y[cnt] = _homography(Hm, ux, uy)
-            w[cnt] = peak[q] * peak[q]
+            rq = noise / float(peak[q])                   # (beam_angle._fit's weights)
+            w[cnt] = 1.0 / (rq * rq + edge_floor * edge_floor)
             offu[cnt] = off[q]
             cnt += 1
     n = n_use
@@ -1187,5 +1187,5 @@ SIGNATURES = [      # (sample_rows, for the tests only, compiles on first use)
     (measure, [nt.Tuple((_f64, _f64, nt.boolean, _f64, _f64))(
         _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64, _f64_1, _f64_1, _f64_2, _f64_1)]),
     (beam_fit, [_BEAM_OUT(_u8_2, _f64_3, _f64_3, _f64, _f64, _f64, _f64_1r, _f64_1r, _f64, _f64, _f64, _f64,
-                          _f64, _i64, _f64, _f64, _f64, _f64_1, _f64_2)]),
+                          _f64, _i64, _f64, _f64, _f64, _f64_1, _f64_2, _f64)]),
 ] + _SEARCH_SIGNATURES

@@ -30,21 +30,22 @@ from vision.types import Frame, Status
 DATA = Path(__file__).resolve().parents[1] / "data" / "pov"
 
 # rig: (found of 16 at least, position RMS mm, max mm, beam angle RMS mrad, ball-centre height
-# mm, pivot mm) bounds. Measured (bench_pov.py): ivory 16/16 0.19 / 0.34 mm, 0.70 mrad, h -0.2
-# mm, pivot +0.2 mm; red_large 16/16 0.52 / 1.14, 0.71 mrad, h +1.4, pivot -0.6; black_glossy
-# 16/16 0.88 / 2.81, 7.2 mrad (one frame's edge 22 mrad off), h -2.8 +/- 5.4, pivot +3.0 +/- 1.9
-# (its fit holds each measured angle to 1 mrad, not exactly: the pivot moved 3 mm, within the
-# reported sigma; a pivot 3 mm off moves positions by 0.015 mm at 0.1 rad); yellow_far (a
-# 7 px ball 2.2 m away, two tilted images) 16/16 0.82 / 1.45 mm, 3.5 mrad, pivot -2.5 mm, h
-# 15.8 +/- 7.5 mm against 30: the far camera hardly sees the height, and the report says how
-# little (its bound: 3 reported sigmas, None below); orange_rods_colour (an orange ball on two
-# rods, two lamps' highlights, colour JPEG: the highlight moves with the ball as consistently as
-# the ball) 16/16 0.89 / 2.67 mm, 3.1 mrad, h -1.2, pivot +0.5. Pivot bounds at least 1.5 mm.
+# mm, pivot mm) bounds. Measured (bench_pov.py, 2026-12-17: the colour fit on Lab, the beam
+# line's weights with a floor): ivory 16/16 0.19 / 0.34 mm, 0.74 mrad, h -0.2 mm, pivot +0.0 mm;
+# red_large 16/16 0.46 / 0.86, 0.52 mrad, h +0.1, pivot -0.2; black_glossy 16/16 0.80 / 2.88,
+# 2.9 mrad (was 7.2 with the rows' squared steps as weights: a bracket's strong edge at the
+# pivot pulled the line), h -2.4 +/- 3.9, pivot -0.4; yellow_far (a 7 px ball 2.2 m away, two
+# tilted images) 16/16 0.81 / 1.44 mm, 1.0 mrad, pivot -2.5 mm, h 15.5 +/- 7.4 mm against 30:
+# the far camera hardly sees the height, and the report says how little (its bound: 3 reported
+# sigmas, None below); orange_rods_colour (an orange ball on two rods, two lamps' highlights,
+# colour JPEG: the highlight moves with the ball as consistently as the ball) 16/16 0.81 / 2.50
+# mm, 4.9 mrad (4.2 before the weights' floor), h -1.1, pivot +1.4. Pivot bounds at least 1.5 mm.
 #
 # With the board's view flat on the beam (``--plane``, the offset to the ball-centre plane typed
 # as a user measures it: the plane's tilt about the beam's axis from the board, the pivot and
-# the height from the tilted images on it): orange_rods 16/16 0.080 / 0.195 mm, 0.28 mrad, h
-# -0.4, pivot +0.7; red_large 16/16 0.275 / 0.584 mm, 0.32 mrad, h +0.1, pivot +0.1.
+# the height from the tilted images on it): orange_rods 16/16 0.084 / 0.212 mm, 0.22 mrad, h
+# -0.5, pivot +0.7; red_large 16/16 0.188 / 0.396 mm, 0.18 mrad, h +0.2, pivot -0.4;
+# black_glossy 16/16 0.096 / 0.181 mm, 0.66 mrad, h -0.2, pivot +0.9.
 #
 # steel_rods (a polished steel ball on two rods: its top mirrors the wall behind it, so the
 # found outline is small and low, 1-2 px): 15/16 0.47 / 0.85 mm, 4.3 mrad, h -4.9 +/- 2.6 mm,
@@ -57,11 +58,12 @@ BOUNDS = {
     "steel_rods": (14, 0.75, 1.3, 6.5, None, 1.5),
     "steel_rods --ball-radius": (14, 0.75, 1.3, 6.5, None, 1.5),
     "orange_rods --plane": (16, 0.15, 0.35, 0.5, 1.0, 1.5),
-    "red_large --plane": (16, 0.42, 0.9, 0.6, 1.0, 1.5),
-    "red_large": (15, 0.8, 1.7, 1.1, 2.5, 1.5),
-    "black_glossy": (15, 1.35, 4.3, 11.0, 4.2, 4.5),
-    "yellow_far": (15, 1.25, 2.2, 5.3, None, 3.8),
-    "orange_rods_colour": (15, 1.35, 4.0, 4.7, 1.8, 1.5),
+    "red_large --plane": (16, 0.3, 0.6, 0.4, 1.0, 1.5),
+    "black_glossy --plane": (16, 0.2, 0.35, 1.0, 1.0, 1.5),
+    "red_large": (16, 0.7, 1.3, 0.8, 1.0, 1.5),
+    "black_glossy": (15, 1.2, 4.3, 4.5, 3.6, 1.5),
+    "yellow_far": (15, 1.25, 2.2, 1.6, None, 3.8),
+    "orange_rods_colour": (15, 1.25, 3.8, 7.3, 1.7, 2.1),
 }
 
 
