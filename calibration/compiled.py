@@ -85,6 +85,9 @@ class KernelSet:
                     for dispatcher, signatures in mod.SIGNATURES:
                         for sig in signatures:
                             dispatcher.compile(sig)      # the helpers' kernels: cache loads
+                    # (refused only once all are in: a kernel whose cache entry is missing
+                    # compiles here and may need a new variant of a listed helper)
+                    for dispatcher, _ in mod.SIGNATURES:
                         dispatcher.disable_compile()
                 announce.finish()
                 self.compile_time_s = announce.seconds
@@ -139,14 +142,19 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None) -> 
     claim_dir = tempfile.mkdtemp(prefix="ballbeam-compile-")
     try:
         _claim(claim_dir, 0)
-        # the helpers import what this process imports (its sys.path, e.g. a checkout)
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+        # the helpers import what this process imports: its sys.path ('' is the current
+        # directory), started in the scratch directory (a checkout in the current directory
+        # must not shadow an installed package), and told the module's file: a helper that
+        # finds another file compiles nothing (numba's cache is kept per source file)
+        paths = [p if p else os.getcwd() for p in sys.path]
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(paths))
+        src = os.path.abspath(jobs[0][0].py_func.__code__.co_filename)
         procs = []
         for _ in range(n):
             try:
-                procs.append(subprocess.Popen([sys.executable, "-m", "calibration.compiled", module, claim_dir],
+                procs.append(subprocess.Popen([sys.executable, "-m", "calibration.compiled", module, claim_dir, src],
                                               stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                              stderr=subprocess.DEVNULL, env=env))
+                                              stderr=subprocess.DEVNULL, env=env, cwd=claim_dir))
             except OSError:
                 break
         for k in range(1, len(jobs)):
@@ -159,9 +167,13 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None) -> 
         shutil.rmtree(claim_dir, ignore_errors=True)
 
 
-def _helper(module: str, claim_dir: str) -> None:
-    """A helper of :func:`compile_in_parallel`: the unclaimed jobs, from the end of the list."""
-    jobs = _jobs(importlib.import_module(module))
+def _helper(module: str, claim_dir: str, source: str | None = None) -> None:
+    """A helper of :func:`compile_in_parallel`: the unclaimed jobs, from the end of the list
+    (none when the module imported here is not the file ``source``)."""
+    mod = importlib.import_module(module)
+    if source is not None and os.path.abspath(mod.__file__) != source:
+        return
+    jobs = _jobs(mod)
     for k in reversed(range(len(jobs))):
         if _claim(claim_dir, k):
             jobs[k][0].compile(jobs[k][1])
@@ -193,4 +205,4 @@ def _announcer(label: str):
 
 
 if __name__ == "__main__":      # a helper of compile_in_parallel
-    _helper(sys.argv[1], sys.argv[2])
+    _helper(sys.argv[1], sys.argv[2], sys.argv[3] if len(sys.argv) > 3 else None)

@@ -70,6 +70,7 @@ class LoopKernels:
                         for dispatcher, signatures in mod.SIGNATURES:
                             for sig in signatures:
                                 dispatcher.compile(sig)
+                        for dispatcher, _ in mod.SIGNATURES:     # (once all are in)
                             dispatcher.disable_compile()
                     if seen["t0"] is not None:
                         self.compile_time_s = time.perf_counter() - seen["t0"]

@@ -1180,7 +1180,7 @@ SIGNATURES = [      # (sample_rows, for the tests only, compiles on first use)
     (_median, [_f64(_f64_1, _i64)]),
     (_hist_median, [_f64(_i64_1, _i64, _i64, _f64)]),
     (_solve_gram, [nt.void(_f64_2, _i64, nt.boolean, _f64, _f64, _f64_1)]),
-    (_line, [_F2(_f64_1, _f64_1, _f32_1, _b1, _i64)]),
+    (_line, [_F2(_f64_1, _f64_1, _f64_1, _b1, _i64)]),
     (refine_disc, [_DISC_OUT(_u8_2, _f64, _f64, _f64, _f64_1r, _f64_1r, _f64, _f64, _f64, nt.boolean, _f64, _f64,
                              _i64, _f64, _f64, _f64, _f64, _f64, _f64, _f64_1, _i64, _f64, _CACHE_T)]),
     (profile_radius, [_f64(_u8_2, _f64, _f64, _f64_1, _f64_1r, _f64_1r, _f64)]),

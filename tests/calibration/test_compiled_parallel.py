@@ -71,3 +71,46 @@ def test_helpers_that_fail_cost_only_time(tmp_path, monkeypatch):
     assert compile_in_parallel("no_such_kernel_module", jobs, helpers=1) == 1
     assert all(d.signatures for d, _ in jobs)
     assert [getattr(mod, f"k{i}")(2.0) for i in range(6)] == [sum(2.0 ** j for j in range(i + 1)) for i in range(6)]
+
+
+def test_helpers_import_the_main_process_s_module_not_a_checkout_in_the_cwd(tmp_path):
+    """Run from a directory holding another copy of the kernel module (a checkout beside an
+    installed package): the helpers must compile the module this process imported (numba's
+    cache is kept per source file), never the copy in the current directory."""
+    inst, cwd = tmp_path / "installed", tmp_path / "checkout"
+    inst.mkdir()
+    cwd.mkdir()
+    _write_module(inst)
+    (inst / "run.py").write_text(_RUN)
+    marker = cwd / "imported"
+    (cwd / "kmod.py").write_text(f"open({str(marker)!r}, 'w').close()\nraise SystemExit(3)\n")
+    e = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(ROOT))
+    p = subprocess.run([sys.executable, str(inst / "run.py")], env=e, capture_output=True, text=True,
+                       timeout=300, cwd=cwd)
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout.strip().splitlines()[-1])["values"][5] == sum(2.0 ** j for j in range(6))
+    assert not marker.exists()
+
+
+def test_the_vision_kernels_compile_cold_with_only_their_listed_variants(tmp_path):
+    """From an empty cache, one after the other: every kernel compiles, and each listed kernel
+    ends with exactly its listed signatures (a caller that passes other types, e.g. a float64
+    array where float32 is listed, compiles a second variant: a slower first run; and before the
+    loaders refused new signatures only once all were in, a crash on a cold cache, as
+    ``ballbeam demo`` did in a fresh install run from a checkout)."""
+    code = textwrap.dedent('''
+        import json
+        from numba.core import types as nt
+        from vision.kernels import TRACK_KERNELS
+        mod = TRACK_KERNELS.load()
+        # (numba also records a literal-argument alias of a signature: not a compiled variant)
+        plain = lambda d: [s for s in d.signatures if not any(isinstance(a, nt.Literal) for a in s)]
+        print(json.dumps([[d.__name__, len(plain(d)), len(s)] for d, s in mod.SIGNATURES]))
+    ''')
+    e = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), BALLBEAM_SERIAL_COMPILE="1",
+             PYTHONPATH=str(ROOT))
+    p = subprocess.run([sys.executable, "-c", code], env=e, capture_output=True, text=True, timeout=600,
+                       cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    counts = json.loads(p.stdout.strip().splitlines()[-1])
+    assert [c for c in counts if c[1] != c[2]] == []
