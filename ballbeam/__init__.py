@@ -14,9 +14,11 @@ Floors (each imports only the floors below it):
   ``errors``: one error policy, one way to record the command line).
 """
 
+from calibration.compiled import cache_missing as _cache_missing
 from calibration.compiled import compile_in_parallel as _compile_in_parallel
 from control_loop.compiled import PLANT_KERNELS as _PLANT_KERNELS
 
 # the loop's kernels, compiled on a cold cache with helper processes as the vision's and the
 # renderer's are (control_loop may not import calibration; the application ties them)
 _PLANT_KERNELS.parallel = _compile_in_parallel
+_PLANT_KERNELS.cache_missing = _cache_missing

@@ -76,12 +76,14 @@ class KernelSet:
 
                 with event.install_listener("numba:compile", announce):
                     jobs = _jobs(mod)
-                    if jobs:
+                    if cache_missing(jobs):
+                        # a first run: every kernel shared with helper processes at once
+                        compile_in_parallel(self.module, jobs, done=0)
+                    elif jobs:
                         jobs[0][0].compile(jobs[0][1])
-                    if announce.t0 is not None:
-                        # the cache is cold (the first kernel was compiled): share the rest
-                        # with helper processes on the other cores
-                        compile_in_parallel(self.module, jobs)
+                        if announce.t0 is not None:
+                            # the cache is stale (the first kernel was compiled): the rest shared
+                            compile_in_parallel(self.module, jobs)
                     for dispatcher, signatures in mod.SIGNATURES:
                         for sig in signatures:
                             dispatcher.compile(sig)      # the helpers' kernels: cache loads
@@ -110,7 +112,17 @@ def _claim(claim_dir: str, k: int) -> bool:
         return False
 
 
-def compile_in_parallel(module: str, jobs: list, helpers: int | None = None) -> int:
+def cache_missing(jobs: list) -> bool:
+    """True when numba's cache holds no index file for some listed kernel (a first run, told
+    before anything compiles). A look at numba's cache files through its internals: on any
+    doubt False, and the first compilation tells instead."""
+    try:
+        return any(not os.path.exists(d._cache._cache_file._index_path) for d, _ in jobs)
+    except Exception:            # (another numba, or no cache for this dispatcher)
+        return False
+
+
+def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, done: int = 1) -> int:
     """Compile a kernel module's jobs here and in helper processes at once, into numba's cache.
 
     The first run of an install compiles every kernel (LLVM's optimiser, one core, 10-20 s per
@@ -127,9 +139,11 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None) -> 
     module : str
         The kernel module (``SIGNATURES``), importable by a fresh interpreter.
     jobs : list of (dispatcher, signature)
-        Its jobs (:func:`_jobs`); job 0 is taken as done.
+        Its jobs (:func:`_jobs`).
     helpers : int, optional
         Number of helper processes (default: the spare cores, at most 3; 0: none).
+    done : int
+        How many of the first jobs this process has compiled already.
 
     Returns
     -------
@@ -137,11 +151,12 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None) -> 
         The helpers started.
     """
     n = min(3, (os.cpu_count() or 1) - 1) if helpers is None else int(helpers)
-    if n <= 0 or len(jobs) < 3 or os.environ.get("BALLBEAM_SERIAL_COMPILE"):
+    if n <= 0 or len(jobs) - done < 2 or os.environ.get("BALLBEAM_SERIAL_COMPILE"):
         return 0
     claim_dir = tempfile.mkdtemp(prefix="ballbeam-compile-")
     try:
-        _claim(claim_dir, 0)
+        for k in range(done):
+            _claim(claim_dir, k)
         # the helpers import what this process imports: its sys.path ('' is the current
         # directory), started in the scratch directory (a checkout in the current directory
         # must not shadow an installed package), and told the module's file: a helper that
@@ -157,7 +172,7 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None) -> 
                                               stderr=subprocess.DEVNULL, env=env, cwd=claim_dir))
             except OSError:
                 break
-        for k in range(1, len(jobs)):
+        for k in range(done, len(jobs)):
             if _claim(claim_dir, k):
                 jobs[k][0].compile(jobs[k][1])
         for p in procs:
@@ -169,11 +184,10 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None) -> 
 
 def _helper(module: str, claim_dir: str, source: str | None = None) -> None:
     """A helper of :func:`compile_in_parallel`: the unclaimed jobs, from the end of the list
-    (none when the module imported here is not the file ``source``)."""
-    mod = importlib.import_module(module)
-    if source is not None and os.path.abspath(mod.__file__) != source:
+    (none when the first kernel imported here is not from the file ``source``)."""
+    jobs = _jobs(importlib.import_module(module))
+    if not jobs or (source is not None and os.path.abspath(jobs[0][0].py_func.__code__.co_filename) != source):
         return
-    jobs = _jobs(mod)
     for k in reversed(range(len(jobs))):
         if _claim(claim_dir, k):
             jobs[k][0].compile(jobs[k][1])

@@ -37,6 +37,9 @@ class LoopKernels:
         #: processes (the application sets ``calibration.compiled.compile_in_parallel``, which
         #: this package may not import); None: one after the other here
         self.parallel = None
+        #: ``cache_missing(jobs)``: whether numba's cache lacks them (a first run), from the
+        #: application beside ``parallel`` (``calibration.compiled.cache_missing``)
+        self.cache_missing = None
         self.compile_time_s = 0.0
         self._mod: ModuleType | None = None
         self._lock = threading.Lock()
@@ -62,11 +65,14 @@ class LoopKernels:
 
                     with event.install_listener("numba:compile", _Announce()):
                         jobs = [(d, sig) for d, sigs in mod.SIGNATURES for sig in sigs]
-                        if jobs:
+                        if self.parallel is not None and self.cache_missing is not None \
+                                and self.cache_missing(jobs):
+                            self.parallel(self.module, jobs, done=0)   # a first run: all shared
+                        elif jobs:
                             jobs[0][0].compile(jobs[0][1])
-                        if seen["t0"] is not None and self.parallel is not None:
-                            # a cold cache: the rest shared with helper processes
-                            self.parallel(self.module, jobs)
+                            if seen["t0"] is not None and self.parallel is not None:
+                                # a stale cache: the rest shared with helper processes
+                                self.parallel(self.module, jobs)
                         for dispatcher, signatures in mod.SIGNATURES:
                             for sig in signatures:
                                 dispatcher.compile(sig)

@@ -221,9 +221,9 @@ _a2a = nt.Array(nt.float64, 2, "A")
 _a1 = nt.Array(nt.float64, 1, "C")
 SIGNATURES = [
     (update, [nt.Tuple((_a2, _a2, _a2, _a2, _a2, _a2))(_a2, _a2, _a2, _a2, _a2)]),
-    (predict, [nt.Tuple((_a2, _a2))(_a2, _a2, _a2, _a2, nt.float64, _a2)]),
     (gated_correct, [nt.Tuple((_a2, _a2, _a2, _a2, _a2, _a2, nt.int64, nt.boolean, nt.float64,
                                nt.float64, nt.int64, nt.float64, nt.int64, nt.float64))(
         _a2, _a2, _a2, _a1, _a1, _a1, nt.float64, nt.int64, nt.float64, nt.int64, nt.int64,
         nt.float64, nt.int64, nt.float64)]),
+    (predict, [nt.Tuple((_a2, _a2))(_a2, _a2, _a2, _a2, nt.float64, _a2)]),
 ]

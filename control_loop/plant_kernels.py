@@ -122,8 +122,10 @@ def rk4_zoh_motor(x0, x1, x2, x3, x4, u, p, tau, slew, Ts, substeps):
 
 
 _f64 = nt.float64
-SIGNATURES = [
+# (the filter's first: its update and correction are the largest; a first run's helper takes
+# the list from its end while this process compiles them)
+SIGNATURES = _FILTER_SIGNATURES + [
     (rk4_zoh, [nt.UniTuple(_f64, 4)(_f64, _f64, _f64, _f64, _f64, nt.Array(_f64, 1, "C"), _f64, nt.int64)]),
     (rk4_zoh_motor, [nt.UniTuple(_f64, 5)(_f64, _f64, _f64, _f64, _f64, _f64, nt.Array(_f64, 1, "C"),
                                           _f64, _f64, _f64, nt.int64)]),
-] + _FILTER_SIGNATURES
+]

@@ -114,3 +114,21 @@ def test_the_vision_kernels_compile_cold_with_only_their_listed_variants(tmp_pat
     assert p.returncode == 0, p.stderr
     counts = json.loads(p.stdout.strip().splitlines()[-1])
     assert [c for c in counts if c[1] != c[2]] == []
+
+
+def test_a_first_run_is_told_before_anything_compiles(tmp_path, monkeypatch):
+    """cache_missing: True for kernels numba's cache has never seen, False once compiled (so a
+    first run starts its helpers at once instead of after the first kernel)."""
+    import importlib
+
+    from calibration.compiled import _jobs, cache_missing
+
+    _write_module(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "kmod", raising=False)      # (another test's copy)
+    mod = importlib.import_module("kmod")
+    jobs = _jobs(mod)
+    assert cache_missing(jobs)
+    for d, sig in jobs:
+        d.compile(sig)
+    assert not cache_missing(jobs)
