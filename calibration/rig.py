@@ -111,8 +111,8 @@ class DetectionSettings:
         Measure the angle in each frame, take the encoder's, or assume the beam level.
     ball_colour_bgr : (B, G, R) or None
         The ball's colour as this camera sees it (0..255). When set, colour frames are searched
-        through a chroma likelihood and fitted on the channel contrast that separates the ball
-        best (:mod:`vision.appearance`); grey frames keep the grey path.
+        through a chroma likelihood and fitted on the combination of CIE Lab L*, a*, b* that
+        separates the ball best (:mod:`vision.appearance`); grey frames keep the grey path.
     colour_tolerance : float
         Chroma distance (OpenCV 8-bit Lab ``a*, b*`` units) at which the likelihood falls to
         ``exp(-1/2)``: how much the ball's colour may vary with the light.
