@@ -106,8 +106,10 @@ def _baseline_centre(method: str, grey: np.ndarray, r_px: float, polarity: str):
 
 def true_rig(truth: dict, rig: Rig) -> Rig:
     """The rig as rendered (``rig_truth.yaml``: intrinsics, lens, pose, beam), with ``rig``'s
-    detection settings (the appearance calibrated from the images): tracking with it separates
-    the detector's error from the calibration's."""
+    detection settings (the appearance calibrated from the images, the outline's scale among
+    them when the calibrated radius is more than 5% off the ball's, as the calibration sets it
+    for a typed radius): tracking with it separates the detector's error from the
+    calibration's."""
     c, b = truth["camera"], truth["beam"]
     K = c["camera_matrix"]
     cam = replace(rig.camera, fx_px=K[0][0], fy_px=K[1][1], cx_px=K[0][2], cy_px=K[1][2],
@@ -115,7 +117,11 @@ def true_rig(truth: dict, rig: Rig) -> Rig:
     plane = PlaneMap.from_pose(cam, np.asarray(c["rvec_cam_rig"], float), np.asarray(c["t_cam_rig_m"], float))
     beam = BeamGeometry(length_m=b["length_m"], pivot_from_left_m=b["pivot_from_left_m"],
                         ball_centre_height_m=b["ball_centre_height_m"], ball_radius_m=b["ball_radius_m"])
-    return replace(rig, camera=cam, plane=plane, beam=beam)
+    # the appearance includes the outline the images show: a calibrated radius smaller than the
+    # ball's (a mirror-like ball's rim) is that outline's scale (detection.silhouette_scale)
+    k = rig.detection.silhouette_scale * rig.beam.ball_radius_m / b["ball_radius_m"]
+    det = replace(rig.detection, silhouette_scale=k if abs(k - 1.0) > 0.05 else rig.detection.silhouette_scale)
+    return replace(rig, camera=cam, plane=plane, beam=beam, detection=det)
 
 
 def evaluate(d: Path, plane: bool = False) -> dict:
