@@ -15,7 +15,9 @@ numpy path (``SensorParams(kernels="numpy")``) and the loop's Python/filterpy pa
 thread's CPU time (the machine may be shared: wall time counts other jobs' time too); ``RT cpu``
 is simulated time over the loop's CPU time, ``RT wall`` over its wall time. With the ideal sensor
 the two paths' logs agree to ~1e-13; with the camera they agree until a last-bit difference
-flips a rendered pixel (printed).
+flips a rendered pixel (printed). Last, the camera run's frames (400 of them) are measured again by
+a fresh sensor, one frame after the other and with a frame rendered between two: the vision's
+cost outside the loop, and what the renderer's passage through the caches adds.
 Goals: realtime factor >= 100 with the camera in the loop (0.5 ms per 50 ms sample), >= 1000
 with the ideal sensor.
 """
@@ -65,12 +67,14 @@ def main(argv=None) -> int:
     from control_loop.timing import CAMERA_TIMING
     from vision.kernels import TRACK_KERNELS
     from vision.sensor import BallSensor, SensorParams
+    from vision.synthetic.render import SceneState
 
     load0 = os.getloadavg()[0]
     PLANT_KERNELS.load()
     TRACK_KERNELS.load()
     sc = square_wave(duration_s=args.duration)
     rows, logs = [], {}
+    kept, in_loop = [], []        # frames of the camera run and their vision's time, replayed below
     advance = simmod._advance
     for label in ("camera (VGA)", "ideal"):
         for kind in ("compiled", "reference"):
@@ -84,6 +88,17 @@ def main(argv=None) -> int:
                 if kind == "reference":
                     sensor.sensor = BallSensor(sensor.rig, SensorParams(kernels="numpy"))
                 sensor.renderer.render = _Clock(acc, "render", sensor.renderer.render)
+                if kind == "compiled":      # its frames kept (400: 120 MB), to time the vision replayed
+                    measure = sensor.sensor.measure
+
+                    def keep(frame, *a, _m=measure, **kw):
+                        c0 = time.thread_time()
+                        out = _m(frame, *a, **kw)
+                        if len(kept) < 400:
+                            kept.append(frame)
+                            in_loop.append(time.thread_time() - c0)
+                        return out
+                    sensor.sensor.measure = keep
                 sensor.sensor.measure = _Clock(acc, "detect", sensor.sensor.measure)
                 sensor.measure = _Clock(acc, "sensor", sensor.measure)
             ctl = build_controller(args.controller, latency_samples=sensor.latency_s / PAPER_DRY.Ts_s)
@@ -123,6 +138,23 @@ def main(argv=None) -> int:
           f"first {k} samples, then part: a last-bit difference in the estimate (~1e-15 m in the rendered state) "
           f"flips a pixel's 8-bit rounding some frames later, and the loop with dry friction amplifies it; "
           f"per frame the two paths agree to ~1e-12 m (benchmarks/bench_vision_speed.py, tests)")
+    # the same frames measured again one after the other (a fresh sensor, tracking), and with a
+    # frame rendered between two: what the loop's surroundings cost the vision
+    cam = CameraSensor(rng=np.random.default_rng(args.seed))
+    print(f"the camera run's vision on its first {len(kept)} frames: {1e3 * np.mean(in_loop):.3f} ms per frame "
+          "in the loop")
+    for between in (False, True):
+        s2 = BallSensor(cam.rig)
+        t_acc = 0.0
+        for k, fr in enumerate(kept):
+            if between:
+                cam.renderer.render(SceneState(t_s=0.05 * k, position_m=0.3, beam_angle_rad=0.0))
+            c0 = time.thread_time()
+            s2.measure(fr)
+            t_acc += time.thread_time() - c0
+        what = "with a frame rendered between two" if between else "one after the other"
+        print(f"  the same frames replayed by a fresh sensor, {what}: "
+              f"{1e3 * t_acc / max(len(kept), 1):.3f} ms per frame")
     print(f"load average: {load0:.2f} -> {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     cam = rows[0][9]
     ideal = rows[2][9]
