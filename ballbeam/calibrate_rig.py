@@ -23,7 +23,7 @@ from calibration.patterns import PatternSpec, detect_pattern
 from calibration.plane_pose import ScenePlane, ball_plane_from_pattern, pattern_plane, pattern_pose
 from calibration.provenance import make_provenance
 from calibration.report import teach_in_report_dict
-from calibration.rig import BeamGeometry, DetectionSettings, Rig, VoltageMap
+from calibration.rig import BeamGeometry, DetectionSettings, Rig, VoltageMap, search_margin_for
 from calibration.rig_file import load_camera
 from calibration.silhouette import SilhouetteTable, ball_centre_to_plane, expected_radius_px
 from calibration.rig_pose import (
@@ -253,6 +253,10 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
     geometry : tuple of MeasuredValue (for the report)
     """
     images = [(str(p), read_image(p)) for _, p in ball_at]
+    if images and settings.search_margin_px == DetectionSettings.search_margin_px:
+        # (the default margin is VGA's: larger images see the same rig larger)
+        h0, w0 = images[0][1].shape[:2]
+        settings = replace(settings, search_margin_px=round(search_margin_for(w0, h0), 1))
     points: list[TeachPoint] = []
     notes: list[str] = []
     dets: list = []

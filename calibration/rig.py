@@ -20,6 +20,8 @@ plane, positions and volts are :mod:`calibration.beam_map` and :mod:`calibration
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
@@ -106,7 +108,9 @@ class DetectionSettings:
         Expected apparent radius; 0 = derive it from the geometry (or unknown, without a rig).
     min_circularity : float
     search_margin_px : float
-        How far from the beam's image the ball may be.
+        How far from the beam's image the ball may be (and the half-length of the beam-angle
+        profiles across it). 40 px for images up to VGA's size; a calibration from larger
+        images scales it with their diagonal (:func:`search_margin_for`).
     beam_angle_source : {"image", "encoder", "level"}
         Measure the angle in each frame, take the encoder's, or assume the beam level.
     ball_colour_bgr : (B, G, R) or None
@@ -138,6 +142,18 @@ class DetectionSettings:
     colour_tolerance: float = 15.0
     beam_edge_offset_px: float = float("nan")
     silhouette_scale: float = 1.0
+
+
+#: the default search margin's image diagonal, px (640 x 480)
+_MARGIN_DIAGONAL_PX = 800.0
+
+
+def search_margin_for(width_px: int, height_px: int, base_px: float = DetectionSettings.search_margin_px) -> float:
+    """The search margin for images of this size: ``base_px`` up to VGA's diagonal, scaled with
+    the diagonal above it (a 4000 x 3000 photo of the rig VGA frames show at 40 px: 250 px; the
+    beam's edge below the ball is as many times farther in pixels)."""
+    d = math.hypot(float(width_px), float(height_px))
+    return float(base_px) * max(1.0, d / _MARGIN_DIAGONAL_PX)
 
 
 @dataclass(frozen=True)

@@ -319,6 +319,8 @@ def _line_map(und: np.ndarray, pos: np.ndarray, hgt: np.ndarray, beam: BeamGeome
         n_up = np.array([e[1], -e[0]])   # 'up' in the image for a beam running left to right
         u = (shifted - c0) @ e
         a, b, c = _fit_1d(u, pos, projective)
+        if not a - b * c > 0:       # positions not increasing along the line: refused below
+            break
         px_per_m = (c * u + 1) ** 2 / (a - b * c)
         new = und + ((beam.ball_centre_height_m - hgt) * px_per_m)[:, None] * n_up[None, :]
         converged = np.allclose(new, shifted, atol=1e-6)

@@ -166,3 +166,38 @@ def test_the_fewest_teach_in_images_calibrate_or_are_refused_by_name(tmp_path, c
     code, out = run(["teach/teach_00.png", "teach/teach_02.png", "teach/teach_06.png"])
     assert code != 0
     assert "level image(s) left" in out.err and "teach_06.png" in out.err
+
+
+def test_a_rig_photographed_at_twice_the_resolution_calibrates_and_tracks(tmp_path, capsys):
+    """red_large's images at twice their size, 2560 x 1920 (resized here, cubic): the default
+    search margin is VGA's 40 px, and the beam's edge below the ball is four times as far in
+    pixels as at VGA; the calibration scales the margin with the images' diagonal (160 px), and
+    the frames track as well as at their own size (measured: 16/16, 0.40 / 0.91 mm; 0.46 / 0.86
+    mm at 1280 x 960; before the scaling `calibrate beam` failed: no level image left, the
+    beam's edge outside every profile). Bounds: about 1.5x, as the others."""
+    src = DATA / "red_large"
+    d = tmp_path / "red_large_2x"
+    for p in src.rglob("*"):
+        if p.suffix.lower() in (".png", ".jpg"):
+            q = d / p.relative_to(src)
+            q.parent.mkdir(parents=True, exist_ok=True)
+            im = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
+            cv2.imwrite(str(q), cv2.resize(im, (2 * im.shape[1], 2 * im.shape[0]), interpolation=cv2.INTER_CUBIC),
+                        [cv2.IMWRITE_JPEG_QUALITY, 95] if q.suffix.lower() == ".jpg" else [])
+    for name in ("truth.csv", "rig_truth.yaml"):
+        (d / name).write_bytes((src / name).read_bytes())
+    out = tmp_path / "cal"
+    out.mkdir()
+    rig = load_rig(_calibrate(d, out, capsys))
+    assert rig.detection.search_margin_px == pytest.approx(160.0)
+    err, false = [], 0
+    for r in csv.DictReader(open(d / "truth.csv")):
+        if r["kind"] not in ("track", "noball"):
+            continue
+        _, m = BallSensor(rig).measure(Frame(cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED), 0.0, 0))
+        if r["kind"] == "noball":
+            false += m.status is Status.OK
+        elif m.status is Status.OK:
+            err.append(1e3 * (m.position_m - float(r["position_m"])))
+    assert false == 0 and len(err) >= 15
+    assert math.sqrt(np.mean(np.square(err))) <= 0.6 and np.max(np.abs(err)) <= 1.2
