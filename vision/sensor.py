@@ -205,8 +205,25 @@ class BallSensor:
                 return det, Measurement(t_s, math.nan, math.nan, math.nan, Status.BAD_FRAME)
         tr = self._track
         pred = None if tr.xy is None else tr.xy + tr.v * (1 + tr.coast)
+        followed = tr.angle is not None          # the angle measured near the last frame's
         angle, sig_a, angle_source = self._angle(grey, encoder_angle_rad, pred)
         found = self._find(img, angle if math.isfinite(sig_a) else None, pred)
+        jumped = (found.status is Status.OK and pred is not None
+                  and math.hypot(found.x_px - float(pred[0]), found.y_px - float(pred[1])) > 2.0 * self.radius_px)
+        if (found.status is Status.NO_BALL or jumped) and followed and angle_source == ANGLE_FROM_IMAGE:
+            # no ball on the line of the angle followed from the last frame, or the ball far
+            # from where it was: the scene moved more than a frame's worth (dropped frames, a
+            # restart), and the edge followed may be another one near the old angle; the angle
+            # measured afresh, and if it differs, the ball searched on its line (only then: no
+            # cost while tracking)
+            fresh = measure_beam_angle(grey, self.rig, None, params=self.params.beam)
+            # (on the same edge the two agree to a few mrad)
+            if fresh.ok and abs(fresh.angle_rad - angle) > 0.01:
+                again = self._find(img, fresh.angle_rad, None)
+                if again.status is Status.OK:
+                    found, angle, sig_a = again, fresh.angle_rad, fresh.sigma_rad
+                    tr.angle, tr.angle_sigma, tr.edge_offset = angle, sig_a, fresh.edge_offset_px
+                    tr.last_angle, tr.angle_age = angle, 0
         if math.isfinite(sig_a):
             det, meas = measurement_from_detection(self.rig, found, angle, t_s, sig_a, self.params.sigma_inflation,
                                                    angle_source)

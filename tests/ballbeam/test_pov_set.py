@@ -201,3 +201,25 @@ def test_a_rig_photographed_at_twice_the_resolution_calibrates_and_tracks(tmp_pa
             err.append(1e3 * (m.position_m - float(r["position_m"])))
     assert false == 0 and len(err) >= 15
     assert math.sqrt(np.mean(np.square(err))) <= 0.6 and np.max(np.abs(err)) <= 1.2
+
+
+def test_frames_far_apart_tracked_in_order_by_one_sensor(tmp_path, capsys):
+    """orange_rods' 16 frames (random states: the beam jumps up to 0.25 rad between them, as
+    after dropped frames or a restart) through one sensor in order. The angle followed from the
+    last frame can land on another edge near the old angle: before, 15 of 16 found, four angles
+    35-215 mrad off and positions up to 5.7 mm off while `ok`. When no ball is on that line, or
+    the ball is far from its prediction, the sensor now measures the angle afresh and, when the
+    two differ, searches again on the fresh line: 16 of 16, every angle within 2 mrad, the
+    positions those of the cold frames (0.62 / 1.76 mm; bounds as the cold test's)."""
+    d = DATA / "orange_rods"
+    rig = load_rig(_calibrate(d, tmp_path, capsys))
+    sensor = BallSensor(rig)
+    err, ang = [], []
+    for k, r in enumerate(x for x in csv.DictReader(open(d / "truth.csv")) if x["kind"] == "track"):
+        _, m = sensor.measure(Frame(cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED), 0.05 * k, k))
+        if m.status is Status.OK:
+            err.append(1e3 * (m.position_m - float(r["position_m"])))
+            ang.append(1e3 * (m.beam_angle_rad - float(r["beam_angle_rad"])))
+    assert len(err) == 16
+    assert np.max(np.abs(ang)) <= 5.0
+    assert math.sqrt(np.mean(np.square(err))) <= 1.0 and np.max(np.abs(err)) <= 2.7
