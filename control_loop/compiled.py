@@ -108,16 +108,6 @@ def use_plant_kernels(choice: str):
         _CHOICE.reset(token)
 
 
-def filter_update(kf, kern, z: "np.ndarray", R: "np.ndarray") -> None:
-    """``kf.update(z, R=R)`` (a filterpy KalmanFilter) by the compiled core, leaving the filter's
-    attributes as filterpy's update leaves them."""
-    x, P, y, S, SI, K = kern.filt.update(kf.x, kf.P, z, kf.H, R)
-    kf.x, kf.P, kf.y, kf.S, kf.SI, kf.K = x, P, y, S, SI, K
-    kf.z = z.copy()
-    kf.x_post, kf.P_post = x.copy(), P.copy()
-    kf._log_likelihood = kf._likelihood = kf._mahalanobis = None
-
-
 def filter_predict(kf, kern, u: float) -> None:
     """``kf.predict(u=[[u]])`` by the compiled core (filterpy's, fading memory 1)."""
     x, P = kern.filt.predict(kf.x, kf.P, kf.F, kf.B, float(u), kf.Q)

@@ -39,7 +39,7 @@ import numpy as np
 import scipy.linalg
 import scipy.stats
 
-from control_loop.compiled import filter_predict, filter_update, plant_kernels
+from control_loop.compiled import filter_predict, plant_kernels
 
 __all__ = [
     "predict",
@@ -526,11 +526,8 @@ class BallKalman:
             I_MH = np.eye(self.kf.P.shape[0]) - Mu @ H
             self.kf.P = I_MH @ self.kf.P @ I_MH.T + Mu @ R @ Mu.T
         elif use.all():
-            kern = plant_kernels() if self.p <= 2 and self.kf._alpha_sq == 1.0 else None
-            if kern is not None:      # filterpy's update, compiled (control_loop.filter_kernels)
-                filter_update(self.kf, kern, np.ascontiguousarray(z.reshape(-1, 1)), R)
-            else:
-                self.kf.update(z.reshape(-1, 1), R=R)
+            # (with the loop's kernels the filters this code serves take _correct_compiled)
+            self.kf.update(z.reshape(-1, 1), R=R)
         else:
             self.kf.x, self.kf.P, _, _, _ = update(self.kf.x, self.kf.P, zc, H, R)
         return CorrectionResult(used=True, reason=reason, nis=nis,
