@@ -11,6 +11,26 @@ import numpy as np
 
 from calibration.validate import RigFileError, require_matrix, require_number
 
+
+def distort_normalised(x, y, k):
+    """OpenCV's lens distortion of one normalised image point: the distorted ``(xd, yd)`` of the
+    ideal ``(x, y)``; ``k`` = OpenCV's 12 coefficients k1, k2, p1, p2, k3, k4, k5, k6, s1, s2,
+    s3, s4 (a sequence, or a float64 array in a kernel). The one copy of the forward model, in
+    OpenCV's order of operations (so that the results agree with ``cv2.projectPoints`` to the
+    bit): plain Python for scalar callers (the renderer's few ball centres), compiled by
+    ``calibration.lens_kernels`` for the kernels."""
+    r2 = x * x + y * y
+    r4 = r2 * r2
+    r6 = r4 * r2
+    a1 = 2 * x * y
+    a2 = r2 + 2 * x * x
+    a3 = r2 + 2 * y * y
+    cdist = 1 + k[0] * r2 + k[1] * r4 + k[4] * r6
+    icdist2 = 1.0 / (1 + k[5] * r2 + k[6] * r4 + k[7] * r6)
+    xd = x * cdist * icdist2 + k[2] * a1 + k[3] * a2 + k[8] * r2 + k[9] * r4
+    yd = y * cdist * icdist2 + k[2] * a3 + k[3] * a1 + k[10] * r2 + k[11] * r4
+    return xd, yd
+
 #: largest image side a camera file may give, pixels
 MAX_IMAGE_SIDE_PX = 65536
 # EPS is a reprojection error in pixels; COUNT caps the iterations (see cv2.undistortPoints)

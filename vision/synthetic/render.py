@@ -66,6 +66,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from calibration.camera_model import distort_normalised
 from calibration.rig import Rig
 from vision.synthetic import faults as _faults
 from vision.synthetic.background import lens_falloff, static_radiance
@@ -231,6 +232,7 @@ class Renderer(NumpyDrawing, CompiledDrawing):
         self._lens = None if np.any(d[12:]) else (
             float(cam.fx_px), float(cam.fy_px), float(cam.cx_px), float(cam.cy_px),
             *(float(v) for v in (d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9], d[10], d[11])))
+        self._lens_k = None if self._lens is None else self._lens[4:]
         rays_cam = pixel_rays(cam)
         rays_rig = rays_cam @ R                      # D_rig = R^T D_cam for row vectors
         rays_rig /= np.linalg.norm(rays_rig, axis=-1, keepdims=True)
@@ -269,23 +271,12 @@ class Renderer(NumpyDrawing, CompiledDrawing):
         cv2.projectPoints' order of operations (agrees with it to ~1e-13 px; a few times faster
         for the handful of ball centres of a frame)."""
         (r00, r01, r02, r10, r11, r12, r20, r21, r22, t0, t1, t2) = self._pose_f
-        fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4 = self._lens
+        fx, fy, cx, cy = self._lens[:4]
         xc = r00 * X + r01 * Y + r02 * Z + t0
         yc = r10 * X + r11 * Y + r12 * Z + t1
         zc = r20 * X + r21 * Y + r22 * Z + t2
         iz = 1.0 / zc if zc != 0.0 else 1.0
-        x = xc * iz
-        y = yc * iz
-        r2 = x * x + y * y
-        r4 = r2 * r2
-        r6 = r4 * r2
-        a1 = 2 * x * y
-        a2 = r2 + 2 * x * x
-        a3 = r2 + 2 * y * y
-        cdist = 1 + k1 * r2 + k2 * r4 + k3 * r6
-        icdist2 = 1.0 / (1 + k4 * r2 + k5 * r4 + k6 * r6)
-        xd = x * cdist * icdist2 + p1 * a1 + p2 * a2 + s1 * r2 + s2 * r4
-        yd = y * cdist * icdist2 + p1 * a3 + p2 * a1 + s3 * r2 + s4 * r4
+        xd, yd = distort_normalised(xc * iz, yc * iz, self._lens_k)
         return xd * fx + cx, yd * fy + cy
 
     def _project(self, pts: np.ndarray) -> np.ndarray:
