@@ -188,10 +188,18 @@ def main() -> None:
                     help="images: calibrated from the teach-in, sweep and board views, only the length "
                          "typed; plane: also the board flat on the beam (--plane) with its offset typed; "
                          "both (default): the two tables")
+    ap.add_argument("--size", default=None, metavar="WxH",
+                    help="every image of the rigs resized to WxH first (cubic; JPEG quality 92), e.g. "
+                         "4000x3000 for photos at phone resolution; the 'true rig' column then does not "
+                         "apply (its camera is the rendered size's)")
     args = ap.parse_args()
     cv2.setNumThreads(1)
     data = Path(args.data)
     names = args.rig or sorted(p.name for p in data.iterdir() if (p / "truth.csv").exists())
+    if args.size:
+        w, h = (int(v) for v in args.size.lower().split("x"))
+        tmp = tempfile.TemporaryDirectory()
+        data = _resized(data, names, w, h, Path(tmp.name))
     modes = ("images", "plane") if args.mode == "both" else (args.mode,)
     for k, mode in enumerate(modes):
         if k:
@@ -200,6 +208,24 @@ def main() -> None:
               "calibrated with the board flat on the beam's front face too (--plane; the offset from its "
               "surface to the ball-centre plane typed)")
         table(data, names, mode == "plane")
+
+
+def _resized(data: Path, names: list, w: int, h: int, out: Path) -> Path:
+    """A copy of the rigs ``names`` with every image resized to ``w`` x ``h`` (the truth files
+    as they are: positions and angles do not change with the image's size)."""
+    for n in names:
+        for p in (data / n).rglob("*"):
+            q = out / n / p.relative_to(data / n)
+            if p.is_dir():
+                continue
+            q.parent.mkdir(parents=True, exist_ok=True)
+            if p.suffix.lower() in (".png", ".jpg", ".jpeg"):
+                im = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
+                cv2.imwrite(str(q), cv2.resize(im, (w, h), interpolation=cv2.INTER_CUBIC),
+                            [cv2.IMWRITE_JPEG_QUALITY, 92] if q.suffix.lower() in (".jpg", ".jpeg") else [])
+            elif p.name in ("truth.csv", "rig_truth.yaml"):
+                q.write_bytes(p.read_bytes())
+    return out
 
 
 def table(data: Path, names: list, plane: bool) -> None:
