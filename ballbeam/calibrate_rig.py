@@ -61,6 +61,13 @@ def read_image(path: str | Path) -> np.ndarray:
 #: centres' own error at a typical scale
 MAX_TILT_SIGMA_RAD = 0.003
 
+#: a sweep image whose ball lies this far off the rigid beam the other tilted images fit (and
+#: this many times their median residual) is left out of the fit with the pattern's plane: its
+#: angle was measured on another edge. The tilted images' balls fit within about 1 mm (the POV
+#: set: 0.0-1.1 mm after the fit; an image with a wrong edge, green_clutter_colour's sweep_05:
+#: 8.8 mm)
+SWEEP_OUTLIER_M, SWEEP_OUTLIER_RATIO = 0.003, 3.0
+
 #: a typed radius whose outline the teach-in images show within this fraction is taken as seen
 #: (the apparent radius is measured to 1-3 % on the POV set's non-metal balls: 22.6 / 22.5 mm,
 #: 20.2 / 20.0, 19.0 / 19.0, 24.7 / 25.0); beyond it the detector is told the outline it sees
@@ -564,6 +571,59 @@ def _fit_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam
     images (:func:`fit_pivot_height_on_plane`), the level line fitted again with them, the
     angles measured again on the new rig; returns (result, beam, notes, geometry)."""
     fit_p, fit_h = "pivot_from_left_m" not in typed, "ball_centre_height_m" not in typed
+    notes = []
+    tilted = list(tilted)
+    while True:
+        res, b, p, h, sp, sh, r = _pivot_height_on_plane(points, dets, greys, angles, level, tilted, axis, camera,
+                                                         beam, settings, res0, fit_p, fit_h, ball_plane,
+                                                         face_plane, plane_rms_px, projective)
+        k = _sweep_outlier(points, tilted, r)
+        if k is None:
+            break
+        notes.append(f"sweep image {Path(points[tilted[k]].label).name}: its ball "
+                     f"{1e3 * float(np.hypot(*r[k])):.1f} mm off the rigid beam the other tilted images fit "
+                     "(its angle measured on another edge?): not used")
+        del tilted[k]
+    geometry = [g for g in _level_geometry(res, camera, b, dets, level, typed) if g.key == "ball_radius_m"]
+    for key, fitted, v, sg, effect in (("pivot_from_left_m", fit_p, p, sp, sp * (1 - math.cos(0.1))),
+                                       ("ball_centre_height_m", fit_h, h, sh, sh * math.sin(0.1))):
+        why = _poorly_measured(key, v, sg, beam) if fitted else None
+        if why is not None:
+            geometry.append(MeasuredValue(key, float(getattr(beam, key)), math.nan, "assumed", math.nan, why))
+        else:
+            geometry.append(measured_or_typed(key, v, sg, beam, typed, effect))
+    b = replace(beam, **{g.key: g.value for g in geometry})
+    if (b.pivot_from_left_m, b.ball_centre_height_m) != (p, h):
+        res = fit_teach_in([points[i] for i in level] + axis, camera, b, ball_plane, face_plane, plane_rms_px,
+                           projective)
+    rms = float(np.sqrt(np.mean(r ** 2))) if r.size else math.nan
+    notes.append(f"the pivot and the ball centre's height from {len(tilted)} tilted image(s) with the pattern's "
+                 f"plane held: RMS {rms * 1e3:.3f} mm off the rigid beam")
+    res = replace(res, model=f"{res.model}; pivot and ball-centre height from {len(tilted)} tilted images")
+    return res, b, notes, geometry
+
+
+def _sweep_outlier(points, tilted: list[int], resid_m: np.ndarray) -> int | None:
+    """The index (into ``tilted``) of a sweep image whose ball is far off the rigid beam the
+    others fit, or None: its residual over ``SWEEP_OUTLIER_M`` and ``SWEEP_OUTLIER_RATIO`` times
+    the tilted images' median (a sweep image's position is fitted, so a wrong angle, one
+    measured on another edge, shows only as its ball off the beam), three tilted images left."""
+    if len(tilted) < 4 or resid_m.shape[0] != len(tilted):
+        return None
+    norm = np.hypot(resid_m[:, 0], resid_m[:, 1])
+    sweep = [k for k, i in enumerate(tilted) if not math.isfinite(points[i].position_m)]
+    if not sweep:
+        return None
+    k = max(sweep, key=lambda q: norm[q])
+    if norm[k] > SWEEP_OUTLIER_M and norm[k] > SWEEP_OUTLIER_RATIO * float(np.median(norm)):
+        return k
+    return None
+
+
+def _pivot_height_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam, settings, res0,
+                           fit_p: bool, fit_h: bool, ball_plane, face_plane, plane_rms_px, projective):
+    """:func:`fit_pivot_height_on_plane` with the angles re-measured on the fitted rig, three
+    rounds: (result, beam, pivot, height, their sigmas, residuals (N, 2))."""
     b, res = beam, res0
     ang = {i: angles[i][0] for i in tilted}
     for _ in range(3):
@@ -586,24 +646,7 @@ def _fit_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam
                                              [ang[i] for i in tilted])):
             if math.isfinite(a):
                 ang[i] = a
-    notes = []
-    geometry = [g for g in _level_geometry(res, camera, b, dets, level, typed) if g.key == "ball_radius_m"]
-    for key, fitted, v, sg, effect in (("pivot_from_left_m", fit_p, p, sp, sp * (1 - math.cos(0.1))),
-                                       ("ball_centre_height_m", fit_h, h, sh, sh * math.sin(0.1))):
-        why = _poorly_measured(key, v, sg, beam) if fitted else None
-        if why is not None:
-            geometry.append(MeasuredValue(key, float(getattr(beam, key)), math.nan, "assumed", math.nan, why))
-        else:
-            geometry.append(measured_or_typed(key, v, sg, beam, typed, effect))
-    b = replace(beam, **{g.key: g.value for g in geometry})
-    if (b.pivot_from_left_m, b.ball_centre_height_m) != (p, h):
-        res = fit_teach_in([points[i] for i in level] + axis, camera, b, ball_plane, face_plane, plane_rms_px,
-                           projective)
-    rms = float(np.sqrt(np.mean(r ** 2))) if r.size else math.nan
-    notes.append(f"the pivot and the ball centre's height from {len(tilted)} tilted image(s) with the pattern's "
-                 f"plane held: RMS {rms * 1e3:.3f} mm off the rigid beam")
-    res = replace(res, model=f"{res.model}; pivot and ball-centre height from {len(tilted)} tilted images")
-    return res, b, notes, geometry
+    return res, b, p, h, sp, sh, r
 
 
 def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings, res0, typed):

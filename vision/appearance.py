@@ -43,6 +43,18 @@ from vision.threshold import ball_up
 #: the ring of background pixels around a candidate, in radii (inside: up to ``_INNER``)
 _INNER, _RING_LO, _RING_HI = 0.6, 1.4, 2.2
 
+#: a floor under the chroma's (a*, b*) variance in the fit's Fisher weights, Lab units^2 (a
+#: sigma of 4): a camera's chroma is coarser than its lightness (rebuilt from the Bayer mosaic's
+#: neighbours, halved again by 4:2:0 JPEG and video), so a chroma edge is wider and shifted
+#: where lightness is not, which the variance inside the flat disc and ring does not show; the
+#: floor leans the fit towards L* where the ball's lightness differs too, and leaves it on the
+#: chroma where only the chroma does (an orange ball on a beige wall). Measured: the real
+#: frames (``bench_real_frames.py``) 65 -> 69 of 79 found, median 1.26 -> 1.03 px (floor 4:
+#: 67, 10-25: 69, 36-50: 67, 100: 63); the POV colour rigs' detector share ("true rig",
+#: ``bench_pov.py``) orange_rods_colour 0.471 -> 0.448 mm, green_clutter_colour 0.376 -> 0.354,
+#: red_large 0.149 -> 0.117
+CHROMA_FLOOR = 16.0
+
 
 def to_grey(image: np.ndarray) -> np.ndarray:
     """(H, W) uint8 grey of an 8-bit grey, BGR or BGRA image (ITU-R BT.601 luma)."""
@@ -116,7 +128,9 @@ def fisher_weights(features: np.ndarray, x: float, y: float, r: float) -> np.nda
     Parameters
     ----------
     features : (h, w, k) array
-        Per-pixel features of a region; (x, y) in its pixel coordinates.
+        Per-pixel features of a region; (x, y) in its pixel coordinates. With k = 3 they are
+        taken to be CIE Lab ``L*, a*, b*`` (:func:`_lab`): the chroma's variance gets
+        :data:`CHROMA_FLOOR`.
     """
     H, W = features.shape[:2]
     m = _RING_HI * r + 1
@@ -132,6 +146,9 @@ def fisher_weights(features: np.ndarray, x: float, y: float, r: float) -> np.nda
     k = crop.shape[2]
     # pooled covariance, plus one unit^2 (a Lab unit) so that a flat feature does not blow up
     Sw = np.cov(a.T).reshape(k, k) + np.cov(b.T).reshape(k, k) + np.eye(k)
+    if k == 3:
+        Sw[1, 1] += CHROMA_FLOOR
+        Sw[2, 2] += CHROMA_FLOOR
     dm = a.mean(axis=0) - b.mean(axis=0)
     w = np.linalg.solve(Sw, dm)
     step = float(w @ dm)

@@ -291,6 +291,8 @@ def _refine_all(up, fit_image, region, r_exp, settings, params, predicted_xy, ga
             q, fit = _refine_streak(fit_image, b, x, y, rs, r_here, score, params)
         if q is not None and fit_image.colour and _colour_match(up, fit) < params.min_colour_match:
             continue
+        if q is not None and not (0.0 <= fit.x_px <= up.shape[1] - 1 and 0.0 <= fit.y_px <= up.shape[0] - 1):
+            continue    # a centre outside the frame: less than half the outline in view, the rest guessed
         if q is not None:
             refined.append((q, fit))
     return refined, scored
@@ -317,8 +319,8 @@ def _colour_match(likelihood: np.ndarray, fit: DiscFit) -> float:
 
 def _quality(up: np.ndarray, fit: DiscFit, x: float, y: float, r: float, r_here: float, score: float,
              params: DetectorParams, relaxed: bool) -> float | None:
-    """(``up`` is the fit image and every coordinate in its pixels.)"""
-    """A candidate's quality after its sub-pixel fit (None: the fit is not the ball)."""
+    """A candidate's quality after its sub-pixel fit (None: the fit is not the ball); ``up`` is
+    the fit image and every coordinate in its pixels."""
     if not fit.ok:
         return None
     if r_here > 0 and abs(fit.radius_px / r_here - 1.0) > params.radius_tolerance:
@@ -326,7 +328,12 @@ def _quality(up: np.ndarray, fit: DiscFit, x: float, y: float, r: float, r_here:
     # the blob of a shaded ball is its bright cap: its centroid can sit half a radius off
     if math.hypot(fit.x_px - x, fit.y_px - y) > max(3.0, 0.6 * max(r, r_here)):
         return None
-    if relaxed and fit.rays_used < params.relaxed_min_rays * fit.rays_total:
+    # a disc the frame's edge cuts is not round as a blob either (its roundness was measured
+    # on the part inside): the relaxed pass's floor on the outline it shows
+    H, W = up.shape[:2]
+    rf = fit.radius_px
+    cut = fit.x_px - rf < 0 or fit.y_px - rf < 0 or fit.x_px + rf > W - 1 or fit.y_px + rf > H - 1
+    if (relaxed or cut) and fit.rays_used < params.relaxed_min_rays * fit.rays_total:
         return None
     q = score * min(1.0, fit.rays_used / (0.6 * fit.rays_total))
     if r_here > 0:

@@ -222,3 +222,25 @@ def test_sensor_with_the_calibrated_rig(scene):
             assert m.valid
             errors.append(m.position_m - p)
         assert np.max(np.abs(errors)) < 0.5e-3, (angle, np.round(np.array(errors) * 1e3, 3))
+
+
+def test_a_sweep_image_far_off_the_rigid_beam_is_left_out_of_the_plane_fit():
+    """``_sweep_outlier`` on the residuals of the fit with the pattern's plane: the POV set's
+    green_clutter_colour gave a sweep image whose angle was measured on another edge, its ball
+    8.8 mm off the beam the others fit within 0.0-2.8 mm (the fit RMS 2.6 mm, the pivot 23 mm
+    off; without it 0.45 mm). Only a sweep image (position fitted, NaN) is dropped, only when it
+    is over 3 mm and 3 times the median off, and only with four or more tilted images."""
+    from ballbeam.calibrate_rig import _sweep_outlier
+    from calibration.teach_in import TeachPoint
+
+    pts = [TeachPoint(0.264, 0, 0, "ball", "teach_03.jpg")] + [TeachPoint(float("nan"), 0, 0, "ball", f"sweep_{i}")
+                                                               for i in range(6)]
+    resid = np.array([[-0.67, -2.7], [0.31, -2.13], [0.1, -1.15], [0.01, -0.4], [0.03, 0.9], [0.05, 0.62],
+                      [-0.7, -8.82]]) * 1e-3
+    tilted = list(range(7))
+    assert _sweep_outlier(pts, tilted, resid) == 6
+    assert _sweep_outlier(pts, tilted[:6], resid[:6]) is None       # the rest agree
+    # a teach-in image (position known) is not the sweep's to drop
+    assert _sweep_outlier(pts, tilted, resid[[6, 1, 2, 3, 4, 5, 0]]) is None
+    # too few to tell which one is wrong
+    assert _sweep_outlier(pts[:3] + pts[6:], [0, 1, 2], resid[[0, 1, 6]]) is None

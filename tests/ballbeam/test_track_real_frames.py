@@ -4,8 +4,10 @@ without our detector.
 
 The user tells the ball's colour and size once, as the README says (``--ball-colour``, read off
 one frame; ``--radius``, the labels' median rounded), and tracks the recording in order.
-Measured (this command, the 58 frames): every frame ``ok``; sharp frames median 1.39 px from the
-label, 33 of 39 within 3 px, max 4.0 px; blurred frames median 3.2 px. The labels themselves are
+Measured (this command, the 58 frames): every frame ``ok``; sharp frames median 1.06 px from the
+label, 38 of 39 within 3 px, max 3.8 px; blurred frames median 2.5 px (before the chroma's
+variance floor of the colour fit, ``vision.appearance.CHROMA_FLOOR``: 1.39 px, 33 of 39, 4.0 px,
+3.2 px). The labels themselves are
 good to about 0.3-1 px on sharp balls and 1-2 px on blurred ones (their README), so the bounds
 are the measured figures with about 40 % margin; they catch a finder that loses the ball or
 centres on a highlight (several px), not a tenth of a pixel.
@@ -46,10 +48,10 @@ def test_pixel_mode_tracks_the_real_webcam_recording(tmp_path, capsys):
                                                   float(row["y_px"]) - float(lab["y_px"]))))
     sharp, blurred = np.array(err["0"]), np.array(err["1"])
     assert len(sharp) == 39 and len(blurred) == 19
-    assert np.median(sharp) <= 2.0
-    assert np.count_nonzero(sharp <= 3.0) >= 30
-    assert sharp.max() <= 6.0
-    assert np.median(blurred) <= 4.5
+    assert np.median(sharp) <= 1.5
+    assert np.count_nonzero(sharp <= 3.0) >= 35
+    assert sharp.max() <= 5.5
+    assert np.median(blurred) <= 3.6
 
 
 def test_a_told_colour_finds_the_ball_where_the_wide_first_look_merges_it_with_the_wall():
@@ -70,3 +72,37 @@ def test_a_told_colour_finds_the_ball_where_the_wide_first_look_merges_it_with_t
         Frame(img, 0.0, 0))
     assert det.status is Status.OK
     assert np.hypot(det.x_px - float(lab["x_px"]), det.y_px - float(lab["y_px"])) <= 4.0
+
+
+def test_no_ball_is_reported_in_windows_of_the_footage_without_it():
+    """Windows (240 x 180) of every third video frame away from the ball (more than 2.5 radii
+    outside), cold, the ball's colour and radius told: none may be ``ok``. Two were before:
+    the lamp's glare and a grey patch cut by the window's edge, fitted as discs centred on
+    or beyond the edge with 37-40 % of their outline (now a centre outside the frame is not a
+    measurement, and a disc the frame's edge cuts needs 45 % of its rays, as a partly hidden
+    one does). The same windows as ``benchmarks/bench_real_frames.py``."""
+    import cv2
+
+    from calibration.rig import DetectionSettings
+    from vision.pixel_tracker import PixelTracker
+    from vision.types import Frame, Status
+
+    rows = [r for r in csv.DictReader(open(DATA / "labels.csv")) if "test1_" in r["file"]]
+    ww, wh = 240, 180
+    n, found = 0, []
+    for r in rows[::3]:
+        img = cv2.imread(str(DATA / r["file"]), cv2.IMREAD_COLOR)
+        H, W = img.shape[:2]
+        x, y, rad = float(r["x_px"]), float(r["y_px"]), float(r["radius_px"])
+        for x0, y0 in ((0, 0), (W - ww, 0), (0, H - wh), (W - ww, H - wh)):
+            cx, cy = min(max(x, x0), x0 + ww), min(max(y, y0), y0 + wh)
+            if np.hypot(cx - x, cy - y) > 2.5 * rad:
+                win = np.ascontiguousarray(img[y0:y0 + wh, x0:x0 + ww])
+                det = PixelTracker(DetectionSettings(polarity="auto", ball_radius_px=29.0,
+                                                     ball_colour_bgr=(2, 70, 8))).measure(Frame(win, 0.0, 0))
+                n += 1
+                if det.status is Status.OK:
+                    found.append((r["file"], det.x_px, det.y_px))
+                break
+    assert n == 20
+    assert found == []
