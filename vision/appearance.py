@@ -6,9 +6,10 @@ Two images serve two purposes:
   finding candidates. For a grey rig it is the grey frame, inverted for a dark ball
   (``polarity``). For a rig with a ball colour (``DetectionSettings.ball_colour_bgr``) it is a
   per-pixel ball likelihood from the colour's chroma (CIE Lab ``a*, b*``: the hue and saturation
-  of the ball, nearly unchanged by its shading, dark limb and lamp level): ``255 exp(-d^2 / 2
-  s^2)``, ``d`` the chroma distance to the ball's colour and ``s`` the colour tolerance. A
-  specular highlight (white: no chroma) is a hole in it, which the blob stage fills.
+  of the ball), brought to the colour's lightness first so that the ball's shading, dark limb
+  and lamp level change it little (:func:`chroma_likelihood`): ``255 exp(-d^2 / 2 s^2)``, ``d``
+  the chroma distance to the ball's colour and ``s`` the colour tolerance. A specular
+  highlight (white: no chroma) is a hole in it, which the blob stage fills.
 * the **fit image** (:class:`FitImage`): where the ball's outline is sharpest, for the edge model
   of :mod:`vision.subpixel`. For a colour rig the fit runs on the linear combination of the
   pixel's CIE Lab ``L*, a*, b*`` (floating point) that best separates the ball from its
@@ -55,6 +56,18 @@ _INNER, _RING_LO, _RING_HI = 0.6, 1.4, 2.2
 #: red_large 0.149 -> 0.117
 CHROMA_FLOOR = 16.0
 
+#: the largest factor by which :func:`chroma_likelihood` brings a pixel's chroma to the ball
+#: colour's lightness (and 1 / it the smallest): 1.5 in ``L* + 16`` spans about 3.4x in linear
+#: light either way (a sphere's shaded limb, an exposure or lamp that differs from the teach-in
+#: images'); beyond it the chroma of dark pixels is mostly noise. Measured against none
+#: (``bench_real_frames.py``, ``bench_pov.py``): real frames 69 -> 72 of 79 (blurred 13 -> 15 of
+#: 19), median 1.03 -> 1.09 px; the POV colour rigs' detector share ("true rig")
+#: green_clutter_colour 0.365 -> 0.242 mm, red_large 0.118 -> 0.105, orange_rods_colour
+#: 0.441 -> 0.438; calibrated with the board: orange_rods_colour 0.307 -> 0.297 mm, red_large
+#: 0.176 -> 0.154, green_clutter_colour 13 -> 15 of 16 found, 0.82 -> 1.11 mm (the two balls
+#: more it finds are the hard ones). Cap 1.25: 70 of 79; 2: 71, two stills' balls confused
+CHROMA_LIGHTNESS_CAP = 1.5
+
 
 def to_grey(image: np.ndarray) -> np.ndarray:
     """(H, W) uint8 grey of an 8-bit grey, BGR or BGRA image (ITU-R BT.601 luma)."""
@@ -82,6 +95,14 @@ def uses_colour(image: np.ndarray, settings: DetectionSettings) -> bool:
 def chroma_likelihood(image_bgr: np.ndarray, colour_bgr, tolerance: float) -> np.ndarray:
     """Per-pixel ball likelihood from the chroma distance to ``colour_bgr``, (H, W) uint8 0..255.
 
+    The pixel's chroma is first brought to the reference colour's lightness: ``(a*, b*)`` times
+    ``(L*_ref + 16) / (L* + 16)``, the factor held within ``1 / CHROMA_LIGHTNESS_CAP ..
+    CHROMA_LIGHTNESS_CAP``. A surface lit more or less brightly (the ball's shaded limb, a
+    camera's exposure that differs from the reference image's, a dimmer lamp) scales its
+    ``a*, b*`` with ``L* + 16`` (both are cube roots of the linear light), so its chroma at the
+    reference lightness is what the reference saw; the cap keeps the noisy chroma of dark pixels
+    from being amplified into a colour.
+
     Parameters
     ----------
     image_bgr : (H, W, 3) uint8 array
@@ -93,8 +114,13 @@ def chroma_likelihood(image_bgr: np.ndarray, colour_bgr, tolerance: float) -> np
     """
     lab = cv2.cvtColor(_bgr(image_bgr), cv2.COLOR_BGR2LAB)
     ref = cv2.cvtColor(np.uint8([[np.clip(np.rint(colour_bgr), 0, 255)]]), cv2.COLOR_BGR2LAB)[0, 0]
-    a = cv2.subtract(lab[..., 1], int(ref[1]), dtype=cv2.CV_32F)
-    b = cv2.subtract(lab[..., 2], int(ref[2]), dtype=cv2.CV_32F)
+    # 8-bit L is 255 / 100 of L*: (L*_ref + 16) / (L* + 16) = (L_ref + 40.8) / (L + 40.8)
+    off = 16.0 * 255.0 / 100.0
+    f = cv2.divide(float(ref[0]) + off, cv2.add(lab[..., 0], off, dtype=cv2.CV_32F))
+    cap = CHROMA_LIGHTNESS_CAP
+    f = cv2.min(cv2.max(f, 1.0 / cap), cap)
+    a = cv2.subtract(cv2.multiply(cv2.subtract(lab[..., 1], 128, dtype=cv2.CV_32F), f), float(ref[1]) - 128.0)
+    b = cv2.subtract(cv2.multiply(cv2.subtract(lab[..., 2], 128, dtype=cv2.CV_32F), f), float(ref[2]) - 128.0)
     d2 = cv2.add(cv2.multiply(a, a), cv2.multiply(b, b))
     like = cv2.exp(d2 * np.float32(-0.5 / (tolerance * tolerance)))
     return cv2.convertScaleAbs(like, alpha=255.0)

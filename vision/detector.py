@@ -298,7 +298,7 @@ def _refine_all(up, fit_image, region, r_exp, settings, params, predicted_xy, ga
     return refined, scored
 
 
-def _colour_match(likelihood: np.ndarray, fit: DiscFit) -> float:
+def _colour_match(likelihood: np.ndarray, fit: "DiscFit | Detection") -> float:
     """Median colour likelihood (0..1) inside half the fitted radius minus the median in the
     ring 1.4 r .. 2.2 r (the part of the ring inside the image)."""
     H, W = likelihood.shape
@@ -478,7 +478,7 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
             picked.append(i)
         if len(picked) >= max_peaks:
             break
-    best = None
+    best, like = None, None
     for i in picked:
         det = refine_at(fit_image, float(cx[i]), float(cy[i]), float(rr[i]),
                         shape_px2=shape_at(float(cx[i]), float(cy[i])) if shape_at is not None else None,
@@ -486,6 +486,10 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
         # most of the outline must be seen (a circle that straddles the beam's straight edges
         # fits half its rays)
         if det is not None and det.score >= 0.7 and (best is None or det.score > best.score):
+            if fit_image.colour and like is None:
+                like = detection_image(image, settings)
+            if fit_image.colour and _colour_match(like, det) < params.min_colour_match:
+                continue    # (the blob path's colour gate: an outline on a chessboard is not the ball)
             best = det
     if best is None:
         return Detection(Status.NO_BALL, note="no ball along the beam's line")

@@ -4,10 +4,10 @@ without our detector.
 
 The user tells the ball's colour and size once, as the README says (``--ball-colour``, read off
 one frame; ``--radius``, the labels' median rounded), and tracks the recording in order.
-Measured (this command, the 58 frames): every frame ``ok``; sharp frames median 1.06 px from the
-label, 38 of 39 within 3 px, max 3.8 px; blurred frames median 2.5 px (before the chroma's
-variance floor of the colour fit, ``vision.appearance.CHROMA_FLOOR``: 1.39 px, 33 of 39, 4.0 px,
-3.2 px). The labels themselves are
+Measured (this command, the 58 frames): every frame ``ok``; sharp frames median 1.09 px from the
+label, 38 of 39 within 3 px, max 3.3 px; blurred frames median 2.4 px (before the chroma's
+variance floor of the colour fit, ``vision.appearance.CHROMA_FLOOR``, and the chroma brought to
+the ball colour's lightness, ``CHROMA_LIGHTNESS_CAP``: 1.39 px, 33 of 39, 4.0 px, 3.2 px). The labels themselves are
 good to about 0.3-1 px on sharp balls and 1-2 px on blurred ones (their README), so the bounds
 are the measured figures with about 40 % margin; they catch a finder that loses the ball or
 centres on a highlight (several px), not a tenth of a pixel.
