@@ -32,6 +32,7 @@ from calibration.silhouette import SilhouetteTable, expected_radius_px
 from vision.beam_angle import BeamAngle, BeamAngleParams, measure_beam_angle
 from vision.appearance import FitImage, to_grey, uses_colour
 from vision.detector import DetectorParams, find_ball, find_ball_on_line, refine_at
+from vision.fast_track import track_fast
 from vision.kernels import activate, kernels_for, restore
 from vision.measure import measurement_from_detection, measurement_without_angle
 from vision.types import ANGLE_FROM_IMAGE, Detection, Frame, Measurement, Status
@@ -205,6 +206,10 @@ class BallSensor:
                 return det, Measurement(t_s, math.nan, math.nan, math.nan, Status.BAD_FRAME)
         tr = self._track
         pred = None if tr.xy is None else tr.xy + tr.v * (1 + tr.coast)
+        if pred is not None:    # the common case of a tracked frame, or None: the general path
+            fast = track_fast(self, img, grey, t_s, encoder_angle_rad, pred)
+            if fast is not None:
+                return fast
         followed = tr.angle is not None          # the angle measured near the last frame's
         angle, sig_a, angle_source = self._angle(grey, encoder_angle_rad, pred)
         found = self._find(img, angle if math.isfinite(sig_a) else None, pred)

@@ -1,0 +1,59 @@
+"""The tracked frame's fast path (``vision.fast_track``) against the sensor's general path: the same
+kernels with the same arguments, so every Detection and Measurement equal, field by field, on a
+rendered sequence (ball rolling, beam tilting, the angle from the image and from an encoder, a
+dark ball); and it is the path most tracked frames take (a fast path never taken would pass the
+equality trivially)."""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import vision.sensor as sensor_mod
+from vision.sensor import BallSensor
+from vision.synthetic.render import Renderer, SceneState, default_rig
+from vision.threshold import ball_up
+from vision.types import Frame
+
+
+def _frames(rig, n=120, invert=False):
+    ren = Renderer(rig, rng=np.random.default_rng(7))
+    out = []
+    for i in range(n):
+        t = 0.05 * i
+        img, gt = ren.render(SceneState(t, 0.49 + 0.35 * math.sin(0.6 * t), 0.12 * math.sin(0.9 * t),
+                                        velocity_mps=0.21 * math.cos(0.6 * t),
+                                        beam_rate_radps=0.108 * math.cos(0.9 * t)))
+        out.append((Frame(ball_up(img, "dark") if invert else img, t, i), gt.beam_angle_rad))
+    return out
+
+
+@pytest.mark.parametrize("case", ["image angle", "encoder", "dark ball"])
+def test_the_fast_path_gives_the_general_paths_results(case, monkeypatch):
+    rig = default_rig()
+    if case == "encoder":
+        rig = replace(rig, detection=replace(rig.detection, beam_angle_source="encoder"))
+    if case == "dark ball":
+        rig = replace(rig, detection=replace(rig.detection, polarity="dark"))
+    frames = _frames(rig, invert=case == "dark ball")
+    taken = []
+    fast = sensor_mod.track_fast
+
+    def counting(*a):
+        out = fast(*a)
+        taken.append(out is not None)
+        return out
+
+    results = {}
+    for mode in ("general", "fast"):
+        monkeypatch.setattr(sensor_mod, "track_fast", counting if mode == "fast" else (lambda *a: None))
+        s = BallSensor(rig)
+        results[mode] = [s.measure(f, a) for f, a in frames]
+    # (NaN fields compare unequal: the reprs compare them as text)
+    for (dg, mg), (df, mf) in zip(results["general"], results["fast"]):
+        assert repr(dg) == repr(df)
+        assert repr(mg) == repr(mf)
+    assert sum(taken) >= 0.9 * len(frames)
+    assert sum(m.status.value == "ok" for _, m in results["fast"]) >= 0.95 * len(frames)
