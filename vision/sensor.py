@@ -9,7 +9,10 @@ Tracking: after a good frame the next search is gated around the predicted posit
 velocity in pixels); the first try is a direct sub-pixel refinement at the prediction (a few
 hundred pixels read), then a gated blob search, then, when the ball is lost, a search of the
 whole band around the beam's image. A reflection or a second round object elsewhere in the
-band cannot capture the track while the ball is where it is predicted.
+band cannot capture the track while the ball is where it is predicted. The common case of a
+tracked frame (the angle found near the last one, the ball at the prediction) runs through
+:func:`vision.fast_track.track_fast`: the same kernels and gates without the general path's
+Python around them, the same results.
 
 Known limits (measured on rendered frames, see ``benchmarks/bench_vision_accuracy.py``): a
 ball hidden by more than ~15 % (a finger, a cable) or smeared by motion over more than about
