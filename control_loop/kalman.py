@@ -385,16 +385,16 @@ class BallKalman:
         self.gate = self._gates.get(1)
         self.max_rejections = int(max_rejections)
         self.reacquire_tolerance_m = float(reacquire_tolerance_m)
-        self._rejections = 0
-        self._last_gated_y = None
         self.recovery_samples = int(recovery_samples)
-        self._open_gate = 0
+        # The gate's state and the last score in two small arrays, read and written through
+        # the properties below: a latency bank's stacked kernels (control_loop.filter_stack)
+        # make them rows of the stack's arrays and update them in place.
+        self._gate_i = np.zeros(2, np.int64)           # rejections, open-gate samples left
+        self._gate_f = np.array([np.nan, 0.0])         # last gated innovation (NaN: none), loglik
         self._gate1_or_nan = float("nan") if self.gate is None else float(self.gate)
         self._no_sigma = np.full(p, np.nan)
         #: cap of a component's NIS in :attr:`last_loglik` (a latency bank's score)
         self.cap_nis = 16.0
-        #: the last correction's log-likelihood of the prior (compiled path only; 0: none)
-        self.last_loglik = 0.0
         R = np.diag(sig ** 2)
         # A tiny regulariser keeps the DARE solvable on the exact (noise-free) delay states.
         Qreg = m.Q + 1e-12 * np.eye(N)
@@ -425,6 +425,44 @@ class BallKalman:
         if self.fixed_gain is not None:
             kf.P = self._P_fixed.copy()
         self.kf = kf
+
+    # ------------------------------------------------------------------ gate state
+    @property
+    def _rejections(self) -> int:
+        """Consecutive gated position frames."""
+        return int(self._gate_i[0])
+
+    @_rejections.setter
+    def _rejections(self, value: int) -> None:
+        self._gate_i[0] = value
+
+    @property
+    def _open_gate(self) -> int:
+        """Samples the position gate stays open after a reacquisition."""
+        return int(self._gate_i[1])
+
+    @_open_gate.setter
+    def _open_gate(self, value: int) -> None:
+        self._gate_i[1] = value
+
+    @property
+    def _last_gated_y(self) -> float | None:
+        """The last gated position innovation (None: none since the last used frame)."""
+        v = float(self._gate_f[0])
+        return None if v != v else v
+
+    @_last_gated_y.setter
+    def _last_gated_y(self, value: float | None) -> None:
+        self._gate_f[0] = np.nan if value is None else value
+
+    @property
+    def last_loglik(self) -> float:
+        """The last correction's log-likelihood of its prior (compiled paths only; 0: none)."""
+        return float(self._gate_f[1])
+
+    @last_loglik.setter
+    def last_loglik(self, value: float) -> None:
+        self._gate_f[1] = value
 
     # ------------------------------------------------------------------ state access
     @property
@@ -544,13 +582,12 @@ class BallKalman:
             if s_in.shape != (p,) or not (s_in.flags.c_contiguous and s_in.flags.writeable):
                 s_in = np.array(np.broadcast_to(s_in, (p,)))
         kf = self.kf
-        last = np.nan if self._last_gated_y is None else self._last_gated_y
-        (x, P, K, y, S, SI, code, used, nis, y0, self._rejections, last, self._open_gate,
-         self.last_loglik) = kern.filt.gated_correct(
+        gi, gf = self._gate_i, self._gate_f
+        (x, P, K, y, S, SI, code, used, nis, y0, gi[0], gf[0], gi[1],
+         gf[1]) = kern.filt.gated_correct(
             kf.x, kf.P, kf.H, np.ascontiguousarray(z), self.sigma, s_in, self._gate1_or_nan,
-            self._rejections, last, self._open_gate, self.max_rejections,
+            int(gi[0]), float(gf[0]), int(gi[1]), self.max_rejections,
             self.reacquire_tolerance_m, self.recovery_samples, self.cap_nis)
-        self._last_gated_y = None if last != last else last
         if used:
             kf.x, kf.P = x, P
             if K.size:                   # every component used: filterpy's attributes too

@@ -32,7 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from control_loop.compiled import plant_kernels
-from control_loop.kalman import BallKalman, CorrectionResult, innovation
+from control_loop.filter_stack import FilterStack, stackable
+from control_loop.kalman import _REASONS, BallKalman, CorrectionResult, innovation
 
 __all__ = ["LatencyIdentification", "LatencyEstimate", "LatencyBank"]
 
@@ -182,6 +183,11 @@ class LatencyBank:
             f.fixed_gain is None and np.array_equal(f.sigma, self.sigma) for f in self.filters)
         for f in self.filters:
             f.cap_nis = params.cap_nis
+        # with the loop's kernels the filters run stacked: one compiled call per sample for
+        # all their corrections and the scores, one for their predictions (filter_stack)
+        self._stackable = self._scored_by_filters and all(stackable(f) for f in self.filters)
+        self._stack: FilterStack | None = None
+        self._no_z = np.full(self.p, np.nan)
 
     def _hand_over(self, index: int, prior: tuple | None = None) -> BallKalman | None:
         """The control filter for candidate ``index``, started from its identifying filter's
@@ -255,7 +261,10 @@ class LatencyBank:
         With the loop's kernels in force each filter's compiled correction also returns its
         prior's score (the same sum, one call per filter instead of two); the candidate taking
         over hands its prior on, as the reference order does."""
-        if self._scored_by_filters and plant_kernels() is not None:
+        kern = plant_kernels() if self._scored_by_filters else None
+        if kern is not None and self._stackable:
+            return self._correct_stacked(kern, z, sigma_m)
+        if kern is not None:
             priors = [(f.kf.x, f.kf.P) for f in self.filters]
             results = [f.correct(z, sigma_m) for f in self.filters]
             ll = np.array([f.last_loglik for f in self.filters])
@@ -273,10 +282,45 @@ class LatencyBank:
             return self._control.correct(z, sigma_m)
         return results[self.active]
 
+    def _correct_stacked(self, kern, z, sigma_m) -> CorrectionResult:
+        """:meth:`correct` by one compiled call for all the filters
+        (``filter_kernels.stack_correct``: each filter's compiled correction and the scores,
+        the same arithmetic); the filters are stacked afresh when one has been replaced."""
+        stack = self._stack
+        if stack is None or not stack.attached():
+            stack = self._stack = FilterStack(self.filters, len(self.filters))
+        p = self.p
+        if z is None:
+            zz = self._no_z
+        else:
+            zz = np.ascontiguousarray(np.atleast_1d(np.asarray(z, float)).reshape(-1))
+            if zz.shape[0] != p:
+                raise ValueError(f"expected {p} measurement components, got {zz.shape[0]}")
+        if sigma_m is None:
+            s_in = self._no_z
+        else:
+            s_in = np.asarray(sigma_m, float)
+            if s_in.shape != (p,) or not s_in.flags.c_contiguous:
+                s_in = np.array(np.broadcast_to(s_in, (p,)))
+        switch_to, code, used, nis, y0 = stack.correct(
+            kern, zz, s_in, self.scores, self._forget, self.params.switch_nats, self.active)
+        if switch_to >= 0:
+            self._switch(switch_to, stack.prior(switch_to))
+            self.switches.append((self._k, switch_to))
+        self._k += 1
+        if self._control is not None:
+            return self._control.correct(z, sigma_m)
+        return CorrectionResult(used=used, reason=_REASONS[code], nis=nis, innovation_m=y0)
+
     def predict(self, u: float) -> None:
         """Every filter's time update with the same force."""
-        for f in self.filters:
-            f.predict(u)
+        stack = self._stack
+        kern = plant_kernels() if stack is not None else None
+        if kern is not None and stack.attached():
+            stack.predict(kern, float(u))
+        else:
+            for f in self.filters:
+                f.predict(u)
         if self._control is not None:
             self._control.predict(u)
 

@@ -1,0 +1,135 @@
+"""Several Kalman filters' states in stacked arrays, corrected and predicted by one compiled call
+each per sample.
+
+What this module is for: the latency bank (``control_loop.latency_id``) runs five filters that
+see the same frames and the same force; called one by one, each filter's compiled correction
+and prediction cost more in numba's dispatch and in boxing their results than in arithmetic.
+Here every filter's estimate and covariance live in two flat arrays (filter k's ``(N, 1)`` x and
+``(N, N)`` P at its offsets, row-major), its ``kf.x`` and ``kf.P`` are views of its blocks (so
+they read as before, and C-contiguous, so the filter's own methods still take them), and its
+gate state arrays (``BallKalman._gate_i``, ``_gate_f``) are rows of the stack's.
+``control_loop.filter_kernels.stack_correct`` and ``stack_predict`` update them in place: the
+per-filter kernels' results to the bit. What it is not for: the bank's logic (scores, switches,
+hand-overs: ``latency_id``) or the filter's (``kalman``).
+
+What the stack keeps and what it does not: a filter whose ``kf.x`` or ``kf.P`` has been
+replaced (its own ``correct``/``predict``, filterpy's, an assignment) is no longer attached
+(:meth:`FilterStack.attached`); the bank then stacks its filters afresh, from their current
+state. The model (``kf.F``, ``kf.B``, ``kf.H``, ``kf.Q``, the sigmas and the gate's settings)
+is read when the stack is built. filterpy's bookkeeping attributes (``kf.y``, ``kf.S``,
+``kf.K``, ``kf.x_prior``, ...) are not refreshed by the stacked calls: nothing reads them of a
+bank's filters.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["FilterStack", "stackable"]
+
+
+def stackable(f) -> bool:
+    """Whether the stacked kernels do what ``f``'s own compiled correction and prediction do:
+    no fixed gain (a Kalman gain), fading memory 1, one or two outputs."""
+    return f.fixed_gain is None and f.p <= 2 and f.kf._alpha_sq == 1.0
+
+
+def _compressed_rows(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(values, columns, row_counts)`` of the non-zero entries of ``M``, row by row, columns
+    ascending (the order the kernels sum in)."""
+    rows, cols = np.nonzero(M)                   # row-major order: columns ascending per row
+    counts = np.bincount(rows, minlength=M.shape[0])
+    return M[rows, cols].astype(float), cols.astype(np.int64), counts.astype(np.int64)
+
+
+class FilterStack:
+    """The filters ``filters`` (``BallKalman``, all :func:`stackable`, the same number of
+    outputs) on stacked arrays; the first ``n_scored`` are a bank's scored candidates.
+
+    Building it copies each filter's x, P and gate state into the stack and points the filter
+    at its blocks.
+    """
+
+    def __init__(self, filters, n_scored: int) -> None:
+        self.filters = tuple(filters)
+        self.n_scored = int(n_scored)
+        p = self.filters[0].p
+        if any(f.p != p for f in self.filters) or not all(stackable(f) for f in self.filters):
+            raise ValueError("a filter stack needs stackable filters of one number of outputs")
+        self.p = p
+        sizes = [f.kf.x.shape[0] for f in self.filters]
+        self.sizes = np.array(sizes, np.int64)
+        self.offs_x = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        self.offs_P = np.concatenate([[0], np.cumsum(np.square(sizes))[:-1]]).astype(np.int64)
+        n_x, n_P = int(sum(sizes)), int(sum(s * s for s in sizes))
+        self.xs, self.Ps = np.empty(n_x), np.empty(n_P)
+        self.xs_prior, self.Ps_prior = np.empty(n_x), np.empty(n_P)
+        self.Bs, self.Qs = np.empty(n_x), np.empty(n_P)
+        F_parts, H_parts = [], []
+        n = len(self.filters)
+        self.gate_i = np.zeros((n, 2), np.int64)
+        self.gate_f = np.zeros((n, 2))
+        self.cfg_i = np.zeros((n, 2), np.int64)
+        self.cfg_f = np.zeros((n, 3))
+        self.sigma = np.zeros((n, p))
+        self.res_i = np.zeros((n, 2), np.int64)
+        self.res_f = np.zeros((n, 2))
+        self._x_views, self._P_views = [], []
+        for k, f in enumerate(self.filters):
+            N, ox, oP = sizes[k], int(self.offs_x[k]), int(self.offs_P[k])
+            kf = f.kf
+            xv = self.xs[ox:ox + N].reshape(N, 1)
+            Pv = self.Ps[oP:oP + N * N].reshape(N, N)
+            xv[...] = kf.x
+            Pv[...] = kf.P
+            self.Bs[ox:ox + N] = np.asarray(kf.B, float).reshape(N)
+            self.Qs[oP:oP + N * N] = np.asarray(kf.Q, float).reshape(N * N)
+            F_parts.append(_compressed_rows(np.asarray(kf.F, float)))
+            H_parts.append(_compressed_rows(np.asarray(kf.H, float)))
+            self.gate_i[k] = f._gate_i
+            self.gate_f[k] = f._gate_f
+            self.cfg_i[k] = (f.max_rejections, f.recovery_samples)
+            self.cfg_f[k] = (f._gate1_or_nan, f.reacquire_tolerance_m, f.cap_nis)
+            self.sigma[k] = f.sigma
+            kf.x, kf.P = xv, Pv
+            f._gate_i, f._gate_f = self.gate_i[k], self.gate_f[k]
+            self._x_views.append(xv)
+            self._P_views.append(Pv)
+        self.Fval, self.Fcol, self.Fptr = self._join(F_parts)
+        self.Hval, self.Hcol, self.Hptr = self._join(H_parts)
+
+    @staticmethod
+    def _join(parts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The filters' compressed rows one after the other, with one row pointer array."""
+        vals = np.concatenate([v for v, _, _ in parts])
+        cols = np.concatenate([c for _, c, _ in parts])
+        counts = np.concatenate([n for _, _, n in parts])
+        return vals, cols, np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+
+    def attached(self) -> bool:
+        """Every filter still reads its x and P from the stack (none was replaced)."""
+        for f, xv, Pv in zip(self.filters, self._x_views, self._P_views):
+            kf = f.kf
+            if kf.x is not xv or kf.P is not Pv or f._gate_i.base is not self.gate_i:
+                return False
+        return True
+
+    def prior(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Filter ``k``'s ``(x, P)`` before the last :meth:`correct` (views: copy to keep)."""
+        N, ox, oP = int(self.sizes[k]), int(self.offs_x[k]), int(self.offs_P[k])
+        return self.xs_prior[ox:ox + N].reshape(N, 1), self.Ps_prior[oP:oP + N * N].reshape(N, N)
+
+    def correct(self, kern, z: np.ndarray, s_in: np.ndarray, scores: np.ndarray, forget: float,
+                switch_nats: float, active: int) -> tuple:
+        """Every filter corrected by the frame ``z`` (p,) with this frame's sigmas ``s_in``
+        (p,), the candidates' ``scores`` updated (in place): ``filter_kernels.stack_correct``'s
+        ``(switch_to, code, used, nis, y0)``."""
+        return kern.filt.stack_correct(
+            self.xs, self.Ps, self.xs_prior, self.Ps_prior, self.Hval, self.Hcol, self.Hptr,
+            self.sizes, self.offs_x, self.offs_P, self.sigma, s_in, z, self.gate_i, self.gate_f,
+            self.cfg_i, self.cfg_f, self.res_i, self.res_f, scores, forget, switch_nats, active,
+            self.n_scored)
+
+    def predict(self, kern, u: float) -> None:
+        """Every filter's time update with the force ``u`` (N)."""
+        kern.filt.stack_predict(self.xs, self.Ps, self.Fval, self.Fcol, self.Fptr, self.Bs,
+                                self.Qs, self.sizes, self.offs_x, self.offs_P, u)
