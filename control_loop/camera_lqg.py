@@ -31,10 +31,12 @@ the defaults reach (and the search behind them) are in :class:`CameraLqgDesign`.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from control_loop.compiled import plant_kernels
 from control_loop.controllers import (ControllerOutput, DesignModel, ObserverController,
                                       lqr_gain, saturate)
 from control_loop.friction_comp import CoulombCompensator, FrictionCompensation
@@ -298,6 +300,11 @@ class IncrementalController(ObserverController):
         self._r = None
         self.v = 0.0
         self.v_ref = 0.0
+        # the compiled law's operands (control_loop.controller_kernels)
+        self._A_c = np.ascontiguousarray(self._A)
+        self._B_row = np.ascontiguousarray(self._B[:, 0])
+        self._C_row = np.ascontiguousarray(self.C[0])
+        self._no_fr = np.zeros(7)
 
     def reset_integrator(self) -> None:
         super().reset_integrator()
@@ -338,6 +345,9 @@ class IncrementalController(ObserverController):
             r_m = self._r
         corr = est.correct(z, sigma_m)
         self._follow_schedule()
+        kern = plant_kernels()
+        if kern is not None and self.K.shape[0] == 1:
+            return self._law_compiled(kern, est, corr, r_m)
         x_all = est.x_plant
         n = self.K.shape[1]
         x_used = x_all[:n]
@@ -366,6 +376,30 @@ class IncrementalController(ObserverController):
         pushing = (u != u_sat) and np.sign(-self.Ki * e) == np.sign(u - u_sat)
         if not pushing:
             self.xi += self.Ts * e
+        self.v = u_sat - extra                 # the command the applied force implies
+        est.predict(u_sat - comp)
+        return ControllerOutput(u_N=u_sat, u_unsat_N=u, x_hat=x_used, correction=corr)
+
+    def _law_compiled(self, kern, est, corr, r_m: float) -> ControllerOutput:
+        """The rest of :meth:`step` by one compiled call (``controller_kernels.incremental_law``:
+        the same operations, its dot products summed in index order)."""
+        fc = self.friction
+        dither = (self.dither_N * float(np.sin(2.0 * np.pi * self._k / self.dither_period_samples))
+                  if self.dither_N else 0.0)
+        self._k += 1
+        limit = self.u_limit_N
+        K = self.K[0]
+        if not K.flags.c_contiguous:
+            K = K.copy()
+        u_sat, u, comp, extra, self.xi, self.v_ref, level, x_used = kern.ctl.incremental_law(
+            est.kf.x, K, self.Nx, self.Nu, self.Kv, self.Ki, self.xi, self.v, self.v_ref,
+            self.x_ref, self._A_c, self._B_row, self._C_row, self.extra_gain, float(r_m),
+            fc is not None,
+            fc.level_N if fc is not None else 0.0, fc.packed if fc is not None else self._no_fr,
+            fc.accel_row if fc is not None else self._no_fr, dither,
+            math.inf if limit is None else float(limit), self.Ts)
+        if fc is not None:
+            fc.level_N = level
         self.v = u_sat - extra                 # the command the applied force implies
         est.predict(u_sat - comp)
         return ControllerOutput(u_N=u_sat, u_unsat_N=u, x_hat=x_used, correction=corr)

@@ -103,6 +103,15 @@ class CoulombCompensator:
         self.accel_row = np.asarray(accel_row, float).reshape(5).copy()
         self.horizon_s = float(Ts_s if params.horizon_s is None else params.horizon_s)
         self.level_N = float(params.level_prior_N)
+        self.packed = self._pack()
+
+    def _pack(self) -> np.ndarray:
+        """The parameters the compiled law reads (``controller_kernels.FRICTION_FIELDS``'
+        order: adapt, adapt_above_radps, max_N, static_ratio, stribeck_radps, rate_radps,
+        horizon_s)."""
+        p = self.params
+        return np.array([p.adapt, p.adapt_above_radps, p.max_N, p.static_ratio,
+                         p.stribeck_radps, p.rate_radps, self.horizon_s], float)
 
     def reset(self) -> None:
         self.level_N = float(self.params.level_prior_N)
@@ -113,6 +122,7 @@ class CoulombCompensator:
         camera latency)."""
         self.params = params
         self.horizon_s = float(Ts_s if params.horizon_s is None else params.horizon_s)
+        self.packed = self._pack()
 
     def learn(self, rate_hat_radps: float, d_hat_N: float) -> None:
         """One learning step from the estimated beam rate and input disturbance."""

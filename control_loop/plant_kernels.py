@@ -1,6 +1,8 @@
 """The loop's compiled kernels (numba, nopython, ``cache=True``): one sample of the no-slip
 Lagrange model with dry friction, integrated by fixed-step RK4 under zero-order hold; and (from
-``control_loop.filter_kernels``, ``filt``) the Kalman filter's update and predict.
+``control_loop.filter_kernels``, ``filt``) the Kalman filter's update and predict, a latency
+bank's filters stacked, (from ``control_loop.controller_kernels``, ``ctl``) the default
+controller's feedback law.
 
 What this module is for: :func:`control_loop.simulate.rk4_zoh` with the default right-hand side
 (``control_loop.lagrange.rhs``), and :func:`control_loop.simulate.rk4_zoh_motor` (the plant with
@@ -22,7 +24,9 @@ import numpy as np
 from numba import njit
 from numba import types as nt
 
-from control_loop import filter_kernels as filt          # (one kernel set for the loop)
+from control_loop import controller_kernels as ctl      # (one kernel set for the loop)
+from control_loop import filter_kernels as filt
+from control_loop.controller_kernels import SIGNATURES as _CONTROLLER_SIGNATURES
 from control_loop.filter_kernels import SIGNATURES as _FILTER_SIGNATURES
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
@@ -124,7 +128,7 @@ def rk4_zoh_motor(x0, x1, x2, x3, x4, u, p, tau, slew, Ts, substeps):
 _f64 = nt.float64
 # (the filter's first: its update and correction are the largest; a first run's helper takes
 # the list from its end while this process compiles them)
-SIGNATURES = _FILTER_SIGNATURES + [
+SIGNATURES = _FILTER_SIGNATURES + _CONTROLLER_SIGNATURES + [
     (rk4_zoh, [nt.UniTuple(_f64, 4)(_f64, _f64, _f64, _f64, _f64, nt.Array(_f64, 1, "C"), _f64, nt.int64)]),
     (rk4_zoh_motor, [nt.UniTuple(_f64, 5)(_f64, _f64, _f64, _f64, _f64, _f64, nt.Array(_f64, 1, "C"),
                                           _f64, _f64, _f64, nt.int64)]),
