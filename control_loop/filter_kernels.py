@@ -230,216 +230,6 @@ def gated_correct(x, P, H, z, sigma, s_in, gate1, rejections, last_y, open_gate,
 
 
 @njit(**_JIT)
-def _stack_gated_correct(k, xs, Ps, Hval, Hcol, Hptr, sizes, offs_x, offs_P, sigma, s_in, z,
-                         gate_i, gate_f, cfg_i, cfg_f, res_i, res_f, PHT, T, K, Kj, row, coef,
-                         cidx):
-    """gated_correct of the stack's filter ``k``, in place; its result into ``res_i[k]`` (code,
-    used) and ``res_f[k]`` (nis, y0), its prior's log-likelihood into ``gate_f[k, 1]``.
-    ``PHT, T, K, Kj, row, coef, cidx``: scratch, at least (N, p), (N, N), (N, p), (N, p), (N,),
-    (N, m + 1), (N, m + 1) with m the number of H's non-zero entries."""
-    N, p = sizes[k], z.shape[0]
-    ox, oP = offs_x[k], offs_P[k]
-    ok = np.empty(p, np.bool_)
-    n_ok = 0
-    for j in range(p):
-        ok[j] = np.isfinite(z[j])
-        n_ok += ok[j]
-    gate_f[k, 1] = 0.0
-    if n_ok == 0:
-        res_i[k, 0], res_i[k, 1] = 3, 0
-        res_f[k, 0], res_f[k, 1] = np.nan, np.nan
-        return
-    sig = np.empty(p)
-    for j in range(p):
-        sig[j] = s_in[j] if (np.isfinite(s_in[j]) and s_in[j] > 0) else sigma[k, j]
-    # the prior's innovation: H x, P H^T, H P H^T + R over H's non-zeros (H's rows: k p + j)
-    yv = np.empty(p)
-    sv = np.empty(p)
-    nis_all = np.empty(p)
-    loglik = 0.0
-    for j in range(p):
-        r0, r1 = Hptr[k * p + j], Hptr[k * p + j + 1]
-        hx = 0.0
-        for e in range(r0, r1):
-            hx += Hval[e] * xs[ox + Hcol[e]]
-        for i in range(N):
-            acc = 0.0
-            for e in range(r0, r1):
-                acc += Ps[oP + i * N + Hcol[e]] * Hval[e]
-            PHT[i, j] = acc
-        sj = 0.0
-        for e in range(r0, r1):
-            sj += Hval[e] * PHT[Hcol[e], j]
-        yv[j] = (z[j] if ok[j] else 0.0) - hx
-        sv[j] = sj + sig[j] * sig[j]
-        nis_all[j] = yv[j] * yv[j] / sv[j]
-        if ok[j]:
-            loglik += -0.5 * (min(nis_all[j], cfg_f[k, 2]) + np.log(sv[j]))
-    gate_f[k, 1] = loglik
-    # the gate (gated_correct's logic, its state in gate_i[k] = (rejections, open_gate) and
-    # gate_f[k, 0] = last_y)
-    gate1, reacquire_tol = cfg_f[k, 0], cfg_f[k, 1]
-    max_rejections, recovery_samples = cfg_i[k, 0], cfg_i[k, 1]
-    rejections, open_gate, last_y = gate_i[k, 0], gate_i[k, 1], gate_f[k, 0]
-    use = ok.copy()
-    code = 0
-    recovering = open_gate > 0
-    if recovering:
-        open_gate -= 1
-    if np.isfinite(gate1):
-        for j in range(p):
-            if not ok[j] or nis_all[j] <= gate1:
-                continue
-            if j != 0:
-                use[j] = False
-                continue
-            if recovering:
-                continue
-            y_pos = yv[0]
-            agrees = (rejections >= max_rejections and np.isfinite(last_y)
-                      and np.sign(y_pos) == np.sign(last_y)
-                      and abs(y_pos - last_y) <= reacquire_tol + 3.0 * np.sqrt(sv[0]))
-            if agrees:
-                code = 1
-                open_gate = recovery_samples
-            else:
-                use[0] = False
-                rejections += 1
-                last_y = y_pos
-    if ok[0] and use[0]:
-        rejections = 0
-        last_y = np.nan
-    gate_i[k, 0], gate_i[k, 1], gate_f[k, 0] = rejections, open_gate, last_y
-    n_use = 0
-    nis = 0.0
-    for j in range(p):
-        if use[j]:
-            n_use += 1
-            nis += nis_all[j]
-    res_f[k, 1] = yv[0]
-    if n_use == 0:
-        nis = 0.0
-        for j in range(p):
-            if ok[j]:
-                nis += nis_all[j]
-        res_i[k, 0], res_i[k, 1] = 2, 0
-        res_f[k, 0] = nis
-        return
-    if ok[0] and not use[0]:
-        code = 2
-    res_i[k, 0], res_i[k, 1] = code, 1
-    res_f[k, 0] = nis
-    # update's arithmetic on the used components: S, its inverse, K = P H^T S^-1
-    used = np.empty(n_use, np.int64)
-    a = 0
-    for j in range(p):
-        if use[j]:
-            used[a] = j
-            a += 1
-    S = np.empty((n_use, n_use))
-    for a in range(n_use):
-        ja = used[a]
-        for b in range(n_use):
-            acc = 0.0
-            for e in range(Hptr[k * p + ja], Hptr[k * p + ja + 1]):
-                acc += Hval[e] * PHT[Hcol[e], used[b]]
-            S[a, b] = acc + (sig[ja] * sig[ja] if a == b else 0.0)
-    SI = np.empty((n_use, n_use))
-    if n_use == 1:
-        SI[0, 0] = 1.0 / S[0, 0]
-    else:
-        det = S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0]
-        SI[0, 0], SI[0, 1] = S[1, 1] / det, -S[0, 1] / det
-        SI[1, 0], SI[1, 1] = -S[1, 0] / det, S[0, 0] / det
-    for i in range(N):
-        for b in range(n_use):
-            acc = 0.0
-            for a in range(n_use):
-                acc += PHT[i, used[a]] * SI[a, b]
-            K[i, b] = acc
-    for i in range(N):
-        ky = 0.0
-        for a in range(n_use):
-            ky += K[i, a] * yv[used[a]]
-            Kj[i, a] = K[i, a]
-        xs[ox + i] = xs[ox + i] + ky
-    # the columns where I - K H differs from the identity: the used rows' non-zeros, ascending
-    cols = np.empty(Hptr[k * p + p] - Hptr[k * p], np.int64)
-    m = 0
-    for a in range(n_use):
-        for e in range(Hptr[k * p + used[a]], Hptr[k * p + used[a] + 1]):
-            c = Hcol[e]
-            at = m
-            for q in range(m):
-                if cols[q] >= c:
-                    at = q
-                    break
-            if at < m and cols[at] == c:
-                continue
-            for q in range(m, at, -1):
-                cols[q] = cols[q - 1]
-            cols[at] = c
-            m += 1
-    # row r of I - K H as (column, value) pairs in ascending columns: its diagonal and H's columns
-    for r in range(N):
-        n_c = 0
-        diag_done = False
-        for q in range(m):
-            c = cols[q]
-            if not diag_done and r < c:
-                cidx[r, n_c], coef[r, n_c] = r, 1.0
-                n_c += 1
-                diag_done = True
-            kh = 0.0
-            for a in range(n_use):
-                for e in range(Hptr[k * p + used[a]], Hptr[k * p + used[a] + 1]):
-                    if Hcol[e] == c:
-                        kh += K[r, a] * Hval[e]
-            cidx[r, n_c], coef[r, n_c] = c, (1.0 if r == c else 0.0) - kh
-            n_c += 1
-            if r == c:
-                diag_done = True
-        if not diag_done:
-            cidx[r, n_c], coef[r, n_c] = r, 1.0
-            n_c += 1
-        if n_c < coef.shape[1]:
-            cidx[r, n_c] = -1                      # end of the row
-    # P = (I - K H) P (I - K H)^T + K R K^T. Each product as a sum of scaled rows (the inner
-    # loops independent: no chain of additions to wait on), the first one stored transposed
-    # so that the second also runs along rows.
-    for i in range(N):
-        for j in range(N):
-            row[j] = 0.0
-        for q in range(coef.shape[1]):
-            c = cidx[i, q]
-            if c < 0:
-                break
-            w, base = coef[i, q], oP + c * N
-            for j in range(N):
-                row[j] += w * Ps[base + j]
-        for j in range(N):
-            T[j, i] = row[j]                       # T: ((I - K H) P) transposed
-    for i in range(N):
-        for a in range(n_use):
-            K[i, a] = K[i, a] * (sig[used[a]] * sig[used[a]])    # K R (R diagonal)
-    for j in range(N):
-        for i in range(N):
-            row[i] = 0.0
-        for q in range(coef.shape[1]):
-            c = cidx[j, q]
-            if c < 0:
-                break
-            w = coef[j, q]
-            for i in range(N):
-                row[i] += T[c, i] * w
-        for i in range(N):
-            krk = 0.0
-            for a in range(n_use):
-                krk += K[i, a] * Kj[j, a]
-            Ps[oP + i * N + j] = row[i] + krk
-
-
-@njit(**_JIT)
 def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, offs_P, sigma,
                   s_in, z, gate_i, gate_f, cfg_i, cfg_f, res_i, res_f, scores, forget,
                   switch_nats, active, n_scored):
@@ -503,10 +293,207 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
     row = np.empty(n_max)
     coef = np.empty((n_max, m + 1))
     cidx = np.empty((n_max, m + 1), np.int64)
+    ok, use = np.empty(p, np.bool_), np.empty(p, np.bool_)
+    sig, yv, sv, nis_all = np.empty(p), np.empty(p), np.empty(p), np.empty(p)
+    S, SI = np.empty((p, p)), np.empty((p, p))
+    used = np.empty(p, np.int64)
+    cols = np.empty(max(m, 1), np.int64)
     for k in range(n):
-        _stack_gated_correct(k, xs, Ps, Hval, Hcol, Hptr, sizes, offs_x, offs_P, sigma, s_in, z,
-                             gate_i, gate_f, cfg_i, cfg_f, res_i, res_f, PHT, T, K, Kj, row,
-                             coef, cidx)
+        # filter k: gated_correct's logic, its gate state in gate_i[k] = (rejections, open_gate)
+        # and gate_f[k, 0] = last_y, its result into res_i[k] = (code, used), res_f[k] = (nis, y0),
+        # its prior's log-likelihood into gate_f[k, 1]
+        N, p = sizes[k], z.shape[0]
+        ox, oP = offs_x[k], offs_P[k]
+        n_ok = 0
+        for j in range(p):
+            ok[j] = np.isfinite(z[j])
+            n_ok += ok[j]
+        gate_f[k, 1] = 0.0
+        if n_ok == 0:
+            res_i[k, 0], res_i[k, 1] = 3, 0
+            res_f[k, 0], res_f[k, 1] = np.nan, np.nan
+            continue
+        for j in range(p):
+            sig[j] = s_in[j] if (np.isfinite(s_in[j]) and s_in[j] > 0) else sigma[k, j]
+        # the prior's innovation: H x, P H^T, H P H^T + R over H's non-zeros (H's rows: k p + j)
+        loglik = 0.0
+        for j in range(p):
+            r0, r1 = Hptr[k * p + j], Hptr[k * p + j + 1]
+            hx = 0.0
+            for e in range(r0, r1):
+                hx += Hval[e] * xs[ox + Hcol[e]]
+            for i in range(N):
+                acc = 0.0
+                for e in range(r0, r1):
+                    acc += Ps[oP + i * N + Hcol[e]] * Hval[e]
+                PHT[i, j] = acc
+            sj = 0.0
+            for e in range(r0, r1):
+                sj += Hval[e] * PHT[Hcol[e], j]
+            yv[j] = (z[j] if ok[j] else 0.0) - hx
+            sv[j] = sj + sig[j] * sig[j]
+            nis_all[j] = yv[j] * yv[j] / sv[j]
+            if ok[j]:
+                loglik += -0.5 * (min(nis_all[j], cfg_f[k, 2]) + np.log(sv[j]))
+        gate_f[k, 1] = loglik
+        # the gate (gated_correct's logic, its state in gate_i[k] = (rejections, open_gate) and
+        # gate_f[k, 0] = last_y)
+        gate1, reacquire_tol = cfg_f[k, 0], cfg_f[k, 1]
+        max_rejections, recovery_samples = cfg_i[k, 0], cfg_i[k, 1]
+        rejections, open_gate, last_y = gate_i[k, 0], gate_i[k, 1], gate_f[k, 0]
+        for j in range(p):
+            use[j] = ok[j]
+        code = 0
+        recovering = open_gate > 0
+        if recovering:
+            open_gate -= 1
+        if np.isfinite(gate1):
+            for j in range(p):
+                if not ok[j] or nis_all[j] <= gate1:
+                    continue
+                if j != 0:
+                    use[j] = False
+                    continue
+                if recovering:
+                    continue
+                y_pos = yv[0]
+                agrees = (rejections >= max_rejections and np.isfinite(last_y)
+                          and np.sign(y_pos) == np.sign(last_y)
+                          and abs(y_pos - last_y) <= reacquire_tol + 3.0 * np.sqrt(sv[0]))
+                if agrees:
+                    code = 1
+                    open_gate = recovery_samples
+                else:
+                    use[0] = False
+                    rejections += 1
+                    last_y = y_pos
+        if ok[0] and use[0]:
+            rejections = 0
+            last_y = np.nan
+        gate_i[k, 0], gate_i[k, 1], gate_f[k, 0] = rejections, open_gate, last_y
+        n_use = 0
+        nis = 0.0
+        for j in range(p):
+            if use[j]:
+                n_use += 1
+                nis += nis_all[j]
+        res_f[k, 1] = yv[0]
+        if n_use == 0:
+            nis = 0.0
+            for j in range(p):
+                if ok[j]:
+                    nis += nis_all[j]
+            res_i[k, 0], res_i[k, 1] = 2, 0
+            res_f[k, 0] = nis
+            continue
+        if ok[0] and not use[0]:
+            code = 2
+        res_i[k, 0], res_i[k, 1] = code, 1
+        res_f[k, 0] = nis
+        # update's arithmetic on the used components: S, its inverse, K = P H^T S^-1
+        a = 0
+        for j in range(p):
+            if use[j]:
+                used[a] = j
+                a += 1
+        for a in range(n_use):
+            ja = used[a]
+            for b in range(n_use):
+                acc = 0.0
+                for e in range(Hptr[k * p + ja], Hptr[k * p + ja + 1]):
+                    acc += Hval[e] * PHT[Hcol[e], used[b]]
+                S[a, b] = acc + (sig[ja] * sig[ja] if a == b else 0.0)
+        if n_use == 1:
+            SI[0, 0] = 1.0 / S[0, 0]
+        else:
+            det = S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0]
+            SI[0, 0], SI[0, 1] = S[1, 1] / det, -S[0, 1] / det
+            SI[1, 0], SI[1, 1] = -S[1, 0] / det, S[0, 0] / det
+        for i in range(N):
+            for b in range(n_use):
+                acc = 0.0
+                for a in range(n_use):
+                    acc += PHT[i, used[a]] * SI[a, b]
+                K[i, b] = acc
+        for i in range(N):
+            ky = 0.0
+            for a in range(n_use):
+                ky += K[i, a] * yv[used[a]]
+                Kj[i, a] = K[i, a]
+            xs[ox + i] = xs[ox + i] + ky
+        # the columns where I - K H differs from the identity: the used rows' non-zeros, ascending
+        m = 0
+        for a in range(n_use):
+            for e in range(Hptr[k * p + used[a]], Hptr[k * p + used[a] + 1]):
+                c = Hcol[e]
+                at = m
+                for q in range(m):
+                    if cols[q] >= c:
+                        at = q
+                        break
+                if at < m and cols[at] == c:
+                    continue
+                for q in range(m, at, -1):
+                    cols[q] = cols[q - 1]
+                cols[at] = c
+                m += 1
+        # row r of I - K H as (column, value) pairs in ascending columns: its diagonal and H's columns
+        for r in range(N):
+            n_c = 0
+            diag_done = False
+            for q in range(m):
+                c = cols[q]
+                if not diag_done and r < c:
+                    cidx[r, n_c], coef[r, n_c] = r, 1.0
+                    n_c += 1
+                    diag_done = True
+                kh = 0.0
+                for a in range(n_use):
+                    for e in range(Hptr[k * p + used[a]], Hptr[k * p + used[a] + 1]):
+                        if Hcol[e] == c:
+                            kh += K[r, a] * Hval[e]
+                cidx[r, n_c], coef[r, n_c] = c, (1.0 if r == c else 0.0) - kh
+                n_c += 1
+                if r == c:
+                    diag_done = True
+            if not diag_done:
+                cidx[r, n_c], coef[r, n_c] = r, 1.0
+                n_c += 1
+            if n_c < coef.shape[1]:
+                cidx[r, n_c] = -1                      # end of the row
+        # P = (I - K H) P (I - K H)^T + K R K^T. Each product as a sum of scaled rows (the inner
+        # loops independent: no chain of additions to wait on), the first one stored transposed
+        # so that the second also runs along rows.
+        for i in range(N):
+            for j in range(N):
+                row[j] = 0.0
+            for q in range(coef.shape[1]):
+                c = cidx[i, q]
+                if c < 0:
+                    break
+                w, base = coef[i, q], oP + c * N
+                for j in range(N):
+                    row[j] += w * Ps[base + j]
+            for j in range(N):
+                T[j, i] = row[j]                       # T: ((I - K H) P) transposed
+        for i in range(N):
+            for a in range(n_use):
+                K[i, a] = K[i, a] * (sig[used[a]] * sig[used[a]])    # K R (R diagonal)
+        for j in range(N):
+            for i in range(N):
+                row[i] = 0.0
+            for q in range(coef.shape[1]):
+                c = cidx[j, q]
+                if c < 0:
+                    break
+                w = coef[j, q]
+                for i in range(N):
+                    row[i] += T[c, i] * w
+            for i in range(N):
+                krk = 0.0
+                for a in range(n_use):
+                    krk += K[i, a] * Kj[j, a]
+                Ps[oP + i * N + j] = row[i] + krk
     best = 0
     for k in range(n_scored):
         scores[k] = forget * scores[k] + gate_f[k, 1]
