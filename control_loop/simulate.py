@@ -206,16 +206,23 @@ def rk4_zoh(state: np.ndarray, u_N: float, params: PlantParams, Ts_s: float, sub
     return x
 
 
+_F64 = np.dtype(float)
 _PACKED: dict = {}
+#: the last ``(params, packed)``: a run asks for the same object twice a sample, and hashing a
+#: frozen dataclass of 25 fields costs more than the rest of the call
+_LAST_PACKED: list = [None, None]
 
 
 def _packed(params: PlantParams, kern) -> np.ndarray:
     """``plant_kernels.pack(params)``, kept per parameter set (frozen, hashable)."""
+    if params is _LAST_PACKED[0]:
+        return _LAST_PACKED[1]
     hit = _PACKED.get(params)
     if hit is None:
         if len(_PACKED) > 64:
             _PACKED.clear()
         hit = _PACKED[params] = kern.pack(params)
+    _LAST_PACKED[:] = [params, hit]
     return hit
 
 
@@ -239,7 +246,10 @@ def rk4_zoh_motor(state, u_N: float, params: PlantParams, motor: MotorParams, T_
     """
     kern = plant_kernels()
     if kern is not None:   # the same steps in one compiled call (control_loop.plant_kernels)
-        x0, x1, x2, x3, x4 = np.asarray(state, dtype=float).ravel()[:5].tolist()
+        if type(state) is np.ndarray and state.shape == (5,) and state.dtype is _F64:
+            x0, x1, x2, x3, x4 = state.tolist()          # (the loop's own state: no copies)
+        else:
+            x0, x1, x2, x3, x4 = np.asarray(state, dtype=float).ravel()[:5].tolist()
         return np.array(kern.rk4_zoh_motor(x0, x1, x2, x3, x4, float(u_N), _packed(params, kern),
                                            float(motor.time_constant_s), float(motor.slew_Nps),
                                            float(T_s), int(substeps)))
@@ -372,24 +382,28 @@ def simulate(controller, scenario: Scenario, sensor: Sensor, rng: np.random.Gene
             next_frame += 1
         obs, truth, truth_a = frames.pop(k)
 
+        # (math.isfinite on the scalars: numpy's ufunc costs a microsecond a call here)
         z = obs.z_m if obs.valid else float("nan")
         za = obs.angle_rad
-        if np.isfinite(z) or np.isfinite(za):
+        if math.isfinite(z) or math.isfinite(za):
             if faults.drop_probability and rng.random() < faults.drop_probability:
                 z = za = float("nan")
-            elif np.isfinite(z) and faults.outlier_probability and rng.random() < faults.outlier_probability:
+            elif math.isfinite(z) and faults.outlier_probability and rng.random() < faults.outlier_probability:
                 z = z + rng.normal(0.0, faults.outlier_sigma_m)
+        z_ok = math.isfinite(z)
         z_log[k] = z
-        zt_log[k] = truth if np.isfinite(z) else np.nan
+        zt_log[k] = truth if z_ok else np.nan
         a_log[k] = za
-        at_log[k] = truth_a if np.isfinite(za) else np.nan
+        at_log[k] = truth_a if math.isfinite(za) else np.nan
         enc = encoder.read(x[2]) if encoder is not None else None
         if enc is not None:
             e_log[k] = enc.angle_rad
 
         t2 = time.perf_counter()
         if outs == ("position",):
-            out = controller.step(z if np.isfinite(z) else None, obs.sigma_m, r)
+            out = controller.step(z if z_ok else None, obs.sigma_m, r)
+        elif outs == ("position", "camera_angle"):           # (the default's: no dict)
+            out = controller.step(np.array((z, za)), np.array((obs.sigma_m, obs.angle_sigma_rad)), r)
         else:
             vals = {"position": (z, obs.sigma_m), "camera_angle": (za, obs.angle_sigma_rad),
                     "encoder": (enc.angle_rad, enc.sigma_rad) if enc is not None else (np.nan, np.nan)}
