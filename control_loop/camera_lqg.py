@@ -304,7 +304,7 @@ class IncrementalController(ObserverController):
         self._A_c = np.ascontiguousarray(self._A)
         self._B_row = np.ascontiguousarray(self._B[:, 0])
         self._C_row = np.ascontiguousarray(self.C[0])
-        self._no_fr = np.zeros(7)
+        self._no_fr = np.zeros(8)
 
     def reset_integrator(self) -> None:
         super().reset_integrator()
@@ -382,10 +382,11 @@ class IncrementalController(ObserverController):
 
     def _law_compiled(self, kern, est, corr, r_m: float) -> ControllerOutput:
         """The rest of :meth:`step` by one compiled call (``controller_kernels.incremental_law``:
-        the same operations, its dot products summed in index order)."""
+        the same operations, numpy's BLAS products)."""
         fc = self.friction
+        dither_on = bool(self.dither_N)
         dither = (self.dither_N * float(np.sin(2.0 * np.pi * self._k / self.dither_period_samples))
-                  if self.dither_N else 0.0)
+                  if dither_on else 0.0)
         self._k += 1
         limit = self.u_limit_N
         K = self.K[0]
@@ -396,13 +397,13 @@ class IncrementalController(ObserverController):
             self.x_ref, self._A_c, self._B_row, self._C_row, self.extra_gain, float(r_m),
             fc is not None,
             fc.level_N if fc is not None else 0.0, fc.packed if fc is not None else self._no_fr,
-            fc.accel_row if fc is not None else self._no_fr, dither,
+            fc.accel_row if fc is not None else self._no_fr, dither_on, dither,
             math.inf if limit is None else float(limit), self.Ts)
         if fc is not None:
             fc.level_N = level
         self.v = u_sat - extra                 # the command the applied force implies
         est.predict(u_sat - comp)
-        return ControllerOutput(u_N=u_sat, u_unsat_N=u, x_hat=x_used, correction=corr)
+        return ControllerOutput(u_sat, u, x_used, corr)
 
 
 def build_camera_lqg(d: CameraLqgDesign | None = None, latency_samples: float = 0.0,

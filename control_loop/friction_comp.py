@@ -108,10 +108,10 @@ class CoulombCompensator:
     def _pack(self) -> np.ndarray:
         """The parameters the compiled law reads (``controller_kernels.FRICTION_FIELDS``'
         order: adapt, adapt_above_radps, max_N, static_ratio, stribeck_radps, rate_radps,
-        horizon_s)."""
+        horizon_s, and 2: the Stribeck term's exponent, :meth:`force`'s ``** 2``)."""
         p = self.params
         return np.array([p.adapt, p.adapt_above_radps, p.max_N, p.static_ratio,
-                         p.stribeck_radps, p.rate_radps, self.horizon_s], float)
+                         p.stribeck_radps, p.rate_radps, self.horizon_s, 2.0], float)
 
     def reset(self) -> None:
         self.level_N = float(self.params.level_prior_N)

@@ -293,9 +293,11 @@ class LatencyBank:
         if z is None:
             zz = self._no_z
         else:
-            zz = np.ascontiguousarray(np.atleast_1d(np.asarray(z, float)).reshape(-1))
-            if zz.shape[0] != p:
-                raise ValueError(f"expected {p} measurement components, got {zz.shape[0]}")
+            zz = np.asarray(z, float)
+            if zz.shape != (p,) or not zz.flags.c_contiguous:
+                zz = np.ascontiguousarray(np.atleast_1d(zz).reshape(-1))
+                if zz.shape[0] != p:
+                    raise ValueError(f"expected {p} measurement components, got {zz.shape[0]}")
         if sigma_m is None:
             s_in = self._no_z
         else:
@@ -310,7 +312,7 @@ class LatencyBank:
         self._k += 1
         if self._control is not None:
             return self._control.correct(z, sigma_m)
-        return CorrectionResult(used=used, reason=_REASONS[code], nis=nis, innovation_m=y0)
+        return CorrectionResult(used, _REASONS[code], nis, y0)
 
     def predict(self, u: float) -> None:
         """Every filter's time update with the same force."""
