@@ -289,8 +289,8 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
     PHT = np.empty((n_max, p))
     T = np.empty((n_max, n_max))
     K = np.empty((n_max, p))
-    Kj = np.empty((n_max, p))
-    row = np.empty(n_max)
+    KRt = np.empty((p, n_max))
+    row, krow = np.empty(n_max), np.empty(n_max)
     coef = np.empty((n_max, m + 1))
     cidx = np.empty((n_max, m + 1), np.int64)
     ok, use = np.empty(p, np.bool_), np.empty(p, np.bool_)
@@ -298,6 +298,7 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
     S, SI = np.empty((p, p)), np.empty((p, p))
     used = np.empty(p, np.int64)
     cols = np.empty(max(m, 1), np.int64)
+    hv = np.empty((p, max(m, 1)))
     for k in range(n):
         # filter k: gated_correct's logic, its gate state in gate_i[k] = (rejections, open_gate)
         # and gate_f[k, 0] = last_y, its result into res_i[k] = (code, used), res_f[k] = (nis, y0),
@@ -419,7 +420,6 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
             ky = 0.0
             for a in range(n_use):
                 ky += K[i, a] * yv[used[a]]
-                Kj[i, a] = K[i, a]
             xs[ox + i] = xs[ox + i] + ky
         # the columns where I - K H differs from the identity: the used rows' non-zeros, ascending
         m = 0
@@ -437,6 +437,12 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
                     cols[q] = cols[q - 1]
                 cols[at] = c
                 m += 1
+        for a in range(n_use):                     # hv[a, q]: used row a of H at column cols[q]
+            for q in range(m):
+                hv[a, q] = 0.0
+                for e in range(Hptr[k * p + used[a]], Hptr[k * p + used[a] + 1]):
+                    if Hcol[e] == cols[q]:
+                        hv[a, q] = Hval[e]
         # row r of I - K H as (column, value) pairs in ascending columns: its diagonal and H's columns
         for r in range(N):
             n_c = 0
@@ -449,9 +455,8 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
                     diag_done = True
                 kh = 0.0
                 for a in range(n_use):
-                    for e in range(Hptr[k * p + used[a]], Hptr[k * p + used[a] + 1]):
-                        if Hcol[e] == c:
-                            kh += K[r, a] * Hval[e]
+                    if hv[a, q] != 0.0:
+                        kh += K[r, a] * hv[a, q]
                 cidx[r, n_c], coef[r, n_c] = c, (1.0 if r == c else 0.0) - kh
                 n_c += 1
                 if r == c:
@@ -476,9 +481,9 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
                     row[j] += w * Ps[base + j]
             for j in range(N):
                 T[j, i] = row[j]                       # T: ((I - K H) P) transposed
-        for i in range(N):
-            for a in range(n_use):
-                K[i, a] = K[i, a] * (sig[used[a]] * sig[used[a]])    # K R (R diagonal)
+        for a in range(n_use):
+            for i in range(N):
+                KRt[a, i] = K[i, a] * (sig[used[a]] * sig[used[a]])  # (K R)^T, R diagonal
         for j in range(N):
             for i in range(N):
                 row[i] = 0.0
@@ -490,10 +495,13 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
                 for i in range(N):
                     row[i] += T[c, i] * w
             for i in range(N):
-                krk = 0.0
-                for a in range(n_use):
-                    krk += K[i, a] * Kj[j, a]
-                Ps[oP + i * N + j] = row[i] + krk
+                krow[i] = 0.0
+            for a in range(n_use):
+                kja = K[j, a]
+                for i in range(N):
+                    krow[i] += KRt[a, i] * kja         # column j of K R K^T
+            for i in range(N):
+                Ps[oP + i * N + j] = row[i] + krow[i]
     best = 0
     for k in range(n_scored):
         scores[k] = forget * scores[k] + gate_f[k, 1]

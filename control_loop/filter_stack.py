@@ -96,6 +96,16 @@ class FilterStack:
             self._P_views.append(Pv)
         self.Fval, self.Fcol, self.Fptr = self._join(F_parts)
         self.Hval, self.Hcol, self.Hptr = self._join(H_parts)
+        self._attached = tuple(zip(self.filters, self._x_views, self._P_views))
+        # the kernels' fixed operands, in their order (a call then unpacks two tuples instead
+        # of looking up twenty attributes)
+        self._correct_head = (self.xs, self.Ps, self.xs_prior, self.Ps_prior, self.Hval,
+                              self.Hcol, self.Hptr, self.sizes, self.offs_x, self.offs_P,
+                              self.sigma)
+        self._correct_mid = (self.gate_i, self.gate_f, self.cfg_i, self.cfg_f, self.res_i,
+                             self.res_f)
+        self._predict_head = (self.xs, self.Ps, self.Fval, self.Fcol, self.Fptr, self.Bs,
+                              self.Qs, self.sizes, self.offs_x, self.offs_P)
 
     @staticmethod
     def _join(parts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -107,9 +117,10 @@ class FilterStack:
 
     def attached(self) -> bool:
         """Every filter still reads its x and P from the stack (none was replaced)."""
-        for f, xv, Pv in zip(self.filters, self._x_views, self._P_views):
+        # (the gate arrays are replaced only by another stack, which replaces x and P too)
+        for f, xv, Pv in self._attached:
             kf = f.kf
-            if kf.x is not xv or kf.P is not Pv or f._gate_i.base is not self.gate_i:
+            if kf.x is not xv or kf.P is not Pv:
                 return False
         return True
 
@@ -123,13 +134,9 @@ class FilterStack:
         """Every filter corrected by the frame ``z`` (p,) with this frame's sigmas ``s_in``
         (p,), the candidates' ``scores`` updated (in place): ``filter_kernels.stack_correct``'s
         ``(switch_to, code, used, nis, y0)``."""
-        return kern.filt.stack_correct(
-            self.xs, self.Ps, self.xs_prior, self.Ps_prior, self.Hval, self.Hcol, self.Hptr,
-            self.sizes, self.offs_x, self.offs_P, self.sigma, s_in, z, self.gate_i, self.gate_f,
-            self.cfg_i, self.cfg_f, self.res_i, self.res_f, scores, forget, switch_nats, active,
-            self.n_scored)
+        return kern.filt.stack_correct(*self._correct_head, s_in, z, *self._correct_mid, scores,
+                                       forget, switch_nats, active, self.n_scored)
 
     def predict(self, kern, u: float) -> None:
         """Every filter's time update with the force ``u`` (N)."""
-        kern.filt.stack_predict(self.xs, self.Ps, self.Fval, self.Fcol, self.Fptr, self.Bs,
-                                self.Qs, self.sizes, self.offs_x, self.offs_P, u)
+        kern.filt.stack_predict(*self._predict_head, u)
