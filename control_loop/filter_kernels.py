@@ -11,6 +11,8 @@ reacquisition, missing components) is untouched. Not for the filter's design (``
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 from numba import types as nt
@@ -230,6 +232,13 @@ def gated_correct(x, P, H, z, sigma, s_in, gate1, rejections, last_y, open_gate,
 
 
 @njit(**_JIT)
+def _sign(v):
+    """np.sign of a finite float (math's functions and comparisons here: numpy's scalar
+    functions cost seconds of compiling in a kernel this long)."""
+    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+
+
+@njit(**_JIT)
 def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, offs_P, sigma,
                   s_in, z, gate_i, gate_f, cfg_i, cfg_f, res_i, res_f, scores, forget,
                   switch_nats, active, n_scored):
@@ -307,7 +316,7 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
         ox, oP = offs_x[k], offs_P[k]
         n_ok = 0
         for j in range(p):
-            ok[j] = np.isfinite(z[j])
+            ok[j] = math.isfinite(z[j])
             n_ok += ok[j]
         gate_f[k, 1] = 0.0
         if n_ok == 0:
@@ -315,7 +324,7 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
             res_f[k, 0], res_f[k, 1] = np.nan, np.nan
             continue
         for j in range(p):
-            sig[j] = s_in[j] if (np.isfinite(s_in[j]) and s_in[j] > 0) else sigma[k, j]
+            sig[j] = s_in[j] if (math.isfinite(s_in[j]) and s_in[j] > 0) else sigma[k, j]
         # the prior's innovation: H x, P H^T, H P H^T + R over H's non-zeros (H's rows: k p + j)
         loglik = 0.0
         for j in range(p):
@@ -335,7 +344,7 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
             sv[j] = sj + sig[j] * sig[j]
             nis_all[j] = yv[j] * yv[j] / sv[j]
             if ok[j]:
-                loglik += -0.5 * (min(nis_all[j], cfg_f[k, 2]) + np.log(sv[j]))
+                loglik += -0.5 * (min(nis_all[j], cfg_f[k, 2]) + math.log(sv[j]))
         gate_f[k, 1] = loglik
         # the gate (gated_correct's logic, its state in gate_i[k] = (rejections, open_gate) and
         # gate_f[k, 0] = last_y)
@@ -348,7 +357,7 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
         recovering = open_gate > 0
         if recovering:
             open_gate -= 1
-        if np.isfinite(gate1):
+        if math.isfinite(gate1):
             for j in range(p):
                 if not ok[j] or nis_all[j] <= gate1:
                     continue
@@ -358,9 +367,9 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
                 if recovering:
                     continue
                 y_pos = yv[0]
-                agrees = (rejections >= max_rejections and np.isfinite(last_y)
-                          and np.sign(y_pos) == np.sign(last_y)
-                          and abs(y_pos - last_y) <= reacquire_tol + 3.0 * np.sqrt(sv[0]))
+                agrees = (rejections >= max_rejections and math.isfinite(last_y)
+                          and _sign(y_pos) == _sign(last_y)
+                          and abs(y_pos - last_y) <= reacquire_tol + 3.0 * math.sqrt(sv[0]))
                 if agrees:
                     code = 1
                     open_gate = recovery_samples
@@ -565,14 +574,15 @@ _a1 = nt.Array(nt.float64, 1, "C")
 _i1 = nt.Array(nt.int64, 1, "C")
 _i2 = nt.Array(nt.int64, 2, "C")
 SIGNATURES = [
+    # (the largest first: a first run's helpers take the loop's list from its end)
+    (stack_correct, [nt.Tuple((nt.int64, nt.int64, nt.boolean, nt.float64, nt.float64))(
+        _a1, _a1, _a1, _a1, _a1, _i1, _i1, _i1, _i1, _i1, _a2, _a1, _a1, _i2, _a2, _i2, _a2,
+        _i2, _a2, _a1, nt.float64, nt.float64, nt.int64, nt.int64)]),
     (update, [nt.Tuple((_a2, _a2, _a2, _a2, _a2, _a2))(_a2, _a2, _a2, _a2, _a2)]),
     (gated_correct, [nt.Tuple((_a2, _a2, _a2, _a2, _a2, _a2, nt.int64, nt.boolean, nt.float64,
                                nt.float64, nt.int64, nt.float64, nt.int64, nt.float64))(
         _a2, _a2, _a2, _a1, _a1, _a1, nt.float64, nt.int64, nt.float64, nt.int64, nt.int64,
         nt.float64, nt.int64, nt.float64)]),
     (predict, [nt.Tuple((_a2, _a2))(_a2, _a2, _a2, _a2, nt.float64, _a2)]),
-    (stack_correct, [nt.Tuple((nt.int64, nt.int64, nt.boolean, nt.float64, nt.float64))(
-        _a1, _a1, _a1, _a1, _a1, _i1, _i1, _i1, _i1, _i1, _a2, _a1, _a1, _i2, _a2, _i2, _a2,
-        _i2, _a2, _a1, nt.float64, nt.float64, nt.int64, nt.int64)]),
     (stack_predict, [nt.none(_a1, _a1, _a1, _i1, _i1, _a1, _a1, _i1, _i1, _i1, nt.float64)]),
 ]
