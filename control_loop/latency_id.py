@@ -258,9 +258,11 @@ class LatencyBank:
         """Score every filter on this frame (before its update), switch if one leads by
         ``switch_nats``, correct them all; returns the correction of the filter in use.
 
-        With the loop's kernels in force each filter's compiled correction also returns its
-        prior's score (the same sum, one call per filter instead of two); the candidate taking
-        over hands its prior on, as the reference order does."""
+        With the loop's kernels in force the filters run stacked: one compiled call corrects
+        them all and scores them (:meth:`_correct_stacked`); filters the stack cannot take
+        (``filter_stack.stackable``) are corrected one by one, each filter's compiled
+        correction also returning its prior's score. Either way the candidate taking over
+        hands its prior on, as the reference order does."""
         kern = plant_kernels() if self._scored_by_filters else None
         if kern is not None and self._stackable:
             return self._correct_stacked(kern, z, sigma_m)
@@ -293,16 +295,17 @@ class LatencyBank:
         if z is None:
             zz = self._no_z
         else:
+            # (the kernel's signature takes writeable C-contiguous (p,) arrays: others copied)
             zz = np.asarray(z, float)
-            if zz.shape != (p,) or not zz.flags.c_contiguous:
-                zz = np.ascontiguousarray(np.atleast_1d(zz).reshape(-1))
+            if zz.shape != (p,) or not (zz.flags.c_contiguous and zz.flags.writeable):
+                zz = np.array(np.atleast_1d(zz).reshape(-1))
                 if zz.shape[0] != p:
                     raise ValueError(f"expected {p} measurement components, got {zz.shape[0]}")
         if sigma_m is None:
             s_in = self._no_z
         else:
             s_in = np.asarray(sigma_m, float)
-            if s_in.shape != (p,) or not s_in.flags.c_contiguous:
+            if s_in.shape != (p,) or not (s_in.flags.c_contiguous and s_in.flags.writeable):
                 s_in = np.array(np.broadcast_to(s_in, (p,)))
         switch_to, code, used, nis, y0 = stack.correct(
             kern, zz, s_in, self.scores, self._forget, self.params.switch_nats, self.active)

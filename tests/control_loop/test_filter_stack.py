@@ -214,3 +214,20 @@ def test_compiled_law_is_the_python_law_on_the_same_estimates(monkeypatch):
     assert (np.abs(b[:, 1]) > 2.0).any() and (b[:, -1] > 0).any()
     scale = np.maximum(np.abs(b).max(axis=0), 1e-12)
     assert (np.abs(a - b) <= 1e-12 * scale).all()
+
+
+def test_the_stack_takes_frames_in_any_array_form():
+    """Lists, read-only arrays (a broadcast sigma), strided views and scalars where the bank
+    takes arrays: copied to what the kernel's signature takes, the same corrections as from
+    fresh arrays; a frame of the wrong size refused by name."""
+    z = np.array([[0.002, 0.0015], [0.0, 0.0]])[:, 0]                 # strided
+    forms = [([0.002, 0.0], np.broadcast_to(1e-4, (2,))), (z, 1e-4),
+             (np.array([0.002, 0.0]), np.array([1e-4, 1e-4]))]
+    results = []
+    for zz, sig in forms:
+        bank = _bank()
+        results.append((bank.correct(zz, sig), bank.x.copy()))
+    for res, x in results[1:]:
+        assert _same(res, results[0][0]) and np.array_equal(x, results[0][1])
+    with pytest.raises(ValueError, match="measurement components"):
+        _bank().correct(np.zeros(3), None)
