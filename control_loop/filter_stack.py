@@ -16,7 +16,8 @@ What the stack keeps and what it does not: a filter whose ``kf.x`` or ``kf.P`` h
 replaced (its own ``correct``/``predict``, filterpy's, an assignment) is no longer attached
 (:meth:`FilterStack.attached`); the bank then stacks its filters afresh, from their current
 state. The model (``kf.F``, ``kf.B``, ``kf.H``, ``kf.Q``, the sigmas and the gate's settings)
-is read when the stack is built. filterpy's bookkeeping attributes (``kf.y``, ``kf.S``,
+is read when the stack is built; a model matrix replaced by another makes the bank stack
+afresh (:meth:`FilterStack.current`), one changed in place is not seen. filterpy's bookkeeping attributes (``kf.y``, ``kf.S``,
 ``kf.K``, ``kf.x_prior``, ...) are not refreshed by the stacked calls: nothing reads them of a
 bank's filters.
 """
@@ -97,6 +98,7 @@ class FilterStack:
         self.Fval, self.Fcol, self.Fptr = self._join(F_parts)
         self.Hval, self.Hcol, self.Hptr = self._join(H_parts)
         self._attached = tuple(zip(self.filters, self._x_views, self._P_views))
+        self._models = tuple((f, f.kf.F, f.kf.B, f.kf.H, f.kf.Q) for f in self.filters)
         # the kernels' fixed operands, in their order (a call then unpacks two tuples instead
         # of looking up twenty attributes)
         self._correct_head = (self.xs, self.Ps, self.xs_prior, self.Ps_prior, self.Hval,
@@ -123,6 +125,22 @@ class FilterStack:
             if kf.x is not xv or kf.P is not Pv:
                 return False
         return True
+
+    def current(self) -> bool:
+        """:meth:`attached`, and every filter's ``kf.F``, ``kf.B``, ``kf.H``, ``kf.Q`` the
+        arrays the stack was built from (one replaced: stack afresh; changed in place: not
+        seen)."""
+        if not self.attached():
+            return False
+        for f, F, B, H, Q in self._models:
+            kf = f.kf
+            if kf.F is not F or kf.B is not B or kf.H is not H or kf.Q is not Q:
+                return False
+        return True
+
+    def holds(self, f) -> bool:
+        """Whether ``f`` is one of the stack's filters."""
+        return any(g is f for g in self.filters)
 
     def prior(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Filter ``k``'s ``(x, P)`` before the last :meth:`correct` (views: copy to keep)."""

@@ -187,6 +187,7 @@ class LatencyBank:
         # all their corrections and the scores, one for their predictions (filter_stack)
         self._stackable = self._scored_by_filters and all(stackable(f) for f in self.filters)
         self._stack: FilterStack | None = None
+        self._stack_control: BallKalman | None = None   # the control filter when stacked
         self._no_z = np.full(self.p, np.nan)
 
     def _hand_over(self, index: int, prior: tuple | None = None) -> BallKalman | None:
@@ -289,8 +290,8 @@ class LatencyBank:
         (``filter_kernels.stack_correct``: each filter's compiled correction and the scores,
         the same arithmetic); the filters are stacked afresh when one has been replaced."""
         stack = self._stack
-        if stack is None or not stack.attached():
-            stack = self._stack = FilterStack(self.filters, len(self.filters))
+        if stack is None or self._stack_control is not self._control or not stack.current():
+            stack = self._restack()
         p = self.p
         if z is None:
             zz = self._no_z
@@ -313,21 +314,35 @@ class LatencyBank:
             self._switch(switch_to, stack.prior(switch_to))
             self.switches.append((self._k, switch_to))
         self._k += 1
-        if self._control is not None:
-            return self._control.correct(z, sigma_m)
+        if self._control is not None and not stack.holds(self._control):
+            return self._control.correct(z, sigma_m)     # (one that took over just now)
         return CorrectionResult(used, _REASONS[code], nis, y0)
+
+    def _restack(self) -> FilterStack:
+        """The filters (and the control filter, when the stack can take it) stacked afresh
+        from their current state."""
+        filters = list(self.filters)
+        c = self._control
+        if c is not None and stackable(c) and c.p == self.p:
+            filters.append(c)                             # (corrected, not scored)
+        self._stack = FilterStack(filters, len(self.filters))
+        self._stack_control = c
+        return self._stack
 
     def predict(self, u: float) -> None:
         """Every filter's time update with the same force."""
         stack = self._stack
         kern = plant_kernels() if stack is not None else None
+        c = self._control
         if kern is not None and stack.attached():
             stack.predict(kern, float(u))
+            if c is not None and not stack.holds(c):
+                c.predict(u)
         else:
             for f in self.filters:
                 f.predict(u)
-        if self._control is not None:
-            self._control.predict(u)
+            if c is not None:
+                c.predict(u)
 
     def estimate(self) -> LatencyEstimate:
         """What has been identified so far."""

@@ -87,6 +87,8 @@ def test_the_stack_is_the_per_filter_kernels_to_the_bit(switch_nats):
         traces[stacked] = _trace(bank, frames)
         switches[stacked] = list(bank.switches)
         assert (bank._stack is not None) == stacked
+        if stacked and bank._control is not None:
+            assert bank._stack.holds(bank._control)     # the late design's filter stacked too
     assert switches[True] == switches[False]
     if switch_nats < 1:
         assert switches[True], "the frames should make the bank switch"
@@ -141,8 +143,8 @@ def test_filters_read_their_state_from_the_stack():
 
 def test_a_replaced_filter_is_stacked_afresh():
     """A filter corrected and predicted on its own between two of the bank's samples (its x
-    and P replaced): the bank stacks its filters again from their current state, and goes on as
-    the per-filter bank does, bit for bit."""
+    and P replaced), later a filter's Q replaced: the bank stacks its filters again from their
+    current state and model, and goes on as the per-filter bank does, bit for bit."""
     frames = _frames()
     traces = {}
     for stacked in (True, False):
@@ -154,6 +156,8 @@ def test_a_replaced_filter_is_stacked_afresh():
         f.predict(0.1)
         f.kf.P = f.kf.P * 1.5                        # an assignment too
         tr += _trace(bank, frames[20:40])
+        bank.filters[1].kf.Q = 2.0 * bank.filters[1].kf.Q       # a model matrix replaced
+        tr += _trace(bank, frames[40:60])
         traces[stacked] = tr
     for a, b in zip(traces[True], traces[False]):
         assert _same(a[0], b[0])
