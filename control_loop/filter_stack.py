@@ -98,7 +98,9 @@ class FilterStack:
         self.Fval, self.Fcol, self.Fptr = self._join(F_parts)
         self.Hval, self.Hcol, self.Hptr = self._join(H_parts)
         self._attached = tuple(zip(self.filters, self._x_views, self._P_views))
-        self._models = tuple((f, f.kf.F, f.kf.B, f.kf.H, f.kf.Q) for f in self.filters)
+        self._models = tuple((f, xv, Pv, f.kf.F, f.kf.B, f.kf.H, f.kf.Q)
+                             for f, xv, Pv in self._attached)
+        self._ids = frozenset(id(f) for f in self.filters)
         # the kernels' fixed operands, in their order (a call then unpacks two tuples instead
         # of looking up twenty attributes)
         self._correct_head = (self.xs, self.Ps, self.xs_prior, self.Ps_prior, self.Hval,
@@ -130,17 +132,16 @@ class FilterStack:
         """:meth:`attached`, and every filter's ``kf.F``, ``kf.B``, ``kf.H``, ``kf.Q`` the
         arrays the stack was built from (one replaced: stack afresh; changed in place: not
         seen)."""
-        if not self.attached():
-            return False
-        for f, F, B, H, Q in self._models:
+        for f, xv, Pv, F, B, H, Q in self._models:
             kf = f.kf
-            if kf.F is not F or kf.B is not B or kf.H is not H or kf.Q is not Q:
+            if (kf.x is not xv or kf.P is not Pv or kf.F is not F or kf.B is not B
+                    or kf.H is not H or kf.Q is not Q):
                 return False
         return True
 
     def holds(self, f) -> bool:
-        """Whether ``f`` is one of the stack's filters."""
-        return any(g is f for g in self.filters)
+        """Whether ``f`` is one of the stack's filters (which it keeps alive: ids are safe)."""
+        return id(f) in self._ids
 
     def prior(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Filter ``k``'s ``(x, P)`` before the last :meth:`correct` (views: copy to keep)."""
