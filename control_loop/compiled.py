@@ -107,9 +107,3 @@ def use_plant_kernels(choice: str):
     finally:
         _CHOICE.reset(token)
 
-
-def filter_predict(kf, kern, u: float) -> None:
-    """``kf.predict(u=[[u]])`` by the compiled core (filterpy's, fading memory 1)."""
-    x, P = kern.filt.predict(kf.x, kf.P, kf.F, kf.B, float(u), kf.Q)
-    kf.x, kf.P = x, P
-    kf.x_prior, kf.P_prior = x.copy(), P.copy()

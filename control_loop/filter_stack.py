@@ -1,5 +1,5 @@
-"""Several Kalman filters' states in stacked arrays, corrected and predicted by one compiled call
-each per sample.
+"""Kalman filters' states in stacked arrays, corrected and predicted by one compiled call each
+per sample (a latency bank's filters), and a lone filter on the same kernels.
 
 What this module is for: the latency bank (``control_loop.latency_id``) runs five filters that
 see the same frames and the same force; called one by one, each filter's compiled correction
@@ -8,24 +8,26 @@ Here every filter's estimate and covariance live in two flat arrays (filter k's 
 ``(N, N)`` P at its offsets, row-major), its ``kf.x`` and ``kf.P`` are views of its blocks (so
 they read as before, and C-contiguous, so the filter's own methods still take them), and its
 gate state arrays (``BallKalman._gate_i``, ``_gate_f``) are rows of the stack's.
-``control_loop.filter_kernels.stack_correct`` and ``stack_predict`` update them in place: the
-per-filter kernels' results to the bit. What it is not for: the bank's logic (scores, switches,
-hand-overs: ``latency_id``) or the filter's (``kalman``).
+``control_loop.filter_kernels.stack_correct`` and ``stack_predict`` update them in place.
+:class:`LoneFilter` runs one filter through the same kernels (its state copied in and out):
+``BallKalman``'s own compiled correction and prediction, so a bank's filters compute exactly
+what they would alone. What it is not for: the bank's logic (scores, switches, hand-overs:
+``latency_id``) or the filter's (``kalman``).
 
 What the stack keeps and what it does not: a filter whose ``kf.x`` or ``kf.P`` has been
 replaced (its own ``correct``/``predict``, filterpy's, an assignment) is no longer attached
 (:meth:`FilterStack.attached`); the bank then stacks its filters afresh, from their current
 state. The model (``kf.F``, ``kf.B``, ``kf.H``, ``kf.Q``, the sigmas and the gate's settings)
 is read when the stack is built; a model matrix replaced by another makes the bank stack
-afresh (:meth:`FilterStack.current`), one changed in place is not seen. filterpy's bookkeeping attributes (``kf.y``, ``kf.S``,
-``kf.K``, ``kf.x_prior``, ...) are not refreshed by the stacked calls: nothing reads them of a
-bank's filters.
+afresh (:meth:`FilterStack.current`), one changed in place is not seen. filterpy's
+bookkeeping attributes (``kf.y``, ``kf.S``, ``kf.K``, ``kf.x_prior``, ...) are not refreshed by
+the stacked calls (nothing reads them of a bank's filters); a lone filter's are.
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["FilterStack", "stackable"]
+__all__ = ["FilterStack", "LoneFilter", "stackable"]
 
 
 def stackable(f) -> bool:
@@ -72,8 +74,9 @@ class FilterStack:
         self.cfg_i = np.zeros((n, 2), np.int64)
         self.cfg_f = np.zeros((n, 3))
         self.sigma = np.zeros((n, p))
-        self.res_i = np.zeros((n, 2), np.int64)
+        self.res_i = np.zeros((n, 3), np.int64)
         self.res_f = np.zeros((n, 2))
+        self.upd = np.zeros((n, max(sizes) * p + p + 2 * p * p))
         self._x_views, self._P_views = [], []
         for k, f in enumerate(self.filters):
             N, ox, oP = sizes[k], int(self.offs_x[k]), int(self.offs_P[k])
@@ -107,7 +110,7 @@ class FilterStack:
                               self.Hcol, self.Hptr, self.sizes, self.offs_x, self.offs_P,
                               self.sigma)
         self._correct_mid = (self.gate_i, self.gate_f, self.cfg_i, self.cfg_f, self.res_i,
-                             self.res_f)
+                             self.res_f, self.upd)
         self._predict_head = (self.xs, self.Ps, self.Fval, self.Fcol, self.Fptr, self.Bs,
                               self.Qs, self.sizes, self.offs_x, self.offs_P)
 
@@ -159,3 +162,90 @@ class FilterStack:
     def predict(self, kern, u: float) -> None:
         """Every filter's time update with the force ``u`` (N)."""
         kern.filt.stack_predict(*self._predict_head, u)
+
+
+class LoneFilter:
+    """One filter (``BallKalman``, :func:`stackable`) through the stacked kernels: its x and P
+    copied in, the results assigned as new arrays (as filterpy's own update and predict do),
+    filterpy's ``K``, ``y``, ``S``, ``SI``, ``z``, ``x_post``, ``P_post`` set when every
+    component was used, ``x_prior``, ``P_prior`` after a prediction. The filter's own
+    compiled correction and prediction: one kernel of each for a lone filter and a bank.
+
+    The model is read at construction; :meth:`fits` tells whether the filter still has it.
+    """
+
+    def __init__(self, f) -> None:
+        kf = f.kf
+        N, p = kf.x.shape[0], f.p
+        self.N, self.p = N, p
+        self.F, self.B, self.H, self.Q = kf.F, kf.B, kf.H, kf.Q
+        self.xs, self.Ps = np.empty(N), np.empty(N * N)
+        self.xs_prior, self.Ps_prior = np.empty(N), np.empty(N * N)
+        Hval, Hcol, Hn = _compressed_rows(np.asarray(kf.H, float))
+        Fval, Fcol, Fn = _compressed_rows(np.asarray(kf.F, float))
+        self.sizes = np.array([N], np.int64)
+        self.offs = np.zeros(1, np.int64)
+        self.sigma = np.asarray(f.sigma, float).reshape(1, p).copy()
+        self.cfg_i = np.zeros((1, 2), np.int64)
+        self.cfg_f = np.zeros((1, 3))
+        self.res_i = np.zeros((1, 3), np.int64)
+        self.res_f = np.zeros((1, 2))
+        self.upd = np.zeros((1, N * p + p + 2 * p * p))
+        self.scores = np.zeros(0)
+        self._gates = (None, None, None)          # (the filter's gate arrays, their (1, 2) views)
+        self._correct_head = (self.xs, self.Ps, self.xs_prior, self.Ps_prior, Hval, Hcol,
+                              np.concatenate([[0], np.cumsum(Hn)]).astype(np.int64),
+                              self.sizes, self.offs, self.offs, self.sigma)
+        self._predict_head = (self.xs, self.Ps, Fval, Fcol,
+                              np.concatenate([[0], np.cumsum(Fn)]).astype(np.int64),
+                              np.asarray(kf.B, float).reshape(N).copy(),
+                              np.asarray(kf.Q, float).reshape(N * N).copy(),
+                              self.sizes, self.offs, self.offs)
+
+    def fits(self, f) -> bool:
+        """Whether ``f`` still has the model (and sigmas) this was built from."""
+        kf = f.kf
+        return (kf.F is self.F and kf.B is self.B and kf.H is self.H and kf.Q is self.Q
+                and kf.x.shape[0] == self.N and np.array_equal(f.sigma, self.sigma[0]))
+
+    def correct(self, kern, f, z: np.ndarray, s_in: np.ndarray) -> tuple:
+        """``f`` corrected by the frame ``z`` (p,), this frame's sigmas ``s_in`` (p,); its gate
+        state updated in place: ``(code, used, nis, y0)``."""
+        kf = f.kf
+        N, p = self.N, self.p
+        self.xs[:] = kf.x.reshape(N)
+        self.Ps[:] = kf.P.reshape(N * N)
+        gi, gf = f._gate_i, f._gate_f
+        if self._gates[0] is not gi or self._gates[1] is not gf:
+            self._gates = (gi, gf, (gi.reshape(1, 2), gf.reshape(1, 2)))
+        gi2, gf2 = self._gates[2]
+        self.cfg_i[0, 0], self.cfg_i[0, 1] = f.max_rejections, f.recovery_samples
+        self.cfg_f[0, 0], self.cfg_f[0, 1], self.cfg_f[0, 2] = (
+            f._gate1_or_nan, f.reacquire_tolerance_m, f.cap_nis)
+        _, code, used, nis, y0 = kern.filt.stack_correct(
+            *self._correct_head, s_in, z, gi2, gf2, self.cfg_i, self.cfg_f, self.res_i,
+            self.res_f, self.upd, self.scores, 1.0, 0.0, 0, 0)
+        if used:
+            kf.x = self.xs.reshape(N, 1).copy()
+            kf.P = self.Ps.reshape(N, N).copy()
+            if self.res_i[0, 2] == p:          # every component used: filterpy's attributes
+                u = self.upd[0]
+                kf.K = u[:N * p].reshape(N, p).copy()
+                kf.y = u[N * p:N * p + p].reshape(p, 1).copy()
+                kf.S = u[N * p + p:N * p + p + p * p].reshape(p, p).copy()
+                kf.SI = u[N * p + p + p * p:N * p + p + 2 * p * p].reshape(p, p).copy()
+                kf.z = z.reshape(-1, 1).copy()
+                kf.x_post, kf.P_post = kf.x.copy(), kf.P.copy()
+                kf._log_likelihood = kf._likelihood = kf._mahalanobis = None
+        return code, used, nis, y0
+
+    def predict(self, kern, f, u: float) -> None:
+        """``f``'s time update with the force ``u`` (filterpy's predict, fading memory 1)."""
+        kf = f.kf
+        N = self.N
+        self.xs[:] = kf.x.reshape(N)
+        self.Ps[:] = kf.P.reshape(N * N)
+        kern.filt.stack_predict(*self._predict_head, u)
+        kf.x = self.xs.reshape(N, 1).copy()
+        kf.P = self.Ps.reshape(N, N).copy()
+        kf.x_prior, kf.P_prior = kf.x.copy(), kf.P.copy()

@@ -39,7 +39,8 @@ import numpy as np
 import scipy.linalg
 import scipy.stats
 
-from control_loop.compiled import filter_predict, plant_kernels
+from control_loop.compiled import plant_kernels
+from control_loop.filter_stack import LoneFilter
 
 __all__ = [
     "predict",
@@ -395,6 +396,7 @@ class BallKalman:
         self._no_sigma = np.full(p, np.nan)
         #: cap of a component's NIS in :attr:`last_loglik` (a latency bank's score)
         self.cap_nis = 16.0
+        self._lone_filter: LoneFilter | None = None
         R = np.diag(sig ** 2)
         # A tiny regulariser keeps the DARE solvable on the exact (noise-free) delay states.
         Qreg = m.Q + 1e-12 * np.eye(N)
@@ -571,9 +573,18 @@ class BallKalman:
         return CorrectionResult(used=True, reason=reason, nis=nis,
                                 innovation_m=float(y_all[0, 0]))
 
+    def _lone(self) -> LoneFilter:
+        """This filter on the stacked kernels (``control_loop.filter_stack.LoneFilter``), built
+        again when its model has been replaced."""
+        lone = self._lone_filter
+        if lone is None or not lone.fits(self):
+            lone = self._lone_filter = LoneFilter(self)
+        return lone
+
     def _correct_compiled(self, kern, z: np.ndarray, sigma_m) -> CorrectionResult:
-        """:meth:`correct` by one compiled call (``control_loop.filter_kernels.gated_correct``,
-        the same logic; filterpy's update to rounding); also sets :attr:`last_loglik`."""
+        """:meth:`correct` by one compiled call (``control_loop.filter_kernels.stack_correct``
+        for this filter alone: the same logic, filterpy's update to rounding); also sets
+        :attr:`last_loglik`."""
         p = self.p
         if sigma_m is None:
             s_in = self._no_sigma
@@ -581,21 +592,10 @@ class BallKalman:
             s_in = np.asarray(sigma_m, float)
             if s_in.shape != (p,) or not (s_in.flags.c_contiguous and s_in.flags.writeable):
                 s_in = np.array(np.broadcast_to(s_in, (p,)))
-        kf = self.kf
-        gi, gf = self._gate_i, self._gate_f
-        (x, P, K, y, S, SI, code, used, nis, y0, gi[0], gf[0], gi[1],
-         gf[1]) = kern.filt.gated_correct(
-            kf.x, kf.P, kf.H, np.ascontiguousarray(z), self.sigma, s_in, self._gate1_or_nan,
-            int(gi[0]), float(gf[0]), int(gi[1]), self.max_rejections,
-            self.reacquire_tolerance_m, self.recovery_samples, self.cap_nis)
-        if used:
-            kf.x, kf.P = x, P
-            if K.size:                   # every component used: filterpy's attributes too
-                kf.y, kf.S, kf.SI, kf.K = y, S, SI, K
-                kf.z = z.reshape(-1, 1).copy()
-                kf.x_post, kf.P_post = x.copy(), P.copy()
-                kf._log_likelihood = kf._likelihood = kf._mahalanobis = None
-        return CorrectionResult(used=bool(used), reason=_REASONS[code], nis=nis, innovation_m=y0)
+        if not (z.flags.c_contiguous and z.flags.writeable):
+            z = np.array(z)
+        code, used, nis, y0 = self._lone().correct(kern, self, z, s_in)
+        return CorrectionResult(bool(used), _REASONS[code], nis, y0)
 
     def predict(self, u: float) -> None:
         """Time update with the force actually applied over the coming sample (newtons)."""
@@ -605,6 +605,6 @@ class BallKalman:
         else:
             kern = plant_kernels() if self.kf._alpha_sq == 1.0 else None
             if kern is not None:      # filterpy's predict, compiled
-                filter_predict(self.kf, kern, u)
+                self._lone().predict(kern, self, float(u))
             else:
                 self.kf.predict(u=np.array([[float(u)]]))

@@ -1,7 +1,7 @@
 """A latency bank's filters stacked (``control_loop.filter_stack``, one compiled call per sample
-for their corrections and scores, one for their predictions) against the per-filter kernels
-and the Python/filterpy reference; the default controller's compiled law against its Python
-law."""
+for their corrections and scores, one for their predictions) against the same filters run
+alone (each its own compiled call, ``LoneFilter``) and the Python/filterpy reference; the
+default controller's compiled law against its Python law."""
 from __future__ import annotations
 
 import numpy as np
@@ -74,10 +74,10 @@ def _trace(bank, frames):
 
 @pytest.mark.parametrize("switch_nats", [10.0, 0.5], ids=["no switch", "switching"])
 def test_the_stack_is_the_per_filter_kernels_to_the_bit(switch_nats):
-    """The stacked kernels leave out only exact zeros of the products (H's, F's and I - K H's
-    structure) and sum the rest in the per-filter kernels' order: the same estimates,
-    covariances, gate states, scores, switches and hand-overs, bit for bit, through every
-    gating branch; with a small switching margin the bank changes candidates (the late
+    """The bank's filters stacked against the same filters corrected and predicted one by one
+    (a stack of one each, their state copied in and out): the same estimates, covariances,
+    gate states, scores, switches and hand-overs, bit for bit, through every gating branch
+    (the views, the offsets and the scores' bookkeeping change nothing); with a small switching margin the bank changes candidates (the late
     design's control filter handed the prior of the candidate taking over)."""
     frames = _frames(delay=1)
     traces, switches = {}, {}
@@ -104,7 +104,7 @@ def test_the_stack_is_the_per_filter_kernels_to_the_bit(switch_nats):
 def test_the_stack_agrees_with_the_reference():
     """Stacked bank against the Python/filterpy bank on the same frames: the same corrections
     and switches, every filter's estimate and covariance within 1e-12 of their largest entry
-    (the per-filter kernels' sums in index order against numpy's BLAS: rounding), scores within
+    (the kernels' sums in index order against numpy's BLAS: rounding), scores within
     1e-9 relative."""
     frames = _frames(delay=1)
     out = {}
@@ -144,7 +144,7 @@ def test_filters_read_their_state_from_the_stack():
 def test_a_replaced_filter_is_stacked_afresh():
     """A filter corrected and predicted on its own between two of the bank's samples (its x
     and P replaced), later a filter's Q replaced: the bank stacks its filters again from their
-    current state and model, and goes on as the per-filter bank does, bit for bit."""
+    current state and model, and goes on as the unstacked bank does, bit for bit."""
     frames = _frames()
     traces = {}
     for stacked in (True, False):

@@ -125,8 +125,8 @@ def _gating_frames():
 
 
 def test_compiled_correction_walks_the_gate_as_the_reference():
-    """BallKalman.correct's compiled call (filter_kernels.gated_correct) against the Python
-    logic with filterpy's update, frame by frame through every gating branch: the same reasons,
+    """BallKalman.correct's compiled call (filter_kernels.stack_correct, the filter alone)
+    against the Python logic with filterpy's update, frame by frame through every gating branch: the same reasons,
     use, gate state; NIS and innovation within 1e-9 relative (a sum in another order), the
     estimate and covariance within 1e-12 of their largest entry; and the kernel's reasons are
     the filter's."""
