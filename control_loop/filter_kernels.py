@@ -115,8 +115,8 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
     sig, yv, sv, nis_all = np.empty(p), np.empty(p), np.empty(p), np.empty(p)
     S, SI = np.empty((p, p)), np.empty((p, p))
     used = np.empty(p, np.int64)
-    hv = np.empty((p, n_max))
-    hcol = np.empty(n_max, np.bool_)
+    cols = np.empty(max(m, 1), np.int64)
+    hv = np.empty((p, max(m, 1)))
     for k in range(n):
         # filter k: BallKalman.correct's logic, its gate state in gate_i[k] = (rejections, open_gate)
         # and gate_f[k, 0] = last_y, its result into res_i[k] = (code, used), res_f[k] = (nis, y0),
@@ -249,27 +249,49 @@ def stack_correct(xs, Ps, xs_prior, Ps_prior, Hval, Hcol, Hptr, sizes, offs_x, o
                 for b in range(p):
                     upd[k, N * p + p + a * p + b] = S[a, b]
                     upd[k, N * p + p + p * p + a * p + b] = SI[a, b]
-        # H's used rows over all columns (hv[a, c]), and the columns where I - K H differs from
-        # the identity (theirs)
-        for c in range(N):
-            hcol[c] = False
+        # the columns where I - K H differs from the identity: the used rows' non-zeros, ascending
+        m = 0
         for a in range(n_use):
-            for c in range(N):
-                hv[a, c] = 0.0
             for e in range(Hptr[k * p + used[a]], Hptr[k * p + used[a] + 1]):
-                hv[a, Hcol[e]] = Hval[e]
-                hcol[Hcol[e]] = True
-        # row r of I - K H as (column, value) pairs, columns ascending: its diagonal, H's columns
+                c = Hcol[e]
+                at = m
+                for q in range(m):
+                    if cols[q] >= c:
+                        at = q
+                        break
+                if at < m and cols[at] == c:
+                    continue
+                for q in range(m, at, -1):
+                    cols[q] = cols[q - 1]
+                cols[at] = c
+                m += 1
+        for a in range(n_use):                     # hv[a, q]: used row a of H at column cols[q]
+            for q in range(m):
+                hv[a, q] = 0.0
+                for e in range(Hptr[k * p + used[a]], Hptr[k * p + used[a] + 1]):
+                    if Hcol[e] == cols[q]:
+                        hv[a, q] = Hval[e]
+        # row r of I - K H as (column, value) pairs in ascending columns: its diagonal and H's columns
         for r in range(N):
             n_c = 0
-            for c in range(N):
-                if c == r or hcol[c]:
-                    kh = 0.0
-                    for a in range(n_use):
-                        if hv[a, c] != 0.0:
-                            kh += K[r, a] * hv[a, c]
-                    cidx[r, n_c], coef[r, n_c] = c, (1.0 if r == c else 0.0) - kh
+            diag_done = False
+            for q in range(m):
+                c = cols[q]
+                if not diag_done and r < c:
+                    cidx[r, n_c], coef[r, n_c] = r, 1.0
                     n_c += 1
+                    diag_done = True
+                kh = 0.0
+                for a in range(n_use):
+                    if hv[a, q] != 0.0:
+                        kh += K[r, a] * hv[a, q]
+                cidx[r, n_c], coef[r, n_c] = c, (1.0 if r == c else 0.0) - kh
+                n_c += 1
+                if r == c:
+                    diag_done = True
+            if not diag_done:
+                cidx[r, n_c], coef[r, n_c] = r, 1.0
+                n_c += 1
             if n_c < coef.shape[1]:
                 cidx[r, n_c] = -1                      # end of the row
         # P = (I - K H) P (I - K H)^T + K R K^T. Each product as a sum of scaled rows (the inner
