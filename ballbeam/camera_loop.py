@@ -23,11 +23,15 @@ import time
 import numpy as np
 
 from ballbeam.rig_link import camera_rig_for_plant, check_rig_matches_plant
+from calibration.compiled import expect
 from calibration.rig import Rig
+from control_loop.compiled import PLANT_KERNELS
 from control_loop.params import PAPER, PlantParams
 from control_loop.sensors import Observation
 from control_loop.timing import CAMERA_TIMING, CameraTiming
+from vision.kernels import TRACK_KERNELS
 from vision.sensor import BallSensor
+from vision.synthetic.render import KERNELS as RENDER_KERNELS
 from vision.synthetic.render import Renderer, SceneState
 from vision.types import ANGLE_FROM_IMAGE, Frame
 
@@ -63,6 +67,9 @@ class CameraSensor:
                  timing: CameraTiming = CAMERA_TIMING, latency_s: float | None = None) -> None:
         self.rig = camera_rig_for_plant(plant) if rig is None else rig
         check_rig_matches_plant(self.rig, plant)
+        # the renderer's, the vision's and the loop's kernels: on an install's first run they
+        # compile in one pool, both cores busy throughout
+        expect(RENDER_KERNELS, TRACK_KERNELS, PLANT_KERNELS)
         kwargs = dict(renderer_kwargs or {})
         if rng is not None:
             kwargs.setdefault("rng", rng)

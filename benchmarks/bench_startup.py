@@ -12,10 +12,13 @@ Run: ``python benchmarks/bench_startup.py [--runs 5] [--cold]``
   counted. Baseline in the same run: the same with ``SensorParams(kernels="numpy")``
   (no numba at all, the reference's path) by the same hook.
 * ``--cold``: the kernels compiled from an empty cache (``NUMBA_CACHE_DIR`` set to a fresh
-  directory) in a fresh process: the vision's set (tracking and full-frame search) and the
-  loop's (plant and filter), wall and CPU time (this process's: a cold cache's kernels are
-  shared with helper processes on the spare cores, ``calibration.compiled.compile_in_parallel``,
-  whose CPU is not counted; ``BALLBEAM_SERIAL_COMPILE=1`` compiles one after the other).
+  directory) in a fresh process, twice: the vision's set (tracking and full-frame search) with
+  the loop's (plant, filter, controller law), and the demo's three (those and the renderer's),
+  each told to the loaders first (``calibration.compiled.expect``, as the camera in the loop
+  does) so that the first load compiles them all in one pool; wall and CPU time (this
+  process's: the kernels are shared with helper processes on the spare cores,
+  ``calibration.compiled.compile_in_parallel``, whose CPU is not counted;
+  ``BALLBEAM_SERIAL_COMPILE=1`` compiles one after the other, each set at its own load).
 """
 from __future__ import annotations
 
@@ -51,16 +54,24 @@ sys.exit(main(sys.argv[2:]))
 """
 
 _COLD = r"""
-import time
+import sys, time
 c0, t0 = time.process_time(), time.perf_counter()
 import ballbeam     # (as the CLI: the loop's kernels compiled with helpers too)
-from vision.kernels import TRACK_KERNELS
-TRACK_KERNELS.load()
-c1, t1 = time.process_time(), time.perf_counter()
+from calibration.compiled import expect
 from control_loop.compiled import PLANT_KERNELS
-PLANT_KERNELS.load()
-c2, t2 = time.process_time(), time.perf_counter()
-print("COLD", t1 - t0, c1 - c0, t2 - t1, c2 - c1)
+from vision.kernels import TRACK_KERNELS
+sets = [TRACK_KERNELS, PLANT_KERNELS]
+if sys.argv[1] == "demo":       # the camera in the loop (ballbeam.camera_loop) needs the renderer's too
+    from vision.synthetic.render import KERNELS
+    sets.append(KERNELS)
+expect(*sets)                   # as the run that needs them tells the loaders
+out = []
+for ks in sets:
+    ks.load()
+    c1, t1 = time.process_time(), time.perf_counter()
+    out += [t1 - t0, c1 - c0]
+    c0, t0 = c1, t1
+print("COLD", *out)
 """
 
 
@@ -100,17 +111,23 @@ def main(argv=None) -> int:
         med = statistics.median(rows[0][1])
         print(f"goal: <= 1 s to the first frame with the compiled kernels: {'met' if med <= 1.0 else 'NOT met'}")
         if a.cold:
-            cenv = dict(env, NUMBA_CACHE_DIR=str(Path(tmp) / "numba-cache"))
-            res = subprocess.run([sys.executable, "-c", _COLD], cwd=ROOT, env=cenv, capture_output=True, text=True,
-                                 timeout=900)
-            line = [ln for ln in res.stdout.splitlines() if ln.startswith("COLD")]
-            if res.returncode != 0 or not line:
-                raise RuntimeError(res.stderr[-2000:])
-            vw, vc, lw, lc = (float(v) for v in line[0].split()[1:])
-            print(f"first run (empty cache), load average {os.getloadavg()[0]:.1f}: the vision's kernels {vw:.1f} s "
-                  f"({vc:.1f} s CPU), the loop's {lw:.1f} s ({lc:.1f} s CPU); together {vw + lw:.1f} s "
-                  f"({vc + lc:.1f} s CPU); goal <= 15 s: {'met' if vw + lw <= 15 else 'NOT met'}")
-            print("stderr of that run: " + " | ".join(ln for ln in res.stderr.splitlines() if ln.strip()))
+            for mode in ("track+loop", "demo"):
+                cenv = dict(env, NUMBA_CACHE_DIR=str(Path(tmp) / f"numba-cache-{mode}"))
+                res = subprocess.run([sys.executable, "-c", _COLD, mode], cwd=ROOT, env=cenv, capture_output=True,
+                                     text=True, timeout=900)
+                line = [ln for ln in res.stdout.splitlines() if ln.startswith("COLD")]
+                if res.returncode != 0 or not line:
+                    raise RuntimeError(res.stderr[-2000:])
+                v = [float(x) for x in line[0].split()[1:]]
+                wall, cpu = sum(v[0::2]), sum(v[1::2])
+                names = ["the vision's", "the loop's", "the renderer's"]
+                parts = ", ".join(f"{n} load {w:.1f} s" for n, w in zip(names, v[0::2]))
+                what = "the vision's and the loop's kernels" if mode == "track+loop" else \
+                    "the demo's (the vision's, the loop's and the renderer's)"
+                goal = f"; goal <= 15 s: {'met' if wall <= 15 else 'NOT met'}" if mode == "track+loop" else ""
+                print(f"first run (empty cache), load average {os.getloadavg()[0]:.1f}, {what} in one pool: "
+                      f"{wall:.1f} s ({cpu:.1f} s CPU here; {parts}){goal}")
+                print("  stderr of that run: " + " | ".join(ln for ln in res.stderr.splitlines() if ln.strip()))
     return 0
 
 

@@ -71,14 +71,17 @@ class KernelSet:
             if self._mod is None:
                 t0 = time.perf_counter()
                 mod = importlib.import_module(self.module)
-                announce = _announcer(self.label)
+                jobs = _jobs(mod)
+                cold = cache_missing(jobs)
+                extra = missing_expected(self.module) if cold and _spare_cores() > 0 else []
+                announce = _announcer(", ".join([self.label] + [_EXPECTED[m] for m, _ in extra]))
                 from numba.core import event
 
                 with event.install_listener("numba:compile", announce):
-                    jobs = _jobs(mod)
-                    if cache_missing(jobs):
-                        # a first run: every kernel shared with helper processes at once
-                        compile_in_parallel(self.module, jobs, done=0)
+                    if cold:
+                        # a first run: every kernel shared with helper processes at once, with
+                        # those of the other kernel sets this run will need (expect())
+                        compile_in_parallel(self.module, jobs, done=0, extra=extra)
                     elif jobs:
                         jobs[0][0].compile(jobs[0][1])
                         if announce.t0 is not None:
@@ -96,6 +99,47 @@ class KernelSet:
                 self.load_time_s = time.perf_counter() - t0
                 self._mod = mod
         return self._mod
+
+
+#: kernel modules this run will also need (module -> label), told by the application before
+#: the first kernel set loads (:func:`expect`)
+_EXPECTED: dict[str, str] = {}
+
+
+def expect(*kernel_sets) -> None:
+    """Tell the loaders that this run will need these kernel sets (:class:`KernelSet` or any
+    object with its ``module`` and ``label``, e.g. ``control_loop.compiled.LoopKernels``): when a
+    first load finds numba's cache empty, the kernels of every expected set whose cache is empty
+    too join its pool, so that the cores share all of them at once (the renderer's one long
+    kernel beside the vision's and the loop's) instead of each set compiling on its own when
+    first used, the spare core idle during the renderer's. Nothing is imported or compiled
+    here."""
+    for ks in kernel_sets:
+        _EXPECTED.setdefault(ks.module, ks.label)
+
+
+def missing_expected(module: str) -> list:
+    """(module, jobs) of the expected modules other than ``module`` whose cache is missing, in
+    the order they were expected (a module that fails to import is left to its own loader)."""
+    out = []
+    for m in _EXPECTED:
+        if m == module:
+            continue
+        try:
+            mj = _jobs(importlib.import_module(m))
+        except Exception:
+            continue
+        if mj and cache_missing(mj):
+            out.append((m, mj))
+    return out
+
+
+def _spare_cores() -> int:
+    """Helper processes a parallel compile starts: the spare cores, at most 3 (0 with
+    ``BALLBEAM_SERIAL_COMPILE`` set)."""
+    if os.environ.get("BALLBEAM_SERIAL_COMPILE"):
+        return 0
+    return max(0, min(3, (os.cpu_count() or 1) - 1))
 
 
 def _jobs(mod: ModuleType) -> list:
@@ -122,15 +166,16 @@ def cache_missing(jobs: list) -> bool:
         return False
 
 
-def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, done: int = 1) -> int:
+def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, done: int = 1,
+                        extra: list | None = None) -> int:
     """Compile a kernel module's jobs here and in helper processes at once, into numba's cache.
 
     The first run of an install compiles every kernel (LLVM's optimiser, one core, 10-20 s per
     kernel set here); the kernels are independent, so helpers (``python -m
-    calibration.compiled MODULE DIR``, one per spare core, at most 3) take them from the end of
-    the list while this process takes them from the start, each job claimed once (a file
-    created exclusively in a scratch directory). A helper writes its kernels to numba's cache,
-    where this process's :meth:`KernelSet.load` then loads them; a helper that fails only
+    calibration.compiled DIR MODULE FILE COUNT ...``, one per spare core, at most 3) take them
+    from the end of the list while this process takes them from the start, each job claimed once
+    (a file created exclusively in a scratch directory). A helper writes its kernels to numba's
+    cache, where this process's :meth:`KernelSet.load` then loads them; a helper that fails only
     costs the time: whatever it did not compile is compiled here afterwards. The kernels and
     their results are those of a serial compile (the same cache entries).
 
@@ -144,37 +189,48 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, don
         Number of helper processes (default: the spare cores, at most 3; 0: none).
     done : int
         How many of the first jobs this process has compiled already.
+    extra : list of (module, jobs), optional
+        Other kernel modules' jobs compiled in the same pool, after ``module``'s in the list (so
+        the helpers start on the last of them); default: :func:`missing_expected` on a cold
+        cache (``done`` 0), none otherwise.
 
     Returns
     -------
     int
         The helpers started.
     """
-    n = min(3, (os.cpu_count() or 1) - 1) if helpers is None else int(helpers)
-    if n <= 0 or len(jobs) - done < 2 or os.environ.get("BALLBEAM_SERIAL_COMPILE"):
-        return 0
+    if extra is None:
+        extra = missing_expected(module) if done == 0 else []
+    groups = [(module, list(jobs))] + [(m, list(mj)) for m, mj in extra]
+    every = [j for _, g in groups for j in g]
+    n = _spare_cores() if helpers is None else int(helpers)
+    if n <= 0 or len(every) - done < 2:
+        return 0      # (the other modules compile when they load, as without extra)
     claim_dir = tempfile.mkdtemp(prefix="ballbeam-compile-")
     try:
         for k in range(done):
             _claim(claim_dir, k)
         # the helpers import what this process imports: its sys.path ('' is the current
         # directory), started in the scratch directory (a checkout in the current directory
-        # must not shadow an installed package), and told the module's file: a helper that
-        # finds another file compiles nothing (numba's cache is kept per source file)
+        # must not shadow an installed package), and told each module's file and job count: a
+        # helper that finds another file, or cannot import the module, skips its jobs (numba's
+        # cache is kept per source file)
         paths = [p if p else os.getcwd() for p in sys.path]
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(paths))
-        src = os.path.abspath(jobs[0][0].py_func.__code__.co_filename)
+        argv = [claim_dir]
+        for m, g in groups:
+            argv += [m, os.path.abspath(g[0][0].py_func.__code__.co_filename) if g else "", str(len(g))]
         procs = []
         for _ in range(n):
             try:
-                procs.append(subprocess.Popen([sys.executable, "-m", "calibration.compiled", module, claim_dir, src],
+                procs.append(subprocess.Popen([sys.executable, "-m", "calibration.compiled"] + argv,
                                               stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                               stderr=subprocess.DEVNULL, env=env, cwd=claim_dir))
             except OSError:
                 break
-        for k in range(done, len(jobs)):
+        for k in range(done, len(every)):
             if _claim(claim_dir, k):
-                jobs[k][0].compile(jobs[k][1])
+                every[k][0].compile(every[k][1])
         for p in procs:
             p.wait()
         return len(procs)
@@ -182,15 +238,23 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, don
         shutil.rmtree(claim_dir, ignore_errors=True)
 
 
-def _helper(module: str, claim_dir: str, source: str | None = None) -> None:
-    """A helper of :func:`compile_in_parallel`: the unclaimed jobs, from the end of the list
-    (none when the first kernel imported here is not from the file ``source``)."""
-    jobs = _jobs(importlib.import_module(module))
-    if not jobs or (source is not None and os.path.abspath(jobs[0][0].py_func.__code__.co_filename) != source):
-        return
-    for k in reversed(range(len(jobs))):
-        if _claim(claim_dir, k):
-            jobs[k][0].compile(jobs[k][1])
+def _helper(claim_dir: str, groups: list[tuple[str, str, int]]) -> None:
+    """A helper of :func:`compile_in_parallel`: the unclaimed jobs of every (module, source
+    file, job count), from the end of the list; a module that does not import, or whose first
+    kernel is not from that file, has its jobs skipped (its indices kept)."""
+    every: list = []
+    for module, source, count in groups:
+        try:
+            jobs = _jobs(importlib.import_module(module))
+        except Exception:
+            jobs = []
+        if len(jobs) != count or (jobs and source and os.path.abspath(jobs[0][0].py_func.__code__.co_filename)
+                                  != source):
+            jobs = [None] * count
+        every += jobs
+    for k in reversed(range(len(every))):
+        if every[k] is not None and _claim(claim_dir, k):
+            every[k][0].compile(every[k][1])
 
 
 def _announcer(label: str):
@@ -218,5 +282,6 @@ def _announcer(label: str):
     return Announce()
 
 
-if __name__ == "__main__":      # a helper of compile_in_parallel
-    _helper(sys.argv[1], sys.argv[2], sys.argv[3] if len(sys.argv) > 3 else None)
+if __name__ == "__main__":      # a helper of compile_in_parallel: DIR (MODULE FILE COUNT)...
+    _a = sys.argv[2:]
+    _helper(sys.argv[1], [(_a[i], _a[i + 1], int(_a[i + 2])) for i in range(0, len(_a) - 2, 3)])

@@ -9,6 +9,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 _KERNELS = '''
@@ -132,3 +134,32 @@ def test_a_first_run_is_told_before_anything_compiles(tmp_path, monkeypatch):
     for d, sig in jobs:
         d.compile(sig)
     assert not cache_missing(jobs)
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: no pool, each set compiles when it loads")
+def test_expected_kernel_sets_compile_in_the_first_loads_pool(tmp_path):
+    """``expect(a, b)`` then a cold ``a.load()``: b's kernels compile in the same pool (the
+    message names both), so b's own load later compiles nothing and its kernels work; a run
+    that expects nothing else compiles only its own."""
+    (tmp_path / "mods").mkdir()
+    _write_module(tmp_path / "mods")
+    src = (tmp_path / "mods" / "kmod.py").read_text()
+    (tmp_path / "mods" / "kmod2.py").write_text(src.replace("s += x ** j", "s += 2 * x ** j"))
+    code = textwrap.dedent('''
+        import json
+        from calibration.compiled import KernelSet, expect
+        a, b = KernelSet("kmod", "set a"), KernelSet("kmod2", "set b")
+        expect(a, b)
+        a.load()
+        mb = b.load()
+        print(json.dumps({"a_s": a.compile_time_s, "b_s": b.compile_time_s, "b": mb.k2(2.0)}))
+    ''')
+    e = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"),
+             PYTHONPATH=os.pathsep.join([str(tmp_path / "mods"), str(ROOT)]))
+    p = subprocess.run([sys.executable, "-c", code], env=e, capture_output=True, text=True, timeout=300,
+                       cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout.strip().splitlines()[-1])
+    assert out["a_s"] > 0 and out["b_s"] == 0.0
+    assert out["b"] == 2 * (1 + 2.0 + 4.0)
+    assert "compiling set a, set b (first run only)" in p.stderr
