@@ -172,8 +172,9 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, don
 
     The first run of an install compiles every kernel (LLVM's optimiser, one core, 10-20 s per
     kernel set here); the kernels are independent, so helpers (``python -m
-    calibration.compiled DIR MODULE FILE COUNT ...``, one per spare core, at most 3) take them
-    from the end of the list while this process takes them from the start, each job claimed once
+    calibration.compiled DIR MODULE FILE COUNT ...``, one per spare core, at most 3) and this
+    process each compile the small shared helpers first and then take the longest kernel not yet
+    taken (:func:`_schedule`, from the modules' ``COMPILE_SECONDS`` hints), each job claimed once
     (a file created exclusively in a scratch directory). A helper writes its kernels to numba's
     cache, where this process's :meth:`KernelSet.load` then loads them; a helper that fails only
     costs the time: whatever it did not compile is compiled here afterwards. The kernels and
@@ -190,9 +191,8 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, don
     done : int
         How many of the first jobs this process has compiled already.
     extra : list of (module, jobs), optional
-        Other kernel modules' jobs compiled in the same pool, after ``module``'s in the list (so
-        the helpers start on the last of them); default: :func:`missing_expected` on a cold
-        cache (``done`` 0), none otherwise.
+        Other kernel modules' jobs compiled in the same pool; default: :func:`missing_expected`
+        on a cold cache (``done`` 0), none otherwise.
 
     Returns
     -------
@@ -228,8 +228,12 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, don
                                               stderr=subprocess.DEVNULL, env=env, cwd=claim_dir))
             except OSError:
                 break
-        for k in range(done, len(every)):
-            if _claim(claim_dir, k):
+        cheap, order = _schedule([(sys.modules.get(m), g) for m, g in groups])
+        for k in cheap:
+            if k >= done:
+                every[k][0].compile(every[k][1])
+        for k in order:
+            if k >= done and _claim(claim_dir, k):
                 every[k][0].compile(every[k][1])
         for p in procs:
             p.wait()
@@ -239,22 +243,55 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, don
 
 
 def _helper(claim_dir: str, groups: list[tuple[str, str, int]]) -> None:
-    """A helper of :func:`compile_in_parallel`: the unclaimed jobs of every (module, source
-    file, job count), from the end of the list; a module that does not import, or whose first
-    kernel is not from that file, has its jobs skipped (its indices kept)."""
+    """A helper of :func:`compile_in_parallel`: of the jobs of every (module, source file, job
+    count), the cheap ones, then the longest unclaimed in turn (:func:`_schedule`); a module that
+    does not import, or whose first kernel is not from that file, has its jobs skipped (its
+    indices kept)."""
     every: list = []
+    mods: list = []
     for module, source, count in groups:
         try:
-            jobs = _jobs(importlib.import_module(module))
+            mod = importlib.import_module(module)
+            jobs = _jobs(mod)
         except Exception:
-            jobs = []
+            mod, jobs = None, []
         if len(jobs) != count or (jobs and source and os.path.abspath(jobs[0][0].py_func.__code__.co_filename)
                                   != source):
-            jobs = [None] * count
+            mod, jobs = None, [None] * count
+        mods.append((mod, jobs))
         every += jobs
-    for k in reversed(range(len(every))):
+    cheap, order = _schedule(mods)
+    for k in cheap:
+        if every[k] is not None:
+            every[k][0].compile(every[k][1])
+    for k in order:
         if every[k] is not None and _claim(claim_dir, k):
             every[k][0].compile(every[k][1])
+
+
+#: a listed kernel whose compile-time hint is below this (s) is compiled by every process of a
+#: pool first, unclaimed: the small helpers the long kernels call (a long kernel compiled before
+#: them compiles its own variants of them, a third longer), each well under a second
+_CHEAP_S = 0.3
+#: the hint of a kernel its module does not give one for, s
+_DEFAULT_COST_S = 1.0
+
+
+def _schedule(groups: list) -> tuple[list[int], list[int]]:
+    """(cheap, order): the pool's job indices (over the groups' jobs in turn) of the cheap ones,
+    in the list's order, and of the others, longest first (every process of the pool takes the
+    next unclaimed one: the longest-first rule, within a long kernel of the best split).
+
+    ``groups``: (module or None, jobs) each; a module's ``COMPILE_SECONDS`` (kernel name ->
+    seconds, measured once: only their order matters) gives the hints. Every process computes the
+    same lists from the same modules."""
+    cost = []
+    for mod, jobs in groups:
+        hints = getattr(mod, "COMPILE_SECONDS", {}) if mod is not None else {}
+        cost += [float(hints.get(j[0].__name__, _DEFAULT_COST_S)) if j is not None else 0.0 for j in jobs]
+    cheap = [k for k, c in enumerate(cost) if c < _CHEAP_S]
+    order = sorted((k for k, c in enumerate(cost) if c >= _CHEAP_S), key=lambda k: (-cost[k], k))
+    return cheap, order
 
 
 def _announcer(label: str):

@@ -717,3 +717,9 @@ SIGNATURES = [
         nt.boolean, _f64_1, _f64_1, _f64_1, _f64_1, nt.int64, _f64_1, _f64_2, _f64_1, _f64_1, _f64_1,
         _f64_2, _f64_2, _f64_1, _f64_2, _f64_1, nt.float64, _f64_2, _f64_1, _i64_1, _f32_2, nt.int64)]),
 ]
+
+
+#: each listed kernel's compile time, s (one after the other from an empty cache, this project's
+#: 2-core machine): only their order matters, for the first run's pool
+#: (``calibration.compiled._schedule``: the longest first; under 0.3 s compiled by every process)
+COMPILE_SECONDS = {"frame": 11.0}
