@@ -173,8 +173,8 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, don
     The first run of an install compiles every kernel (LLVM's optimiser, one core, 10-20 s per
     kernel set here); the kernels are independent, so helpers (``python -m
     calibration.compiled DIR MODULE FILE COUNT ...``, one per spare core, at most 3) and this
-    process each compile the small shared helpers first and then take the longest kernel not yet
-    taken (:func:`_schedule`, from the modules' ``COMPILE_SECONDS`` hints), each job claimed once
+    process take the small shared helpers first and then the longest kernel not yet taken
+    (:func:`_schedule`, from the modules' ``COMPILE_SECONDS`` hints), each job claimed once
     (a file created exclusively in a scratch directory). A helper writes its kernels to numba's
     cache, where this process's :meth:`KernelSet.load` then loads them; a helper that fails only
     costs the time: whatever it did not compile is compiled here afterwards. The kernels and
@@ -228,13 +228,11 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, don
                                               stderr=subprocess.DEVNULL, env=env, cwd=claim_dir))
             except OSError:
                 break
-        cheap, order = _schedule([(sys.modules.get(m), g) for m, g in groups])
-        for k in cheap:
-            if k >= done:
-                every[k][0].compile(every[k][1])
-        for k in order:
-            if k >= done and _claim(claim_dir, k):
-                every[k][0].compile(every[k][1])
+        for unit in _schedule([(sys.modules.get(m), g) for m, g in groups]):
+            if unit[0] < done or _claim(claim_dir, unit[0]):     # (claimed above: this one's)
+                for k in unit:
+                    if k >= done:
+                        every[k][0].compile(every[k][1])
         for p in procs:
             p.wait()
         return len(procs)
@@ -244,7 +242,7 @@ def compile_in_parallel(module: str, jobs: list, helpers: int | None = None, don
 
 def _helper(claim_dir: str, groups: list[tuple[str, str, int]]) -> None:
     """A helper of :func:`compile_in_parallel`: of the jobs of every (module, source file, job
-    count), the cheap ones, then the longest unclaimed in turn (:func:`_schedule`); a module that
+    count), the unclaimed units in :func:`_schedule`'s order; a module that
     does not import, or whose first kernel is not from that file, has its jobs skipped (its
     indices kept)."""
     every: list = []
@@ -260,38 +258,52 @@ def _helper(claim_dir: str, groups: list[tuple[str, str, int]]) -> None:
             mod, jobs = None, [None] * count
         mods.append((mod, jobs))
         every += jobs
-    cheap, order = _schedule(mods)
-    for k in cheap:
-        if every[k] is not None:
-            every[k][0].compile(every[k][1])
-    for k in order:
-        if every[k] is not None and _claim(claim_dir, k):
-            every[k][0].compile(every[k][1])
+    for unit in _schedule(mods):
+        if every[unit[0]] is not None and _claim(claim_dir, unit[0]):
+            for k in unit:
+                every[k][0].compile(every[k][1])
 
 
-#: a listed kernel whose compile-time hint is below this (s) is compiled by every process of a
-#: pool first, unclaimed: the small helpers the long kernels call (a long kernel compiled before
-#: them compiles its own variants of them, a third longer), each well under a second
+#: a listed kernel whose compile-time hint is below this (s) is taken first, in the list's order:
+#: the small helpers the long kernels call (a long kernel compiled before them compiles its own
+#: variants of them, a third longer), each well under a second. (Compiled once each: a helper
+#: compiled by two processes at once has its cache index written twice, one entry lost, and the
+#: loader compiles it again.)
 _CHEAP_S = 0.3
 #: the hint of a kernel its module does not give one for, s
 _DEFAULT_COST_S = 1.0
 
 
-def _schedule(groups: list) -> tuple[list[int], list[int]]:
-    """(cheap, order): the pool's job indices (over the groups' jobs in turn) of the cheap ones,
-    in the list's order, and of the others, longest first (every process of the pool takes the
-    next unclaimed one: the longest-first rule, within a long kernel of the best split).
+def _schedule(groups: list) -> list[list[int]]:
+    """The pool's jobs (indices over the groups' jobs in turn) in the order every process of the
+    pool takes them (the next unclaimed one): the cheap ones first, in the list's order, then the
+    others longest first (the longest-first rule: within a long kernel of the best split). Jobs
+    whose kernels share numba's cache index (closures made by one factory, e.g. the two ray
+    samplers) are one unit, compiled by one process: two processes writing the same index at once
+    lose one entry, and the loader then compiles it again.
 
     ``groups``: (module or None, jobs) each; a module's ``COMPILE_SECONDS`` (kernel name ->
     seconds, measured once: only their order matters) gives the hints. Every process computes the
-    same lists from the same modules."""
-    cost = []
+    same units from the same modules."""
+    cost, key = [], []
     for mod, jobs in groups:
         hints = getattr(mod, "COMPILE_SECONDS", {}) if mod is not None else {}
-        cost += [float(hints.get(j[0].__name__, _DEFAULT_COST_S)) if j is not None else 0.0 for j in jobs]
-    cheap = [k for k, c in enumerate(cost) if c < _CHEAP_S]
-    order = sorted((k for k, c in enumerate(cost) if c >= _CHEAP_S), key=lambda k: (-cost[k], k))
-    return cheap, order
+        for j in jobs:
+            if j is None:
+                cost.append(0.0)
+                key.append(None)
+                continue
+            code = j[0].py_func.__code__
+            cost.append(float(hints.get(j[0].__name__, _DEFAULT_COST_S)))
+            key.append((code.co_filename, code.co_firstlineno, j[0].py_func.__qualname__))
+    units: dict = {}
+    for k, kk in enumerate(key):
+        units.setdefault(kk if kk is not None else ("none", k), []).append(k)
+    unit_list = list(units.values())
+    c = [sum(cost[k] for k in u) for u in unit_list]
+    cheap = [u for u, cu in zip(unit_list, c) if cu < _CHEAP_S]
+    rest = sorted((q for q in range(len(unit_list)) if c[q] >= _CHEAP_S), key=lambda q: (-c[q], unit_list[q][0]))
+    return cheap + [unit_list[q] for q in rest]
 
 
 def _announcer(label: str):
