@@ -166,6 +166,17 @@ def test_a_replaced_filter_is_stacked_afresh():
         assert np.array_equal(a[2], b[2])
 
 
+
+def _law_rows(zs) -> np.ndarray:
+    """camera-lqg stepped through the frames ``zs`` (a square reference, the limit binding): its
+    command, unsaturated command, estimate and law state per step."""
+    c = build_controller("camera-lqg", latency_samples=L_CAM, u_limit_N=2.0)
+    rows = []
+    for k, z in enumerate(zs):
+        o = c.step(z, np.array([1e-4, 1.3e-4]), 0.1 if (k // 40) % 2 else -0.1)
+        rows.append([o.u_N, o.u_unsat_N, *o.x_hat, c.xi, c.v, c.v_ref, *c.x_ref, c.friction.level_N])
+    return np.array(rows)
+
 def test_compiled_law_agrees_with_the_python_law():
     """The default controller step by step, compiled (bank, law) against the Python reference,
     through saturation (a 2 N limit: the anti-windup's branch) and with the friction
@@ -178,13 +189,7 @@ def test_compiled_law_agrees_with_the_python_law():
     out = {}
     for mode in ("compiled", "numpy"):
         with use_plant_kernels(mode):
-            c = build_controller("camera-lqg", latency_samples=L_CAM, u_limit_N=2.0)
-            rows = []
-            for k, z in enumerate(zs):
-                o = c.step(z, np.array([1e-4, 1.3e-4]), 0.1 if (k // 40) % 2 else -0.1)
-                rows.append([o.u_N, o.u_unsat_N, *o.x_hat, c.xi, c.v, c.v_ref, *c.x_ref,
-                             c.friction.level_N])
-            out[mode] = np.array(rows)
+            out[mode] = _law_rows(zs)
     a, b = out["compiled"], out["numpy"]
     assert (np.abs(b[:, 1]) > 2.0).any(), "the limit should bind"
     assert (b[:, -1] > 0).any(), "the compensation should learn"
@@ -207,13 +212,7 @@ def test_compiled_law_is_the_python_law_on_the_same_estimates(monkeypatch):
     for law in ("compiled", "python"):
         if law == "python":
             monkeypatch.setattr(camera_lqg, "plant_kernels", lambda: None)
-        c = build_controller("camera-lqg", latency_samples=L_CAM, u_limit_N=2.0)
-        rows = []
-        for k, z in enumerate(zs):
-            o = c.step(z, np.array([1e-4, 1.3e-4]), 0.1 if (k // 40) % 2 else -0.1)
-            rows.append([o.u_N, o.u_unsat_N, *o.x_hat, c.xi, c.v, c.v_ref, *c.x_ref,
-                         c.friction.level_N])
-        out[law] = np.array(rows)
+        out[law] = _law_rows(zs)
     a, b = out["compiled"], out["python"]
     assert (np.abs(b[:, 1]) > 2.0).any() and (b[:, -1] > 0).any()
     scale = np.maximum(np.abs(b).max(axis=0), 1e-12)
