@@ -8,6 +8,9 @@ noise) of a ball rolling along a beam that tilts. Timed per frame, each row on e
 * sensor, lost: ``BallSensor.measure`` after ``reset()`` (beam angle scan + band search);
 * sensor, tracking: ``BallSensor.measure`` frame after frame (beam angle measured in the image);
 * sensor, tracking, angle from an encoder (the ball alone);
+* (printed after the table) the two tracking rows with and without the tracked frame's fast path
+  (``vision.fast_track``; without it the general path's Python runs around the same kernels),
+  two sensors measuring each frame in turn;
 * SimpleBlobDetector on the whole image (bright blobs, area and circularity filters set from
   the expected radius), the usual script's detector.
 
@@ -40,6 +43,7 @@ import numpy as np
 
 from vision.detector import find_ball
 from vision.kernels import TRACK_KERNELS, use_kernels
+import vision.sensor as sensor_mod
 from vision.sensor import BallSensor, SensorParams
 from vision.synthetic.render import Renderer, SceneState, default_rig
 from vision.types import Frame, Status
@@ -92,6 +96,7 @@ def main(argv=None) -> int:
     st = rig.detection
     rows = []
     results = {}
+    general = {}
     for kind in ("compiled", "numpy"):
         sensor = BallSensor(rig, SensorParams(kernels=kind))
         r = sensor.radius_px
@@ -118,6 +123,27 @@ def main(argv=None) -> int:
         wall, cpu, out = _time(lambda f: s2.measure(f, truth[f.index].beam_angle_rad), frames)
         rows.append((f"sensor, tracking, encoder [{kind}]", wall, cpu, sum(m.status is Status.OK for _, m in out),
                      kind))
+        if kind == "compiled":
+            # with and without the tracked frame's fast path (vision.fast_track), interleaved frame
+            # by frame so that both see the machine alike
+            fast = sensor_mod.track_fast
+            for label, rg, angle in (("", rig, False), (", encoder", enc_rig, True)):
+                sa, sb = BallSensor(rg, SensorParams(kernels=kind)), BallSensor(rg, SensorParams(kernels=kind))
+                ta, tb = [], []
+                for f in frames:
+                    enc = truth[f.index].beam_angle_rad if angle else None
+                    c0 = time.thread_time()
+                    sa.measure(f, enc)
+                    c1 = time.thread_time()
+                    sensor_mod.track_fast = lambda *a: None
+                    try:
+                        sb.measure(f, enc)
+                    finally:
+                        sensor_mod.track_fast = fast
+                    ta.append(c1 - c0)
+                    tb.append(time.thread_time() - c1)
+                general[label] = (1e3 * float(np.median(ta[1:])), 1e3 * float(np.median(tb[1:])))
+
     sbd = _sbd(BallSensor(rig, SensorParams(kernels="numpy")).radius_px)
     wall_sbd, cpu_sbd, kps = _time(lambda f: sbd.detect(f.image), frames)
     rows.append(("SimpleBlobDetector, full frame", wall_sbd, cpu_sbd, sum(len(k) > 0 for k in kps), ""))
@@ -145,6 +171,10 @@ def main(argv=None) -> int:
                if math.isfinite(p) or math.isfinite(q))
     print(f"compiled vs numpy on these frames: full-frame centres within {dxy:.1e} px, tracked positions "
           f"within {dpos:.1e} m")
+    (fa, ga), (fe, ge) = general[""], general[", encoder"]
+    print(f"tracking with / without the tracked frame's fast path (vision.fast_track; without: the general "
+          f"path's Python around the same kernels), interleaved frame by frame: {fa:.3f} / {ga:.3f} ms, "
+          f"encoder {fe:.3f} / {ge:.3f} ms")
     med = {name: float(np.median(cpu)) for name, _, cpu, _, _ in rows}
     goals = [("tracking, image angle <= 0.1 ms", med["sensor, tracking [compiled]"] <= 0.1),
              ("tracking, encoder <= 0.07 ms", med["sensor, tracking, encoder [compiled]"] <= 0.07),

@@ -253,6 +253,14 @@ class SilhouetteTable:
         self._outside: dict[tuple[int, int], np.ndarray | None] = {}
         self._table = None
 
+    def expected_at(self, x_px: float, y_px: float) -> tuple[float, np.ndarray | None]:
+        """(:meth:`radius_at`, :meth:`shape_at`) at an image point, from one look-up of the grid
+        where the point is on it."""
+        hit = self._table_at(x_px, y_px) if self.has_pose else None
+        if hit is not None:
+            return (hit[1] if hit[0] is not None else self.fallback_radius_px), hit[0]
+        return self.radius_at(x_px, y_px), self.shape_at(x_px, y_px)
+
     def radius_at(self, x_px: float, y_px: float) -> float:
         """Expected apparent (mean) radius at an image point, pixels."""
         if self.has_pose:

@@ -50,8 +50,9 @@ _INNER, _RING_LO, _RING_HI = 0.6, 1.4, 2.2
 #: where lightness is not, which the variance inside the flat disc and ring does not show; the
 #: floor leans the fit towards L* where the ball's lightness differs too, and leaves it on the
 #: chroma where only the chroma does (an orange ball on a beige wall). Measured: the real
-#: frames (``bench_real_frames.py``) 65 -> 69 of 79 found, median 1.26 -> 1.03 px (floor 4:
-#: 67, 10-25: 69, 36-50: 67, 100: 63); the POV colour rigs' detector share ("true rig",
+#: frames (``bench_real_frames.py``) 65 -> 69 of 79 found, median 1.26 -> 1.03 px (other floors,
+#: set by hand in a scratch run of the same frames: 4: 67, 10-25: 69, 36-50: 67, 100: 63); the
+#: POV colour rigs' detector share ("true rig",
 #: ``bench_pov.py``) orange_rods_colour 0.471 -> 0.448 mm, green_clutter_colour 0.376 -> 0.354,
 #: red_large 0.149 -> 0.117
 CHROMA_FLOOR = 16.0
@@ -65,7 +66,8 @@ CHROMA_FLOOR = 16.0
 #: green_clutter_colour 0.365 -> 0.242 mm, red_large 0.118 -> 0.105, orange_rods_colour
 #: 0.441 -> 0.438; calibrated with the board: orange_rods_colour 0.307 -> 0.297 mm, red_large
 #: 0.176 -> 0.154, green_clutter_colour 13 -> 15 of 16 found, 0.82 -> 1.11 mm (the two balls
-#: more it finds are the hard ones). Cap 1.25: 70 of 79; 2: 71, two stills' balls confused
+#: more it finds are the hard ones). Other caps, set by hand in a scratch run of the same
+#: frames: 1.25: 70 of 79; 2: 71, two stills' balls confused
 CHROMA_LIGHTNESS_CAP = 1.5
 
 

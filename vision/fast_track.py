@@ -65,13 +65,7 @@ def track_fast(sensor, img: np.ndarray, grey: np.ndarray, t_s: float, encoder_an
         angle, sig_a, _, _ = angle_found
         source = ANGLE_FROM_IMAGE
     # --- the ball at the prediction (BallSensor._find's first try, detector.refine_at) ---------
-    table = sensor._silhouette
-    hit = table._table_at(px, py) if table.has_pose else None
-    if hit is not None:
-        shape = hit[0]
-        r_exp = hit[1] if shape is not None else table.fallback_radius_px
-    else:
-        r_exp, shape = sensor.radius_at(px, py), sensor.shape_at(px, py)
+    r_exp, shape = sensor.expected_at(px, py)
     d = P.detector
     up = np.ascontiguousarray(ball_up(img, rig.detection.polarity))
     fit = _disc_at(kern, up, px, py, r_exp, shape, tr.edge_sigma, 0.5 * tr.contrast, d)

@@ -145,6 +145,7 @@ class BallSensor:
         #: expected apparent radius and silhouette conic at an image point (see SilhouetteTable)
         self.radius_at = self._silhouette.radius_at
         self.shape_at = self._silhouette.shape_at
+        self.expected_at = self._silhouette.expected_at
         self._previous: np.ndarray | None = None
         self._track = _Track()
         self._fan: np.ndarray | None = None
