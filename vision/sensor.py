@@ -25,7 +25,7 @@ the ball at known positions absorbs it, a calibration from the pose alone does n
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -71,6 +71,13 @@ class SensorParams:
     max_sigma_without_angle_m : float
         Without any beam angle, a position from the ball's height less certain than this (within
         a few cm of the pivot) is not given: status ``no_angle``.
+    wide_colour_factor : float
+        On a colour rig, a frame where the ball is not found at the rig's colour tolerance is
+        searched again at this many times it (1: not). Measured on the POV rig red_large with
+        its frames' tone curve changed after the calibration (gamma 0.6): 0 -> 16 of 16 found at
+        the same 0.47 mm, no false ball on its frames without one; the other changes tried
+        (half and 1.5x the light, gamma 1.8, noise, blur, JPEG 40, vignetting, a gradient) found
+        all 16 before and after.
     kernels : {"compiled", "numpy"}
         The per-frame arithmetic: the numba kernels (:mod:`vision.kernels`; compiled on the first
         run of an install, ~20 s on a 2-core machine, loaded from numba's cache after that) or the
@@ -88,6 +95,7 @@ class SensorParams:
     reject_repeated_frames: bool = True
     max_sigma_without_angle_m: float = 0.005
     kernels: str = "compiled"
+    wide_colour_factor: float = 2.0
 
 
 def _within(det: Detection, segment_px: np.ndarray) -> bool:
@@ -287,8 +295,22 @@ class BallSensor:
         return self._fan
 
     def _find(self, img: np.ndarray, angle: float | None, pred) -> Detection:
+        det = self._find_with(img, angle, pred, self.rig.detection)
+        s = self.rig.detection
+        if det.status is Status.NO_BALL and s.ball_colour_bgr is not None and self.params.wide_colour_factor > 1 \
+                and uses_colour(img, s):
+            # the calibrated colour at its tolerance finds nothing: the light may have changed
+            # since the teach-in (another exposure or gamma, a lamp's colour), which moves the
+            # ball's chroma; a wider look, as the pixel tracker's told colour is only a hint (the
+            # colour gates and the edge fit decide as before)
+            wide = replace(s, colour_tolerance=s.colour_tolerance * self.params.wide_colour_factor)
+            again = self._find_with(img, angle, pred, wide)
+            if again.status is not Status.NO_BALL:
+                return again
+        return det
+
+    def _find_with(self, img: np.ndarray, angle: float | None, pred, s) -> Detection:
         rig, P = self.rig, self.params
-        s = rig.detection
         r = self.radius_px
         margin = s.search_margin_px
         if angle is not None:

@@ -223,3 +223,27 @@ def test_frames_far_apart_tracked_in_order_by_one_sensor(tmp_path, capsys):
     assert len(err) == 16
     assert np.max(np.abs(ang)) <= 5.0
     assert math.sqrt(np.mean(np.square(err))) <= 1.0 and np.max(np.abs(err)) <= 2.7
+
+
+def test_a_colour_rig_finds_its_ball_under_a_tone_curve_the_calibration_did_not_see(tmp_path, capsys):
+    """red_large calibrated from its images, then its track frames brightened by a tone curve
+    (gamma 0.6: another camera setting): the ball's chroma moves beyond the calibrated colour's
+    tolerance and, before the sensor's wider second look (``SensorParams.wide_colour_factor``),
+    0 of 16 were found. Now 16 of 16 at the unchanged frames' accuracy (0.47 mm; bounds as the
+    cold test's for this rig), and still no ball on its frames without one."""
+    d = DATA / "red_large"
+    rig = load_rig(_calibrate(d, tmp_path, capsys))
+    err, false = [], 0
+    for r in csv.DictReader(open(d / "truth.csv")):
+        if r["kind"] not in ("track", "noball"):
+            continue
+        img = cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED)
+        img = np.clip(np.rint(255.0 * (img / 255.0) ** 0.6), 0, 255).astype(np.uint8)
+        _, m = BallSensor(rig).measure(Frame(img, 0.0, 0))
+        if r["kind"] == "noball":
+            false += m.status is Status.OK
+        elif m.status is Status.OK:
+            err.append(1e3 * (m.position_m - float(r["position_m"])))
+    assert false == 0
+    assert len(err) == 16
+    assert math.sqrt(np.mean(np.square(err))) <= 0.7 and np.max(np.abs(err)) <= 1.3
