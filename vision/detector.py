@@ -50,7 +50,14 @@ class DetectorParams:
     coarse_radius_px : float
         The search image is area-averaged so that the ball's radius is about this (>= 1x).
     min_contrast : float
-        Grey levels between background and ball below which there is no ball.
+        Grey levels between background and ball below which there is no ball (the search
+        region's brightest few pixels over its median; the edge fit and the gates decide what is
+        a ball). 6: with half the light the POV rig yellow_far's 7 px ball is 10 levels above its
+        wall, and at 12 (before) it was lost in all 16 frames; ``bench_robustness.py``: half the
+        light 127 -> 143 of 160 found, gamma 0.6 141 -> 147, the unchanged frames, the POV
+        calibrations, the real frames and our renderer's table as before; one more wrong ball
+        under four of the changes, all on chrome_channel (already failing: a chrome ball half
+        hidden in a channel).
     radius_tolerance : float
         A candidate's radius must be within ``(1 +/- radius_tolerance) * expected``.
     ambiguity_ratio : float
@@ -99,7 +106,7 @@ class DetectorParams:
     """
 
     coarse_radius_px: float = 4.0
-    min_contrast: float = 12.0
+    min_contrast: float = 6.0
     radius_tolerance: float = 0.45
     ambiguity_ratio: float = 0.8
     refine_half_width_px: float = 1.5

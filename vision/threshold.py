@@ -67,7 +67,7 @@ def ball_up(image: np.ndarray, polarity: str) -> np.ndarray:
 
 
 def region_levels(image: np.ndarray, expected_area_px: float, *, ball_fraction: float = 0.3,
-                  min_contrast: float = 12.0) -> Levels:
+                  min_contrast: float = 6.0) -> Levels:
     """Background level, ball level and threshold of a region of a ball-up image.
 
     Parameters
@@ -107,7 +107,7 @@ def binarize(image: np.ndarray, threshold: int) -> np.ndarray:
 
 
 def coarse_levels(up: np.ndarray, region: tuple[int, int, int, int], scale: int, expected_area_px: float,
-                  min_contrast: float = 12.0) -> tuple[np.ndarray, Levels]:
+                  min_contrast: float = 6.0) -> tuple[np.ndarray, Levels]:
     """The search region's coarse copy (area-averaged by an integer ``scale``: the ball a few
     pixels across) and its :func:`region_levels`.
 

@@ -225,25 +225,34 @@ def test_frames_far_apart_tracked_in_order_by_one_sensor(tmp_path, capsys):
     assert math.sqrt(np.mean(np.square(err))) <= 1.0 and np.max(np.abs(err)) <= 2.7
 
 
-def test_a_colour_rig_finds_its_ball_under_a_tone_curve_the_calibration_did_not_see(tmp_path, capsys):
-    """red_large calibrated from its images, then its track frames brightened by a tone curve
-    (gamma 0.6: another camera setting): the ball's chroma moves beyond the calibrated colour's
-    tolerance and, before the sensor's wider second look (``SensorParams.wide_colour_factor``),
-    0 of 16 were found. Now 16 of 16 at the unchanged frames' accuracy (0.47 mm; bounds as the
-    cold test's for this rig), and still no ball on its frames without one."""
-    d = DATA / "red_large"
+@pytest.mark.parametrize("name, change, n_found, rms_mm, max_mm", [
+    ("red_large", "gamma 0.6", 16, 0.7, 1.3),
+    ("yellow_far", "half the light", 15, 1.25, 2.2),
+])
+def test_a_rig_finds_its_ball_in_light_the_calibration_did_not_see(name, change, n_found, rms_mm, max_mm,
+                                                                   tmp_path, capsys):
+    """A rig calibrated from its images, then its track frames changed as a camera's settings or
+    a lamp would change them (``benchmarks/bench_robustness.py`` measures ten such changes on all
+    rigs). red_large under a brighter tone curve (gamma 0.6): the ball's chroma moves beyond the
+    calibrated colour's tolerance, and before the sensor's wider second look
+    (``SensorParams.wide_colour_factor``) 0 of 16 were found; now 16 at 0.47 mm. yellow_far with
+    half the light: its 7 px ball 10 grey levels above the wall, below the detector's former
+    12-level contrast floor (``DetectorParams.min_contrast``, now 6): 0 of 16 before, 16 at 0.81
+    mm now. Bounds: the rig's cold test's; no ball on its frames without one."""
+    d = DATA / name
     rig = load_rig(_calibrate(d, tmp_path, capsys))
     err, false = [], 0
     for r in csv.DictReader(open(d / "truth.csv")):
         if r["kind"] not in ("track", "noball"):
             continue
-        img = cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED)
-        img = np.clip(np.rint(255.0 * (img / 255.0) ** 0.6), 0, 255).astype(np.uint8)
+        f = cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED).astype(np.float64)
+        f = 255.0 * (f / 255.0) ** 0.6 if change == "gamma 0.6" else 0.5 * f
+        img = np.clip(np.rint(f), 0, 255).astype(np.uint8)
         _, m = BallSensor(rig).measure(Frame(img, 0.0, 0))
         if r["kind"] == "noball":
             false += m.status is Status.OK
         elif m.status is Status.OK:
             err.append(1e3 * (m.position_m - float(r["position_m"])))
     assert false == 0
-    assert len(err) == 16
-    assert math.sqrt(np.mean(np.square(err))) <= 0.7 and np.max(np.abs(err)) <= 1.3
+    assert len(err) >= n_found
+    assert math.sqrt(np.mean(np.square(err))) <= rms_mm and np.max(np.abs(err)) <= max_mm
