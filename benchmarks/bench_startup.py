@@ -19,10 +19,13 @@ Run: ``python benchmarks/bench_startup.py [--runs 5] [--cold]``
   process's: the kernels are shared with helper processes on the spare cores,
   ``calibration.compiled.compile_in_parallel``, whose CPU is not counted;
   ``BALLBEAM_SERIAL_COMPILE=1`` compiles one after the other, each set at its own load).
+* ``--per-kernel``: every listed kernel compiled alone, one after the other, from an empty cache
+  (the kernel modules' ``COMPILE_SECONDS`` hints, which order the first run's pool).
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import statistics
@@ -75,6 +78,20 @@ print("COLD", *out)
 """
 
 
+_PER_KERNEL = r"""
+import importlib, json, time
+import ballbeam
+from calibration.compiled import _jobs
+out = []
+for m in ("vision.track_kernels", "control_loop.plant_kernels", "vision.synthetic.render_kernels"):
+    for d, sig in _jobs(importlib.import_module(m)):
+        t0 = time.perf_counter()
+        d.compile(sig)
+        out.append((m, d.__name__, time.perf_counter() - t0))
+print("PER", json.dumps(out))
+"""
+
+
 def _first_frame_s(kind: str, folder: Path, out: Path, env: dict) -> float:
     args = ["track", str(folder), "--rig", str(ROOT / "sample_frames" / "rig.yaml"), "-o", str(out), "--force"]
     t0 = time.time()
@@ -90,6 +107,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--cold", action="store_true", help="also compile every kernel from an empty cache")
+    ap.add_argument("--per-kernel", action="store_true",
+                    help="also each listed kernel's compile time, one after the other from an empty cache (what "
+                         "the kernel modules' COMPILE_SECONDS hints were measured with)")
     a = ap.parse_args(argv)
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     load0 = os.getloadavg()[0]
@@ -128,6 +148,18 @@ def main(argv=None) -> int:
                 print(f"first run (empty cache), load average {os.getloadavg()[0]:.1f}, {what} in one pool: "
                       f"{wall:.1f} s ({cpu:.1f} s CPU here; {parts}){goal}")
                 print("  stderr of that run: " + " | ".join(ln for ln in res.stderr.splitlines() if ln.strip()))
+        if a.per_kernel:
+            cenv = dict(env, NUMBA_CACHE_DIR=str(Path(tmp) / "numba-cache-serial"), BALLBEAM_SERIAL_COMPILE="1")
+            res = subprocess.run([sys.executable, "-c", _PER_KERNEL], cwd=ROOT, env=cenv, capture_output=True,
+                                 text=True, timeout=900)
+            line = [ln for ln in res.stdout.splitlines() if ln.startswith("PER ")]
+            if res.returncode != 0 or not line:
+                raise RuntimeError(res.stderr[-2000:])
+            per = json.loads(line[0][4:])
+            print("each kernel compiled alone, one after the other, from an empty cache (s):")
+            for m in dict.fromkeys(m for m, _, _ in per):
+                ks = [(k, t) for mm, k, t in per if mm == m]
+                print(f"  {m} ({sum(t for _, t in ks):.1f} s): " + ", ".join(f"{k} {t:.2f}" for k, t in ks))
     return 0
 
 

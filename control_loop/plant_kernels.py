@@ -136,7 +136,7 @@ SIGNATURES = _FILTER_SIGNATURES + _CONTROLLER_SIGNATURES + [
 
 
 #: each listed kernel's compile time, s (one after the other from an empty cache, this project's
-#: 2-core machine): only their order matters, for the first run's pool
+#: 2-core machine, `benchmarks/bench_startup.py --per-kernel`): only their order matters, for the first run's pool
 #: (``calibration.compiled._schedule``: the longest first; under 0.3 s compiled by every process)
 COMPILE_SECONDS = {"stack_correct": 3.7, "stack_predict": 0.45, "incremental_law": 1.3, "rk4_zoh": 0.37,
                    "rk4_zoh_motor": 0.24}

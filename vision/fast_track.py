@@ -136,11 +136,10 @@ def _angle_near(kern, grey, rig, prior: float, ex_x: float, ex_y: float, ex_r: f
 def _disc_at(kern, up, px: float, py: float, r_exp: float, shape, edge_sigma, min_contrast: float, d):
     """detector.refine_at(FitImage, px, py, r_exp, shape_px2=shape, edge_sigma_px=edge_sigma,
     min_contrast=min_contrast) on a grey frame: (x, y, r, cov_xx, cov_xy, cov_yy, rays used,
-    rays, contrast, edge sigma) or None where refine_at returns None."""
+    rays, contrast, edge sigma) or None where refine_at returns None (refine_disc's arguments as
+    refine_at passes them: 2 iterations, 0.5 px steps, its default contrast and ray floors)."""
     if not r_exp > 0:
         return None
-    step = 0.5
-    x0, y0 = px, py
     r = float(r_exp)             # (refine_disc starts at its radius prior, r_exp)
     n = int(min(96, max(16, round(2 * math.pi * r))))
     c, s, _ = _sp._circle_cached(n)
@@ -149,14 +148,14 @@ def _disc_at(kern, up, px: float, py: float, r_exp: float, shape, edge_sigma, mi
         (sa, sb), (_, sd) = shape.tolist()
     if not _sp._BASES_CACHE:
         _sp._BASES_CACHE.append(kern.new_bases_cache())
-    out = kern.refine_disc(up, x0, y0, r, c, s, sa, sb, sd, shape is not None, float(d.refine_half_width_px), 2.0, 2,
-                           step, 4.0, 0.3, r, float(d.radius_prior_sigma),
+    out = kern.refine_disc(up, px, py, r, c, s, sa, sb, sd, shape is not None, float(d.refine_half_width_px), 2.0, 2,
+                           0.5, 4.0, 0.3, r, float(d.radius_prior_sigma),
                            math.nan if edge_sigma is None else float(edge_sigma), _sp._ALL_SIGMAS, len(_sp._SIGMAS),
                            _sp._WIDE_FRAC, _sp._BASES_CACHE[0])
     if out[0] != kern.OK:
         return None
-    _, x, y, rf, cxx, cxy, cyy, used, con, rms, sig_e, _ = out
-    if not (math.isfinite(x) and abs(rf / r_exp - 1) < d.radius_tolerance and used >= 0.5 * n and math.hypot(x - x0, y - y0) < 2.5
+    _, x, y, rf, cxx, cxy, cyy, used, con, _, sig_e, _ = out
+    if not (math.isfinite(x) and abs(rf / r_exp - 1) < d.radius_tolerance and used >= 0.5 * n and math.hypot(x - px, y - py) < 2.5
             and con >= min_contrast):
         return None
     rad = np.arange(max(0.5 * r_exp, 0.5), 1.5 * r_exp + 1e-9, 0.5)
