@@ -6,11 +6,12 @@ Each rig is calibrated from its own unchanged images (as ``bench_pov.py``'s firs
 the beam's length typed); then every track frame is changed and measured cold by a fresh
 :class:`vision.sensor.BallSensor`. Changes (8-bit, clipped): ``dark0.5`` / ``bright1.5`` (all
 channels scaled: a dimmer or brighter lamp, another exposure; 1.5 clips the bright walls),
-``gamma0.6`` / ``gamma1.8`` (another tone curve), ``noise8`` (Gaussian noise, sigma 8 grey
+``gamma0.6`` / ``gamma1.8`` (another tone curve), ``noise4``, ``noise8`` (Gaussian noise, sigma 4 and 8 grey
 levels), ``blur1.5`` (Gaussian blur, sigma 1.5 px: defocus), ``jpeg40`` (JPEG quality 40),
 ``vignette`` (light falling to half at the corners), ``gradient`` (light from 0.6 to 1.2 across
 the image). Per change and rig: found (``ok``) of 16 and the position's RMS error over them; a
-wrong ``ok`` (more than 10 mm off) is counted apart (``wrong``): the failure that matters most.
+wrong ``ok`` (more than 10 mm off) is counted apart (``wrong``), and so is an ``ok`` on the rig's frames
+without a ball, changed the same way (``false``): the failures that matter most.
 Baseline: HoughCircles (told the radius, as in ``bench_pov.py``) on the changed grey frames,
 found = its first circle within 3 px of the true silhouette centre.
 
@@ -36,7 +37,7 @@ from vision.appearance import to_grey  # noqa: E402
 from vision.sensor import BallSensor  # noqa: E402
 from vision.types import Frame, Status  # noqa: E402
 
-CHANGES = ("none", "dark0.5", "bright1.5", "gamma0.6", "gamma1.8", "noise8", "blur1.5", "jpeg40", "vignette",
+CHANGES = ("none", "dark0.5", "bright1.5", "gamma0.6", "gamma1.8", "noise4", "noise8", "blur1.5", "jpeg40", "vignette",
            "gradient")
 #: an ``ok`` this far from the truth is a wrong ball, not an inaccurate one
 WRONG_M = 0.010
@@ -57,8 +58,8 @@ def change(kind: str, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         f = 255.0 * (f / 255.0) ** 0.6
     elif kind == "gamma1.8":
         f = 255.0 * (f / 255.0) ** 1.8
-    elif kind == "noise8":
-        f = f + rng.normal(0.0, 8.0, f.shape)
+    elif kind in ("noise4", "noise8"):
+        f = f + rng.normal(0.0, float(kind[5:]), f.shape)
     elif kind == "blur1.5":
         f = cv2.GaussianBlur(f, (0, 0), 1.5)
     elif kind in ("vignette", "gradient"):
@@ -84,9 +85,9 @@ def main(argv=None) -> int:
     names = a.rig or sorted(p.name for p in data.iterdir() if (p / "truth.csv").exists())
     kinds = a.change or list(CHANGES)
     t0 = time.perf_counter()
-    print(f"{'rig':<22}{'change':<11}{'found':>7}{'rms mm':>8}{'wrong':>6} | {'Hough found':>11}")
-    print("-" * 70)
-    totals = {k: [0, 0, 0, 0, 0] for k in kinds}       # found, n, wrong, hough found, rigs
+    print(f"{'rig':<22}{'change':<11}{'found':>7}{'rms mm':>8}{'wrong':>6}{'false':>7} | {'Hough found':>11}")
+    print("-" * 77)
+    totals = {k: [0, 0, 0, 0, 0, 0, 0] for k in kinds}  # found, n, wrong, hough found, rigs, false, empty
     for name in names:
         d = data / name
         rows, truth = bench_pov.load(d)
@@ -98,6 +99,8 @@ def main(argv=None) -> int:
                 continue
         track = [r for r in rows if r["kind"] == "track" and r["ball_visible"] == "1"]
         imgs = [cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED) for r in track]
+        empty = [cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED) for r in rows
+                 if r["kind"] == "noball" or (r["kind"] == "track" and r["ball_visible"] != "1")]
         r_typ = float(np.median([float(r["radius_px"]) for r in track]))
         for kind in kinds:
             rng = np.random.default_rng(0)
@@ -114,20 +117,28 @@ def main(argv=None) -> int:
                 c = bench_pov._baseline_centre("Hough", to_grey(im), r_typ, rig.detection.polarity)
                 hough += c is not None and math.hypot(c[0] - float(r["ellipse_x_px"]),
                                                       c[1] - float(r["ellipse_y_px"])) <= 3.0
+            false = 0
+            for img in empty:
+                _, m = BallSensor(rig).measure(Frame(change(kind, img, rng), 0.0, 0))
+                false += m.status is Status.OK
             e = np.asarray(errs)
             rms = 1e3 * float(np.sqrt(np.mean(e ** 2))) if len(e) else math.nan
-            print(f"{name:<22}{kind:<11}{len(e):>4}/{len(track):<2}{rms:>8.2f}{wrong:>6} | {hough:>8}/{len(track)}")
+            print(f"{name:<22}{kind:<11}{len(e):>4}/{len(track):<2}{rms:>8.2f}{wrong:>6}{false:>4}/{len(empty):<2}"
+                  f" | {hough:>8}/{len(track)}")
             t = totals[kind]
+            t[5] += false
+            t[6] += len(empty)
             t[0] += len(e)
             t[1] += len(track)
             t[2] += wrong
             t[3] += hough
             t[4] += 1
-    print("-" * 70)
+    print("-" * 77)
     for kind in kinds:
-        f, n, w, h, nr = totals[kind]
-        print(f"{'all ' + str(nr) + ' rigs':<22}{kind:<11}{f:>4}/{n:<4}{'':>6}{w:>6} | {h:>8}/{n}")
+        f, n, w, h, nr, fa, ne = totals[kind]
+        print(f"{'all ' + str(nr) + ' rigs':<22}{kind:<11}{f:>4}/{n:<4}{'':>4}{w:>6}{fa:>4}/{ne:<2} | {h:>8}/{n}")
     print(f"found: ok within {1e3 * WRONG_M:.0f} mm of the truth; wrong: ok further off (a wrong ball); "
+          f"false: ok on the rig's frames without a ball; "
           f"Hough: its first circle within 3 px of the true centre ({time.perf_counter() - t0:.0f} s)")
     return 0
 

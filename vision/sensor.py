@@ -35,6 +35,7 @@ from calibration.silhouette import SilhouetteTable, expected_radius_px
 from vision.beam_angle import BeamAngle, BeamAngleParams, measure_beam_angle
 from vision.appearance import FitImage, to_grey, uses_colour
 from vision.detector import DetectorParams, find_ball, find_ball_on_line, refine_at
+from vision.denoise import along_line_sigma_px, noise_sigma, smoothed, smoothed_along, smoothing_sigma_px
 from vision.fast_track import track_fast
 from vision.kernels import activate, kernels_for, restore
 from vision.measure import measurement_from_detection, measurement_without_angle
@@ -78,6 +79,18 @@ class SensorParams:
         the same 0.47 mm, no false ball on its frames without one; the other changes tried
         (half and 1.5x the light, gamma 1.8, noise, blur, JPEG 40, vignetting, a gradient) found
         all 16 before and after.
+    denoise_min_noise : float
+        A camera whose frames' noise (:func:`vision.denoise.noise_sigma`) is at least this many
+        grey levels has every frame smoothed for the ball's size before it is measured, the
+        beam's angle and the ball (:func:`vision.denoise.smoothing_sigma_px`; 0: never). Clean
+        frames estimate 0-1.05 (rendered, webcam JPEG: their median difference is 0 or 1 level).
+    noise_every_frames : int
+        The noise is estimated on the first frame and again every this many frames.
+    noisy_confirm_score : float
+        On a noisy frame, a ball found with a score below this stands only if the frame smoothed
+        finds it too (see :meth:`BallSensor._second_look`). The POV rig green_clutter at noise 8:
+        its pivot block, a dark square the ball's size, fitted as a circle at scores 0.27-0.35 in
+        5 of 16 frames (the ball itself 0.76-1.0 on the smoothed frame, 0.35-0.97 on the raw).
     kernels : {"compiled", "numpy"}
         The per-frame arithmetic: the numba kernels (:mod:`vision.kernels`; compiled on the first
         run of an install, ~20 s on a 2-core machine, loaded from numba's cache after that) or the
@@ -96,6 +109,13 @@ class SensorParams:
     max_sigma_without_angle_m: float = 0.005
     kernels: str = "compiled"
     wide_colour_factor: float = 2.0
+    denoise_min_noise: float = 3.0
+    noise_every_frames: int = 50
+    noisy_confirm_score: float = 0.5
+
+
+
+
 
 
 def _within(det: Detection, segment_px: np.ndarray) -> bool:
@@ -158,11 +178,21 @@ class BallSensor:
         self._track = _Track()
         self._fan: np.ndarray | None = None
         self._kernels = kernels_for(params.kernels)
+        #: the frames' noise as last estimated, grey levels (see SensorParams.denoise_min_noise)
+        self.noise_levels = 0.0
+        self._noise_age = 0
+        self._detector = params.detector       # this frame's (see _measure_frame)
+        self._noisy_detector = replace(params.detector, relaxed_circularity=1.0)
+        self._line_search = True                # (see _find_smoothed)
+        (xa, ya), (xb, yb) = beam_segment_px(rig, 0.0, 0.0)
+        self._beam_direction = (float(xb - xa), float(yb - ya))
 
     def reset(self) -> None:
-        """Forget the track (the next frame is searched in full) and the previous frame."""
+        """Forget the track (the next frame is searched in full), the previous frame and the
+        noise estimate."""
         self._track = _Track()
         self._previous = None
+        self._noise_age = 0
 
     @property
     def tracking(self) -> bool:
@@ -222,8 +252,33 @@ class BallSensor:
             fast = track_fast(self, img, grey, t_s, encoder_angle_rad, pred)
             if fast is not None:
                 return fast
+        self._detector = self.params.detector
+        found, angle, sig_a, angle_source = self._locate(img, grey, encoder_angle_rad, pred)
+        if found.status is Status.NO_BALL or not math.isfinite(sig_a) \
+                or (found.status is Status.OK and found.score < self.params.noisy_confirm_score):
+            found, angle, sig_a, angle_source = self._second_look(img, grey, encoder_angle_rad, pred, found, angle,
+                                                                  sig_a, angle_source)
+        if math.isfinite(sig_a):
+            det, meas = measurement_from_detection(self.rig, found, angle, t_s, sig_a, self.params.sigma_inflation,
+                                                   angle_source)
+        else:   # no angle at all: the ball's height gives the position and the angle
+            det, meas = measurement_without_angle(self.rig, found, t_s, self.params.sigma_inflation,
+                                                  self.params.max_sigma_without_angle_m,
+                                                  # a centre implying an angle the beam cannot take
+                                                  # is not a ball on it (a chessboard's corner)
+                                                  max_angle_rad=self.params.beam.max_angle_rad + 0.05,
+                                                  plausible_angle_rad=self.params.beam.max_angle_rad)
+        self._update(found)
+        return det, meas
+
+    # --- steps ------------------------------------------------------------------------------
+
+    def _locate(self, img: np.ndarray, grey: np.ndarray, encoder: float | None, pred
+                ) -> tuple[Detection, float, float, str]:
+        """The general path's ball and angle: (detection, angle, its sigma, its source)."""
+        tr = self._track
         followed = tr.angle is not None          # the angle measured near the last frame's
-        angle, sig_a, angle_source = self._angle(grey, encoder_angle_rad, pred)
+        angle, sig_a, angle_source = self._angle(grey, encoder, pred)
         found = self._find(img, angle if math.isfinite(sig_a) else None, pred)
         jumped = (found.status is Status.OK and pred is not None
                   and math.hypot(found.x_px - float(pred[0]), found.y_px - float(pred[1])) > 2.0 * self.radius_px)
@@ -241,20 +296,69 @@ class BallSensor:
                     found, angle, sig_a = again, fresh.angle_rad, fresh.sigma_rad
                     tr.angle, tr.angle_sigma, tr.edge_offset = angle, sig_a, fresh.edge_offset_px
                     tr.last_angle, tr.angle_age = angle, 0
-        if math.isfinite(sig_a):
-            det, meas = measurement_from_detection(self.rig, found, angle, t_s, sig_a, self.params.sigma_inflation,
-                                                   angle_source)
-        else:   # no angle at all: the ball's height gives the position and the angle
-            det, meas = measurement_without_angle(self.rig, found, t_s, self.params.sigma_inflation,
-                                                  self.params.max_sigma_without_angle_m,
-                                                  # a centre implying an angle the beam cannot take
-                                                  # is not a ball on it (a chessboard's corner)
-                                                  max_angle_rad=self.params.beam.max_angle_rad + 0.05,
-                                                  plausible_angle_rad=self.params.beam.max_angle_rad)
-        self._update(found)
-        return det, meas
+        return found, angle, sig_a, angle_source
 
-    # --- steps ------------------------------------------------------------------------------
+    def _second_look(self, img, grey, encoder, pred, found, angle, sig_a, angle_source
+                     ) -> tuple[Detection, float, float, str]:
+        """A noisy frame's second look (high gain, a dim scene; :mod:`vision.denoise`), when the
+        first found no ball, no beam angle or only a weak candidate: the angle on the frame
+        smoothed along the beam (its edge keeps its profile across it), the ball on the frame
+        itself at that angle, then on the frame smoothed for the ball's size. A weak candidate
+        (score below ``noisy_confirm_score``) stands only where the smoothed frame finds the
+        ball too; a ball found there elsewhere replaces it, none leaves no ball. A frame without
+        much noise is returned as it was."""
+        blur = self._denoise_blur_px(grey)
+        if blur <= 0:
+            return found, angle, sig_a, angle_source
+        if found.status is Status.OK and math.isfinite(sig_a):      # a weak candidate
+            again = self._find_smoothed(img, blur, angle, pred, line_search=True)
+            if again.status is Status.OK and math.hypot(again.x_px - found.x_px, again.y_px - found.y_px) <= found.radius_px:
+                return found, angle, sig_a, angle_source            # confirmed: the sharper fit
+            if again.status is Status.OK:
+                note = (f"found on the frame smoothed by {blur:.1f} px (noise {self.noise_levels:.1f} levels), "
+                        f"not at the weak candidate ({found.x_px:.1f}, {found.y_px:.1f})")
+                return replace(again, note=note), angle, sig_a, angle_source
+            note = (f"a weak candidate at ({found.x_px:.1f}, {found.y_px:.1f}) (score {found.score:.2f}) that the frame "
+                    f"smoothed by {blur:.1f} px does not confirm (noise {self.noise_levels:.1f} levels)")
+            return Detection(Status.NO_BALL, note=note), angle, sig_a, angle_source
+        if not math.isfinite(sig_a):
+            # (along the level beam's image: at 0.2 rad the 3-4 px blur smears the edge across
+            # by under a pixel, symmetrically; smoothing again along the angle found did not
+            # change the renderer's stress case over 120 frames)
+            along = smoothed_along(grey, self._beam_direction, along_line_sigma_px(self.noise_levels))
+            a2 = self._angle(along, encoder, pred)
+            if math.isfinite(a2[1]):
+                angle, sig_a, angle_source = a2
+                again = self._find(img, angle, pred)
+                if again.status is not Status.NO_BALL:
+                    found = again
+        if found.status is Status.NO_BALL:
+            again = self._find_smoothed(img, blur, angle if math.isfinite(sig_a) else None, pred, line_search=False)
+            if again.status is not Status.NO_BALL:
+                note = f"found on the frame smoothed by {blur:.1f} px (noise {self.noise_levels:.1f} levels)"
+                found = replace(again, note=f"{again.note}; {note}" if again.note else note)
+        return found, angle, sig_a, angle_source
+
+    def _find_smoothed(self, img: np.ndarray, blur: float, angle: float | None, pred, line_search: bool
+                       ) -> Detection:
+        """The ball on the frame smoothed by ``blur`` px with the noisy frame's detector: no look
+        with the blob gates relaxed (for a partly hidden ball; on noise smoothed into blobs it
+        finds outlines that are not there: POV rig yellow_far at noise 8, 2 false balls in 16
+        frames with it, none without); ``line_search``: whether the search along the beam's line
+        may follow a blob search that found nothing.
+
+        Measured on the POV set's frames with noise 4 and 8 added (``bench_robustness.py``): the
+        line search after a weak candidate (to confirm or replace it) finds 10 more balls of 320
+        with no more false ones; after a frame without any, 5 more, but 3 more false balls on the
+        30 frames without one (smoothing rounds a fixture the ball's size, the steel rig's pivot
+        block, into a disc the line search takes), so not there.
+        """
+        self._detector, self._line_search = self._noisy_detector, line_search
+        try:
+            return self._find(smoothed(img, blur), angle, pred)
+        finally:
+            self._detector, self._line_search = self.params.detector, True
+
     def _angle(self, img: np.ndarray, encoder: float | None, pred) -> tuple[float, float, str]:
         """This frame's beam angle, its sigma and where it came from (``Measurement.beam_angle_source``);
         sigma NaN when there is none."""
@@ -284,6 +388,21 @@ class BallSensor:
         if tr.last_angle is not None and tr.angle_age <= self.params.max_angle_age_frames:
             return tr.last_angle, self.params.angle_drift_rad * tr.angle_age, "recent"
         return 0.0, math.nan, ""
+
+    def _denoise_blur_px(self, grey: np.ndarray) -> float:
+        """The blur this frame is smoothed by (0: none): the camera's noise estimated on the first
+        frame and every ``noise_every_frames`` after it (a camera's noise is its gain's, it does
+        not change from frame to frame; the estimate costs ~0.1 ms)."""
+        P = self.params
+        if P.denoise_min_noise <= 0:
+            return 0.0
+        if self._noise_age <= 0:
+            self.noise_levels = noise_sigma(grey)
+            self._noise_age = P.noise_every_frames
+        self._noise_age -= 1
+        if self.noise_levels < P.denoise_min_noise:
+            return 0.0
+        return smoothing_sigma_px(self.noise_levels, self.radius_px)
 
     def _band(self, angle: float | None) -> np.ndarray:
         """The ball-centre line's image at this angle, or over all angles (None: unknown)."""
@@ -324,7 +443,7 @@ class BallSensor:
             if tr.coast == 0 and np.hypot(*tr.v) < 0.75 * r:
                 px, py = float(pred[0]), float(pred[1])
                 det = refine_at(FitImage(img, s), px, py, self.radius_at(px, py), shape_px2=self.shape_at(px, py),
-                                edge_sigma_px=tr.edge_sigma, min_contrast=0.5 * tr.contrast, params=P.detector)
+                                edge_sigma_px=tr.edge_sigma, min_contrast=0.5 * tr.contrast, params=self._detector)
                 if det is not None:
                     tr.edge_sigma = det.edge_sigma_px
                     return det
@@ -332,7 +451,7 @@ class BallSensor:
             gate = (P.gate_px or 1.5 * r + 6) * (1 + tr.coast)
             det = find_ball(img, s, radius_px=r, predicted_xy=(float(pred[0]), float(pred[1])),
                             gate_px=gate, beam_segment=seg, beam_margin_px=margin,
-                            radius_at=self.radius_at, shape_at=self.shape_at, params=P.detector)
+                            radius_at=self.radius_at, shape_at=self.shape_at, params=self._detector)
             if det.status is Status.OK:
                 return det
         if pred is None:
@@ -341,13 +460,14 @@ class BallSensor:
         x0, y0 = np.floor(seg.reshape(-1, 2).min(axis=0) - m).astype(int)
         x1, y1 = np.ceil(seg.reshape(-1, 2).max(axis=0) + m).astype(int) + 1
         det = find_ball(img, s, radius_px=r, region=(x0, y0, x1, y1), beam_segment=seg,
-                        beam_margin_px=margin, radius_at=self.radius_at, shape_at=self.shape_at, params=P.detector)
-        if angle is not None and (det.status is Status.NO_BALL or not _within(det, beam_segment_px(self.rig, angle))):
+                        beam_margin_px=margin, radius_at=self.radius_at, shape_at=self.shape_at, params=self._detector)
+        if angle is not None and self._line_search \
+                and (det.status is Status.NO_BALL or not _within(det, beam_segment_px(self.rig, angle))):
             # no blob of the ball, or only one beyond the beam's ends (a fixture there): along the
             # ball-centre line at this angle (a ball touching a rod, shaded across the wall's
             # level, or among clutter)
             on_line = find_ball_on_line(img, s, beam_segment_px(self.rig, angle, 0.0), self.radius_at,
-                                        shape_at=self.shape_at, params=P.detector)
+                                        shape_at=self.shape_at, params=self._detector)
             if on_line.status is Status.OK:
                 return on_line
         return det

@@ -190,7 +190,8 @@ def test_a_rig_photographed_at_twice_the_resolution_calibrates_and_tracks(tmp_pa
     out.mkdir()
     rig = load_rig(_calibrate(d, out, capsys))
     assert rig.detection.search_margin_px == pytest.approx(160.0)
-    err, false = [], 0
+    err, false, wrong = [], 0, 0
+    rng = np.random.default_rng(0)
     for r in csv.DictReader(open(d / "truth.csv")):
         if r["kind"] not in ("track", "noball"):
             continue
@@ -228,6 +229,7 @@ def test_frames_far_apart_tracked_in_order_by_one_sensor(tmp_path, capsys):
 @pytest.mark.parametrize("name, change, n_found, rms_mm, max_mm", [
     ("red_large", "gamma 0.6", 16, 0.7, 1.3),
     ("yellow_far", "half the light", 15, 1.25, 2.2),
+    ("yellow_far", "noise 8", 11, 1.25, 2.2),
 ])
 def test_a_rig_finds_its_ball_in_light_the_calibration_did_not_see(name, change, n_found, rms_mm, max_mm,
                                                                    tmp_path, capsys):
@@ -238,21 +240,36 @@ def test_a_rig_finds_its_ball_in_light_the_calibration_did_not_see(name, change,
     (``SensorParams.wide_colour_factor``) 0 of 16 were found; now 16 at 0.47 mm. yellow_far with
     half the light: its 7 px ball 10 grey levels above the wall, below the detector's former
     12-level contrast floor (``DetectorParams.min_contrast``, now 6): 0 of 16 before, 16 at 0.81
-    mm now. Bounds: the rig's cold test's; no ball on its frames without one."""
+    mm now. yellow_far with Gaussian noise of 8 grey levels (its ball's cap is 20 levels above the
+    wall, the beam's edge 6): 0 of 16 before the sensor's second look on the frame smoothed
+    (``BallSensor._second_look``), now 13 at 0.76 mm (max 1.46), no other ball taken for it.
+    Bounds: the rig's cold test's (the count 2 fewer for the noise: other numpy versions draw
+    the same normals, but a ball this faint is near the gates); no ball on its frames without one,
+    no ok more than 10 mm off."""
     d = DATA / name
     rig = load_rig(_calibrate(d, tmp_path, capsys))
-    err, false = [], 0
+    err, false, wrong = [], 0, 0
+    rng = np.random.default_rng(0)
     for r in csv.DictReader(open(d / "truth.csv")):
         if r["kind"] not in ("track", "noball"):
             continue
         f = cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED).astype(np.float64)
-        f = 255.0 * (f / 255.0) ** 0.6 if change == "gamma 0.6" else 0.5 * f
+        if change == "gamma 0.6":
+            f = 255.0 * (f / 255.0) ** 0.6
+        elif change == "noise 8":
+            f = f + rng.normal(0.0, 8.0, f.shape)
+        else:
+            f = 0.5 * f
         img = np.clip(np.rint(f), 0, 255).astype(np.uint8)
         _, m = BallSensor(rig).measure(Frame(img, 0.0, 0))
         if r["kind"] == "noball":
             false += m.status is Status.OK
         elif m.status is Status.OK:
-            err.append(1e3 * (m.position_m - float(r["position_m"])))
-    assert false == 0
+            e = 1e3 * (m.position_m - float(r["position_m"]))
+            if abs(e) > 10.0:
+                wrong += 1              # another ball (bench_robustness.py's "wrong")
+            else:
+                err.append(e)
+    assert false == 0 and wrong == 0
     assert len(err) >= n_found
     assert math.sqrt(np.mean(np.square(err))) <= rms_mm and np.max(np.abs(err)) <= max_mm
