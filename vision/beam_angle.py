@@ -103,6 +103,16 @@ class BeamAngleParams:
         is no beam edge to measure.
     min_row_snr : float
         The median row's step must reach this many times the derivative noise.
+    faint_min_step : float
+        ``min_step`` of the tracker's second try on a frame whose beam angle the first did not
+        measure (:meth:`vision.sensor.BallSensor._angle`; the calibration keeps ``min_step``).
+        ``min_step`` is the floor for a noise-free frame, where the noise terms are 0, and a faint
+        edge defocused reaches less than 3 per pixel: POV rig yellow_far's beam edge, 6 levels,
+        blurred by 1.5 px is 1.6 per pixel, its angle lost in 8 of 16 frames and their balls with
+        it (lit by a gradient: 4 of 16). The second try at 1.5 (``bench_robustness.py``): blur
+        135 -> 140 of 160 balls found, gradient 138 -> 142, the other changes as before. As the
+        floor of every measurement (the calibration's too) it moved two rigs' calibrations
+        (yellow_far 16 -> 15 found unchanged, green_clutter_colour 16 -> 15).
     """
 
     stations: int = 24
@@ -117,6 +127,7 @@ class BeamAngleParams:
     min_step: float = 3.0
     min_snr: float = 5.0
     min_row_snr: float = 3.0
+    faint_min_step: float = 1.5
 
 
 def _geometry(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

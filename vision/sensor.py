@@ -374,6 +374,10 @@ class BallSensor:
             exclude_radius_px=2.0 * self.radius_px + 4, edge_offset_px=tr.edge_offset, params=self.params.beam)
         if not res.ok and prior is not None:
             res = measure_beam_angle(img, self.rig, None, params=self.params.beam)
+        beam = self.params.beam
+        if not res.ok and beam.faint_min_step < beam.min_step:
+            # a faint or defocused edge (BeamAngleParams.faint_min_step)
+            res = measure_beam_angle(img, self.rig, None, params=replace(beam, min_step=beam.faint_min_step))
         if res.ok:
             tr.angle, tr.angle_sigma, tr.edge_offset = res.angle_rad, res.sigma_rad, res.edge_offset_px
             tr.last_angle, tr.angle_age = res.angle_rad, 0

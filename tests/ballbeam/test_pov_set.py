@@ -230,6 +230,7 @@ def test_frames_far_apart_tracked_in_order_by_one_sensor(tmp_path, capsys):
     ("red_large", "gamma 0.6", 16, 0.7, 1.3),
     ("yellow_far", "half the light", 15, 1.25, 2.2),
     ("yellow_far", "noise 8", 11, 1.25, 2.2),
+    ("yellow_far", "blur 1.5", 11, 1.25, 2.2),
 ])
 def test_a_rig_finds_its_ball_in_light_the_calibration_did_not_see(name, change, n_found, rms_mm, max_mm,
                                                                    tmp_path, capsys):
@@ -245,7 +246,9 @@ def test_a_rig_finds_its_ball_in_light_the_calibration_did_not_see(name, change,
     (``BallSensor._second_look``), now 13 at 0.76 mm (max 1.46), no other ball taken for it.
     Bounds: the rig's cold test's (the count 2 fewer for the noise: other numpy versions draw
     the same normals, but a ball this faint is near the gates); no ball on its frames without one,
-    no ok more than 10 mm off."""
+    no ok more than 10 mm off. yellow_far defocused (Gaussian blur 1.5 px): its beam's edge, 6
+    levels, falls to 1.6 per pixel, under the angle's 3-level floor; the sensor's second try at
+    ``BeamAngleParams.faint_min_step`` measures it: 8 -> 13 of 16 found, 0.81 mm (max 1.41)."""
     d = DATA / name
     rig = load_rig(_calibrate(d, tmp_path, capsys))
     err, false, wrong = [], 0, 0
@@ -258,6 +261,8 @@ def test_a_rig_finds_its_ball_in_light_the_calibration_did_not_see(name, change,
             f = 255.0 * (f / 255.0) ** 0.6
         elif change == "noise 8":
             f = f + rng.normal(0.0, 8.0, f.shape)
+        elif change == "blur 1.5":
+            f = cv2.GaussianBlur(f, (0, 0), 1.5)
         else:
             f = 0.5 * f
         img = np.clip(np.rint(f), 0, 255).astype(np.uint8)
