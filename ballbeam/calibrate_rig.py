@@ -41,9 +41,11 @@ from calibration.teach_in import TeachInResult, TeachPoint, build_rig, fit_teach
 from calibration.validate import CalibrationError, CalibrationUsageError
 from vision.appearance import to_grey
 from vision.beam_angle import beam_edges, measure_beam_angle
+from vision.denoise import along_line_sigma_px, noise_sigma, smoothed, smoothed_along
 from vision.detector import find_ball_on_line
 from vision.types import Status
 from vision.measure import measurement_from_detection
+from vision.sensor import SensorParams
 from vision.sources import to_colour
 
 
@@ -67,6 +69,18 @@ MAX_TILT_SIGMA_RAD = 0.003
 #: set: 0.0-1.1 mm after the fit; an image with a wrong edge, green_clutter_colour's sweep_05:
 #: 8.8 mm)
 SWEEP_OUTLIER_M, SWEEP_OUTLIER_RATIO = 0.003, 3.0
+
+#: teach-in images this noisy (grey levels) are searched smoothed (:func:`_noisy`) by
+#: TEACH_IN_BLUR_PX. The ball's size is not known yet, and a blur for a large ball lets a small
+#: one's shadow win: the POV set's images with noise 8 added (every image, the board's too),
+#: calibrated and then tracked (noisy frames) with 1 px: red_large 16/16 found at 0.44 mm,
+#: yellow_far 15/16 at 1.51 (its 7 px ball), orange_rods 15/16 at 0.62, black_glossy 16/16 at
+#: 0.88, ivory_groove 16/16 at 0.41, steel_rods and green_clutter refused (teach-in balls out of
+#: order); with the run-time sensor's 0.25 px per level (2.1 px) yellow_far took the ball's
+#: shadow (3/16, 4 wrong) and steel_rods a block (5/16, 3 wrong); without smoothing red_large,
+#: yellow_far, orange_rods and green_clutter were refused and steel_rods 1/16, 2 wrong
+DENOISE_MIN_NOISE = SensorParams.denoise_min_noise
+TEACH_IN_BLUR_PX = 1.0
 
 #: a typed radius whose outline the teach-in images show within this fraction is taken as seen
 #: (the apparent radius is measured to 1-3 % on the POV set's non-metal balls: 22.6 / 22.5 mm,
@@ -122,11 +136,15 @@ def _angles(greys: list[np.ndarray], rig: Rig, dets: list, priors: list[float] |
     return out
 
 
-def _sweep_ball(path, rig: Rig):
+def _sweep_ball(path, rig: Rig, noise: float = 0.0):
     """(image, detection, angle) of a sweep image: the beam's angle measured, the ball found
-    along the ball-centre line at it; or a note saying why the image is not used."""
+    along the ball-centre line at it; or a note saying why the image is not used. ``noise``: the
+    teach-in images' (:func:`_noisy`), the sweep's smoothed as they are."""
     img = read_image(path)
     grey = to_grey(img)
+    if noise >= DENOISE_MIN_NOISE:
+        img = smoothed(img, TEACH_IN_BLUR_PX)
+        grey = _along_beam(grey, rig, noise)
     m = measure_beam_angle(grey, rig, None)
     name = Path(path).name
     if not m.ok:
@@ -139,6 +157,30 @@ def _sweep_ball(path, rig: Rig):
     if d.status is not Status.OK:
         return f"sweep image {name}: ball not found on the beam: not used"
     return img, d, m.angle_rad
+
+
+def _noisy(images: list[tuple[str, np.ndarray]]) -> tuple[list[tuple[str, np.ndarray]], float, str | None]:
+    """The teach-in images as the ball is searched in them, their noise (grey levels, the median
+    over the images of :func:`vision.denoise.noise_sigma`) and a note: a noisy camera's (at least
+    ``DENOISE_MIN_NOISE``, the sensor's threshold) smoothed by ``TEACH_IN_BLUR_PX`` (the run-time
+    sensor's second look, :meth:`vision.sensor.BallSensor._second_look`, smooths only where its
+    first look fails, and for the ball's known size; here every image is searched once, by the
+    teach-in's own rules)."""
+    if not images:
+        return images, 0.0, None
+    noise = float(np.median([noise_sigma(im) for _, im in images]))
+    if noise < DENOISE_MIN_NOISE:
+        return images, noise, None
+    blur = TEACH_IN_BLUR_PX
+    note = (f"teach-in images noisy ({noise:.1f} grey levels): the ball found on them smoothed by {blur:.1f} px, "
+            "the beam's angle on them smoothed along the beam")
+    return [(name, smoothed(im, blur)) for name, im in images], noise, note
+
+
+def _along_beam(grey: np.ndarray, rig: Rig, noise: float) -> np.ndarray:
+    """A noisy image's grey smoothed along the level beam's image (vision.denoise.smoothed_along)."""
+    (xa, ya), (xb, yb) = beam_segment_px(rig, 0.0, 0.0)
+    return smoothed_along(grey, (float(xb - xa), float(yb - ya)), along_line_sigma_px(noise))
 
 
 def _find_on_tilted(images, greys, dets, points, rig: Rig, strict: bool = True) -> tuple[list, list[str]]:
@@ -259,7 +301,8 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
     beam : BeamGeometry (measured values where not typed)
     geometry : tuple of MeasuredValue (for the report)
     """
-    images = [(str(p), read_image(p)) for _, p in ball_at]
+    raw = [(str(p), read_image(p)) for _, p in ball_at]
+    images, noise, noise_note = _noisy(raw)
     if images and settings.search_margin_px == DetectionSettings.search_margin_px:
         # (the default margin is VGA's: larger images see the same rig larger)
         h0, w0 = images[0][1].shape[:2]
@@ -281,6 +324,8 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
                                     beam_segment=None if ends_px is None else np.asarray(ends_px, np.float64),
                                     consistent=on_one_line)
         dets, settings, notes = list(balls.detections), balls.settings, list(balls.notes)
+        if noise_note:
+            notes.insert(0, noise_note)
         points += [TeachPoint(float(pos), d.x_px, d.y_px, "ball", name) if d is not None
                    else TeachPoint(float(pos), math.nan, math.nan, "ball", name)
                    for (pos, _), (name, _), d in zip(ball_at, images, dets)]
@@ -296,6 +341,9 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
     if not dets:
         return res, settings, notes, beam, ()
     greys = [to_grey(im) for _, im in images]
+    if noise >= DENOISE_MIN_NOISE:
+        rig_d = build_rig(res, camera, beam, detection=settings)
+        greys = [_along_beam(to_grey(im), rig_d, noise) for _, im in raw]
     edge = beam_edge_offset(greys, build_rig(res, camera, beam, detection=settings), [dets[i] for i in level],
                             level)
     if math.isfinite(edge):
@@ -439,7 +487,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
             rig_sw = build_rig(on_plane[0], camera, on_plane[1], detection=settings)
         n0 = len(points)
         for path in sweep:
-            found_sw = _sweep_ball(path, rig_sw)
+            found_sw = _sweep_ball(path, rig_sw, noise)
             if isinstance(found_sw, str):
                 notes.append(found_sw)
                 continue

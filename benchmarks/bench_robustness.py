@@ -16,7 +16,9 @@ Baseline: HoughCircles (told the radius, as in ``bench_pov.py``) on the changed 
 found = its first circle within 3 px of the true silhouette centre.
 
 Usage: ``python benchmarks/bench_robustness.py [--rig NAME ...] [--change NAME ...]``
-(about 2 minutes for all; the calibrations are most of it).
+(about 2 minutes for all; the calibrations are most of it). ``--noisy-calibration SIGMA``: each
+rig calibrated from its images with that much noise added to every one, then its noisy frames
+tracked (:func:`noisy_calibration`).
 """
 from __future__ import annotations
 
@@ -74,15 +76,70 @@ def change(kind: str, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.clip(np.rint(f), 0, 255).astype(np.uint8)
 
 
+def noisy_calibration(data: Path, names: list[str], sigma: float) -> int:
+    """Each rig calibrated from its images with Gaussian noise of ``sigma`` grey levels added to
+    every one (board, teach-in, sweep: a camera at high gain), then its noisy frames tracked cold:
+    found / wrong of 16, ok on the frames without a ball, RMS; or why the calibration refused."""
+    print(f"every image with noise sigma {sigma:g} added, calibrated from them, noisy frames tracked")
+    print(f"{'rig':<22}{'found':>7}{'rms mm':>8}{'wrong':>6}{'false':>7}  calibration")
+    print("-" * 77)
+    t0 = time.perf_counter()
+    for name in names:
+        src = data / name
+        with tempfile.TemporaryDirectory() as tmp:
+            d = Path(tmp) / name
+            rng = np.random.default_rng(0)
+            for f in sorted(src.rglob("*")):
+                if f.is_dir():
+                    continue
+                dst = d / f.relative_to(src)
+                dst.parent.mkdir(parents=True, exist_ok=True)
+                if f.suffix.lower() in (".png", ".jpg", ".jpeg"):
+                    img = cv2.imread(str(f), cv2.IMREAD_UNCHANGED).astype(np.float64)
+                    noisy = np.clip(np.rint(img + rng.normal(0.0, sigma, img.shape)), 0, 255).astype(np.uint8)
+                    params = [cv2.IMWRITE_JPEG_QUALITY, 95] if f.suffix.lower() != ".png" else []
+                    cv2.imwrite(str(dst), noisy, params)
+                else:
+                    dst.write_bytes(f.read_bytes())
+            rows, truth = bench_pov.load(d)
+            try:
+                rig, _, notes = bench_pov.calibrate(d, rows, truth, Path(tmp))
+            except Exception as e:      # (a rig that does not calibrate: said, the others go on)
+                print(f"{name:<22}{'':>29}  refused: {str(e)[:60]}")
+                continue
+            errs, wrong, false = [], 0, 0
+            for r in rows:
+                if r["kind"] not in ("track", "noball"):
+                    continue
+                _, m = BallSensor(rig).measure(Frame(cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED), 0.0, 0))
+                if m.status is not Status.OK:
+                    continue
+                if r["kind"] == "noball" or r["ball_visible"] != "1":
+                    false += 1
+                elif abs(m.position_m - float(r["position_m"])) > WRONG_M:
+                    wrong += 1
+                else:
+                    errs.append(m.position_m - float(r["position_m"]))
+        rms = 1e3 * float(np.sqrt(np.mean(np.square(errs)))) if errs else math.nan
+        said = next((n for n in notes if "noisy" in n), "not smoothed")
+        print(f"{name:<22}{len(errs):>4}/16{rms:>8.2f}{wrong:>6}{false:>7}  {said[:60]}")
+    print(f"({time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", default=str(Path(__file__).resolve().parents[1] / "tests" / "data" / "pov"))
     ap.add_argument("--rig", nargs="*", help="only these rigs")
     ap.add_argument("--change", nargs="*", choices=CHANGES, help="only these changes")
+    ap.add_argument("--noisy-calibration", type=float, metavar="SIGMA",
+                    help="instead: calibrate from every image with this much noise added (noisy_calibration)")
     a = ap.parse_args(argv)
     cv2.setNumThreads(1)
     data = Path(a.data)
     names = a.rig or sorted(p.name for p in data.iterdir() if (p / "truth.csv").exists())
+    if a.noisy_calibration:
+        return noisy_calibration(data, names, a.noisy_calibration)
     kinds = a.change or list(CHANGES)
     t0 = time.perf_counter()
     print(f"{'rig':<22}{'change':<11}{'found':>7}{'rms mm':>8}{'wrong':>6}{'false':>7} | {'Hough found':>11}")

@@ -304,23 +304,13 @@ class BallSensor:
         first found no ball, no beam angle or only a weak candidate: the angle on the frame
         smoothed along the beam (its edge keeps its profile across it), the ball on the frame
         itself at that angle, then on the frame smoothed for the ball's size. A weak candidate
-        (score below ``noisy_confirm_score``) stands only where the smoothed frame finds the
-        ball too; a ball found there elsewhere replaces it, none leaves no ball. A frame without
-        much noise is returned as it was."""
+        (score below ``noisy_confirm_score``) stands only where the smoothed frame finds the ball
+        too; a strong one (at least that score) found there elsewhere replaces it, else no ball.
+        A frame without much noise is returned as it was."""
         blur = self._denoise_blur_px(grey)
         if blur <= 0:
             return found, angle, sig_a, angle_source
-        if found.status is Status.OK and math.isfinite(sig_a):      # a weak candidate
-            again = self._find_smoothed(img, blur, angle, pred, line_search=True)
-            if again.status is Status.OK and math.hypot(again.x_px - found.x_px, again.y_px - found.y_px) <= found.radius_px:
-                return found, angle, sig_a, angle_source            # confirmed: the sharper fit
-            if again.status is Status.OK:
-                note = (f"found on the frame smoothed by {blur:.1f} px (noise {self.noise_levels:.1f} levels), "
-                        f"not at the weak candidate ({found.x_px:.1f}, {found.y_px:.1f})")
-                return replace(again, note=note), angle, sig_a, angle_source
-            note = (f"a weak candidate at ({found.x_px:.1f}, {found.y_px:.1f}) (score {found.score:.2f}) that the frame "
-                    f"smoothed by {blur:.1f} px does not confirm (noise {self.noise_levels:.1f} levels)")
-            return Detection(Status.NO_BALL, note=note), angle, sig_a, angle_source
+        angle_note = ""
         if not math.isfinite(sig_a):
             # (along the level beam's image: at 0.2 rad the 3-4 px blur smears the edge across
             # by under a pixel, symmetrically; smoothing again along the angle found did not
@@ -329,14 +319,32 @@ class BallSensor:
             a2 = self._angle(along, encoder, pred)
             if math.isfinite(a2[1]):
                 angle, sig_a, angle_source = a2
+                angle_note = f"beam angle on the frame smoothed along the beam (noise {self.noise_levels:.1f} levels)"
                 again = self._find(img, angle, pred)
                 if again.status is not Status.NO_BALL:
                     found = again
-        if found.status is Status.NO_BALL:
+        if found.status is Status.OK and found.score < self.params.noisy_confirm_score and math.isfinite(sig_a):
+            # a weak candidate: stands only where the smoothed frame finds the ball too
+            again = self._find_smoothed(img, blur, angle, pred, line_search=True)
+            near = again.status is Status.OK and math.hypot(again.x_px - found.x_px,
+                                                            again.y_px - found.y_px) <= found.radius_px
+            if near:
+                pass                                                # confirmed: the sharper fit
+            elif again.status is Status.OK and again.score >= self.params.noisy_confirm_score:
+                found = replace(again, note=f"found on the frame smoothed by {blur:.1f} px (noise "
+                                f"{self.noise_levels:.1f} levels), not at the weak candidate ({found.x_px:.1f}, "
+                                f"{found.y_px:.1f})")
+            else:
+                found = Detection(Status.NO_BALL, note=f"a weak candidate at ({found.x_px:.1f}, {found.y_px:.1f}) "
+                                  f"(score {found.score:.2f}) that the frame smoothed by {blur:.1f} px does not "
+                                  f"confirm (noise {self.noise_levels:.1f} levels)")
+        elif found.status is Status.NO_BALL:
             again = self._find_smoothed(img, blur, angle if math.isfinite(sig_a) else None, pred, line_search=False)
             if again.status is not Status.NO_BALL:
                 note = f"found on the frame smoothed by {blur:.1f} px (noise {self.noise_levels:.1f} levels)"
                 found = replace(again, note=f"{again.note}; {note}" if again.note else note)
+        if angle_note:
+            found = replace(found, note=f"{found.note}; {angle_note}" if found.note else angle_note)
         return found, angle, sig_a, angle_source
 
     def _find_smoothed(self, img: np.ndarray, blur: float, angle: float | None, pred, line_search: bool

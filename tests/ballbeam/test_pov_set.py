@@ -92,6 +92,45 @@ def _calibrate(d: Path, out: Path, capsys, plane: bool = False, typed_radius: bo
     return out / "rig.yaml"
 
 
+def _track_cold(rig, d: Path, change=None) -> tuple[list[float], int, int]:
+    """Every track and no-ball frame of rig folder ``d`` measured cold (``change``: a function
+    applied to each frame, as float64, first): (position errors in mm of the ``ok`` within
+    10 mm, ``ok`` more than 10 mm off (another ball, bench_robustness.py's "wrong"), ``ok`` on
+    frames without a ball)."""
+    err, wrong, false = [], 0, 0
+    for r in csv.DictReader(open(d / "truth.csv")):
+        if r["kind"] not in ("track", "noball"):
+            continue
+        img = cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED)
+        if change is not None:
+            img = np.clip(np.rint(change(img.astype(np.float64))), 0, 255).astype(np.uint8)
+        _, m = BallSensor(rig).measure(Frame(img, 0.0, 0))
+        if r["kind"] == "noball":
+            false += m.status is Status.OK
+        elif m.status is Status.OK:
+            e = 1e3 * (m.position_m - float(r["position_m"]))
+            if abs(e) > 10.0:
+                wrong += 1
+            else:
+                err.append(e)
+    return err, wrong, false
+
+
+def _copy_rig(src: Path, d: Path, image) -> None:
+    """Rig folder ``src`` copied to ``d`` with every image passed through ``image`` (uint8 in and
+    out; JPEGs written at quality 95) and every other file as it is."""
+    for f in sorted(src.rglob("*")):
+        if f.is_dir():
+            continue
+        q = d / f.relative_to(src)
+        q.parent.mkdir(parents=True, exist_ok=True)
+        if f.suffix.lower() in (".png", ".jpg"):
+            cv2.imwrite(str(q), image(cv2.imread(str(f), cv2.IMREAD_UNCHANGED)),
+                        [cv2.IMWRITE_JPEG_QUALITY, 95] if q.suffix.lower() == ".jpg" else [])
+        else:
+            q.write_bytes(f.read_bytes())
+
+
 @pytest.mark.parametrize("name", sorted(BOUNDS))
 def test_a_pov_rig_calibrated_from_its_images_measures_its_frames(name, tmp_path, capsys):
     d = DATA / name.split()[0]
@@ -177,30 +216,13 @@ def test_a_rig_photographed_at_twice_the_resolution_calibrates_and_tracks(tmp_pa
     beam's edge outside every profile). Bounds: about 1.5x, as the others."""
     src = DATA / "red_large"
     d = tmp_path / "red_large_2x"
-    for p in src.rglob("*"):
-        if p.suffix.lower() in (".png", ".jpg"):
-            q = d / p.relative_to(src)
-            q.parent.mkdir(parents=True, exist_ok=True)
-            im = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
-            cv2.imwrite(str(q), cv2.resize(im, (2 * im.shape[1], 2 * im.shape[0]), interpolation=cv2.INTER_CUBIC),
-                        [cv2.IMWRITE_JPEG_QUALITY, 95] if q.suffix.lower() == ".jpg" else [])
-    for name in ("truth.csv", "rig_truth.yaml"):
-        (d / name).write_bytes((src / name).read_bytes())
+    _copy_rig(src, d, lambda im: cv2.resize(im, (2 * im.shape[1], 2 * im.shape[0]), interpolation=cv2.INTER_CUBIC))
     out = tmp_path / "cal"
     out.mkdir()
     rig = load_rig(_calibrate(d, out, capsys))
     assert rig.detection.search_margin_px == pytest.approx(160.0)
-    err, false, wrong = [], 0, 0
-    rng = np.random.default_rng(0)
-    for r in csv.DictReader(open(d / "truth.csv")):
-        if r["kind"] not in ("track", "noball"):
-            continue
-        _, m = BallSensor(rig).measure(Frame(cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED), 0.0, 0))
-        if r["kind"] == "noball":
-            false += m.status is Status.OK
-        elif m.status is Status.OK:
-            err.append(1e3 * (m.position_m - float(r["position_m"])))
-    assert false == 0 and len(err) >= 15
+    err, wrong, false = _track_cold(rig, d)
+    assert false == 0 and wrong == 0 and len(err) >= 15
     assert math.sqrt(np.mean(np.square(err))) <= 0.6 and np.max(np.abs(err)) <= 1.2
 
 
@@ -251,30 +273,35 @@ def test_a_rig_finds_its_ball_in_light_the_calibration_did_not_see(name, change,
     ``BeamAngleParams.faint_min_step`` measures it: 8 -> 13 of 16 found, 0.81 mm (max 1.41)."""
     d = DATA / name
     rig = load_rig(_calibrate(d, tmp_path, capsys))
-    err, false, wrong = [], 0, 0
     rng = np.random.default_rng(0)
-    for r in csv.DictReader(open(d / "truth.csv")):
-        if r["kind"] not in ("track", "noball"):
-            continue
-        f = cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED).astype(np.float64)
-        if change == "gamma 0.6":
-            f = 255.0 * (f / 255.0) ** 0.6
-        elif change == "noise 8":
-            f = f + rng.normal(0.0, 8.0, f.shape)
-        elif change == "blur 1.5":
-            f = cv2.GaussianBlur(f, (0, 0), 1.5)
-        else:
-            f = 0.5 * f
-        img = np.clip(np.rint(f), 0, 255).astype(np.uint8)
-        _, m = BallSensor(rig).measure(Frame(img, 0.0, 0))
-        if r["kind"] == "noball":
-            false += m.status is Status.OK
-        elif m.status is Status.OK:
-            e = 1e3 * (m.position_m - float(r["position_m"]))
-            if abs(e) > 10.0:
-                wrong += 1              # another ball (bench_robustness.py's "wrong")
-            else:
-                err.append(e)
+    err, wrong, false = _track_cold(rig, d, {
+        "gamma 0.6": lambda f: 255.0 * (f / 255.0) ** 0.6,
+        "noise 8": lambda f: f + rng.normal(0.0, 8.0, f.shape),
+        "blur 1.5": lambda f: cv2.GaussianBlur(f, (0, 0), 1.5),
+        "half the light": lambda f: 0.5 * f}[change])
     assert false == 0 and wrong == 0
     assert len(err) >= n_found
     assert math.sqrt(np.mean(np.square(err))) <= rms_mm and np.max(np.abs(err)) <= max_mm
+
+
+def test_a_noisy_camera_calibrates_from_its_noisy_images(tmp_path, capsys):
+    """Every image of the rig (the board's, the teach-in's, the sweep's, the frames) with Gaussian
+    noise of 4 grey levels added, as a camera at high gain gives them; the teach-in searches them
+    smoothed (``ballbeam.calibrate_rig._noisy``; the report says so) and the sensor measures the
+    noisy frames. yellow_far (its 7 px ball 20 levels above the wall, the beam's edge 6): refused
+    before ("the teach-in pose fit did not converge"), now 15 of 16 found at 1.49 mm (max 3.9;
+    ``python benchmarks/bench_robustness.py --noisy-calibration 4`` for all rigs). Bounds: 13
+    found, 2.2 mm RMS (the noise-free rig's 0.81 mm, with the noise's share), 5 mm max; no ball
+    on its frames without one, none more than 10 mm off."""
+    d = tmp_path / "yellow_far"
+    rng = np.random.default_rng(0)
+    _copy_rig(DATA / "yellow_far", d,
+              lambda im: np.clip(np.rint(im + rng.normal(0.0, 4.0, im.shape)), 0, 255).astype(np.uint8))
+    out = tmp_path / "cal"
+    out.mkdir()
+    rig = load_rig(_calibrate(d, out, capsys))
+    assert "teach-in images noisy" in " ".join(rig.provenance["report"].get("notes", []))
+    err, wrong, false = _track_cold(rig, d)
+    assert false == 0 and wrong == 0
+    assert len(err) >= 13
+    assert math.sqrt(np.mean(np.square(err))) <= 2.2 and np.max(np.abs(err)) <= 5.0
