@@ -7,7 +7,8 @@ the beam's length typed); then every track frame is changed and measured cold by
 :class:`vision.sensor.BallSensor`. Changes (8-bit, clipped): ``dark0.5`` / ``bright1.5`` (all
 channels scaled: a dimmer or brighter lamp, another exposure; 1.5 clips the bright walls),
 ``gamma0.6`` / ``gamma1.8`` (another tone curve), ``noise4``, ``noise8`` (Gaussian noise, sigma 4 and 8 grey
-levels), ``blur1.5`` (Gaussian blur, sigma 1.5 px: defocus), ``jpeg40`` (JPEG quality 40),
+levels), ``blur1.5`` (Gaussian blur, sigma 1.5 px: defocus), ``motion10`` (the ball swept 10 px along
+the rows during the exposure), ``jpeg40`` (JPEG quality 40),
 ``vignette`` (light falling to half at the corners), ``gradient`` (light from 0.6 to 1.2 across
 the image). Per change and rig: found (``ok``) of 16 and the position's RMS error over them; a
 wrong ``ok`` (more than 10 mm off) is counted apart (``wrong``), and so is an ``ok`` on the rig's frames
@@ -39,14 +40,15 @@ from vision.appearance import to_grey  # noqa: E402
 from vision.sensor import BallSensor  # noqa: E402
 from vision.types import Frame, Status  # noqa: E402
 
-CHANGES = ("none", "dark0.5", "bright1.5", "gamma0.6", "gamma1.8", "noise4", "noise8", "blur1.5", "jpeg40", "vignette",
+CHANGES = ("none", "dark0.5", "bright1.5", "gamma0.6", "gamma1.8", "noise4", "noise8", "blur1.5", "motion10", "jpeg40", "vignette",
            "gradient")
 #: an ``ok`` this far from the truth is a wrong ball, not an inaccurate one
 WRONG_M = 0.010
 
 
-def change(kind: str, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """The frame with one condition changed (module docstring)."""
+def change(kind: str, img: np.ndarray, rng: np.random.Generator, ball=None) -> np.ndarray:
+    """The frame with one condition changed (module docstring); ``ball``: (x, y, radius) px of
+    the ball's true silhouette, for ``motion10`` (None: a frame without a ball, unchanged)."""
     if kind == "jpeg40":
         ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 40])
         return cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
@@ -64,6 +66,18 @@ def change(kind: str, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         f = f + rng.normal(0.0, float(kind[5:]), f.shape)
     elif kind == "blur1.5":
         f = cv2.GaussianBlur(f, (0, 0), 1.5)
+    elif kind == "motion10":
+        # the ball swept 10 px along the image's rows during the exposure, centred on its
+        # mid-exposure position (it moves along a nearly level beam; the scene stands still):
+        # the frame averaged over the sweep inside the streak's outline (the ball's disc swept,
+        # 2 px wider), the rest as it was
+        if ball is not None:
+            x, y, r = ball
+            swept = cv2.filter2D(f, -1, np.full((1, 11), 1.0 / 11.0), borderType=cv2.BORDER_REFLECT)
+            yy, xx = np.mgrid[0:H, 0:W]
+            d = np.hypot(np.maximum(np.abs(xx - x) - 5.0, 0.0), yy - y)
+            w = np.clip(r + 3.0 - d, 0.0, 1.0)
+            f = f + (swept - f) * (w[..., None] if f.ndim == 3 else w)
     elif kind in ("vignette", "gradient"):
         if kind == "vignette":
             yy, xx = np.mgrid[0:H, 0:W]
@@ -163,7 +177,7 @@ def main(argv=None) -> int:
             rng = np.random.default_rng(0)
             errs, wrong, hough = [], 0, 0
             for r, img in zip(track, imgs):
-                im = change(kind, img, rng)
+                im = change(kind, img, rng, (float(r["ellipse_x_px"]), float(r["ellipse_y_px"]), float(r["radius_px"])))
                 _, m = BallSensor(rig).measure(Frame(im, 0.0, 0))
                 if m.status is Status.OK:
                     e = m.position_m - float(r["position_m"])
