@@ -98,6 +98,9 @@ class DetectorParams:
     min_streak_axis_ratio, min_streak_fill : float
         Streaks longer than ``1 / min_streak_axis_ratio`` diameters, or filling their ellipse less
         than ``min_streak_fill``, are not candidates.
+    streak_radius_prior : bool
+        A streak is fitted as the expected ball's disc swept by the blob's length, not as the
+        blob's own ellipse (:func:`_refine_streak`).
     min_colour_match : float
         With a ball colour: the median colour likelihood inside half the fitted radius must
         exceed the median in the ring 1.4 r .. 2.2 r around it by this (0..1), so that a speck or
@@ -123,6 +126,7 @@ class DetectorParams:
     min_streak_axis_ratio: float = 0.3
     min_streak_fill: float = 0.85
     min_colour_match: float = 0.3
+    streak_radius_prior: bool = True
 
 
 def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: float | None = None,
@@ -295,7 +299,7 @@ def _refine_all(up, fit_image, region, r_exp, settings, params, predicted_xy, ga
             q, fit = _refine_candidate(fit_image, x, y, r, r_here, score, params, shape_at, relaxed)
         if q is None and b.axis_ratio < params.streak_axis_ratio:
             rs = r * math.sqrt(b.axis_ratio) if round_enough else r
-            q, fit = _refine_streak(fit_image, b, x, y, rs, r_here, score, params)
+            q, fit = _refine_streak(fit_image, b, x, y, rs, r_here, score, params, r)
         if q is not None and fit_image.colour and _colour_match(up, fit) < params.min_colour_match:
             continue
         if q is not None and not (0.0 <= fit.x_px <= up.shape[1] - 1 and 0.0 <= fit.y_px <= up.shape[0] - 1):
@@ -358,12 +362,27 @@ def _quality(up: np.ndarray, fit: DiscFit, x: float, y: float, r: float, r_here:
 
 
 def _refine_streak(fit_image: FitImage, blob: Blob, x: float, y: float, r: float, r_here: float,
-                   score: float, params: DetectorParams) -> tuple[float | None, DiscFit]:
+                   score: float, params: DetectorParams, r_score: float) -> tuple[float | None, DiscFit]:
     """Sub-pixel fit of a motion streak (module docstring): the blob's ellipse (full-resolution
     semi-axes ``s * axes``, ``s`` the coarse copy's scale, given by ``r`` / the blob's radius) is
-    the expected outline; the result's radius is the fitted outline's half width."""
+    the expected outline; the result's radius is the fitted outline's half width. ``r_score``:
+    the radius the candidate's score was sized with.
+
+    With an expected radius ``r_here`` the outline is the ball's disc swept by the blob's length:
+    semi-axes ``r_here + (a - b)`` and ``r_here`` (a shaded ball's streak blob is its lit cap's,
+    narrower and shorter than the ball's streak, its centroid off the centre), the size term of
+    the score is the fitted width's instead of the blob's, and the width must be within half the
+    radius tolerance. Measured (``bench_robustness.py``, the ball swept 10 px): yellow_far 0 -> 3
+    of 16, chrome_channel 1 -> 8 (its half-hidden ball's visible part is elongated too; unchanged
+    frames 7 -> 8, ``bench_pov.py`` with the board 3 -> 5); every other rig and change, the real
+    frames and our renderer's table as before. Without the half tolerance a streak fit 27%
+    narrower than the ball took green_clutter_colour's frame 4 (6 mm off).
+    """
     s = r / (blob.radius_px * math.sqrt(blob.axis_ratio))
     a, b = blob.axes_px[0] * s, blob.axes_px[1] * s
+    prior = r_here > 0 and params.streak_radius_prior
+    if prior:
+        a, b = r_here + max(a - b, 0.0), r_here
     c, sn = math.cos(blob.angle_rad), math.sin(blob.angle_rad)
     u, v = np.array([c, sn]), np.array([-sn, c])
     S = a * a * np.outer(u, u) + b * b * np.outer(v, v)
@@ -373,9 +392,11 @@ def _refine_streak(fit_image: FitImage, blob: Blob, x: float, y: float, r: float
     if not f.ok or f.rays_used < 0.6 * f.rays_total or math.hypot(f.x_px - (x - ox), f.y_px - (y - oy)) > 0.5 * a:
         return None, f
     width = b * f.radius_px / math.sqrt(a * b)          # the outline scaled by the fit
-    if r_here > 0 and abs(width / r_here - 1.0) > params.radius_tolerance:
+    if r_here > 0 and abs(width / r_here - 1.0) > (0.5 if prior else 1.0) * params.radius_tolerance:
         return None, f
     q = score * min(1.0, f.rays_used / (0.8 * f.rays_total))
+    if prior:
+        q *= math.exp(-0.5 * ((width / r_here - 1.0) / 0.25) ** 2) / math.exp(-0.5 * ((r_score / r_here - 1.0) / 0.25) ** 2)
     return q, replace(f, x_px=f.x_px + ox, y_px=f.y_px + oy, radius_px=width)
 
 
@@ -645,6 +666,7 @@ def _circle_votes(sub: np.ndarray, rc: float, max_blobs: int = 8) -> list[tuple[
                  (int(px[i] - rc), int(py[i] - rc), int(2 * rc), int(2 * rc)), (rc, rc), 0.0)
         out.append((b, float(px[i]), float(py[i])))
     return out
+
 
 
 def _distance_to_segments(x: float, y: float, seg: np.ndarray) -> float:

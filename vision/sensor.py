@@ -182,7 +182,7 @@ class BallSensor:
         self.noise_levels = 0.0
         self._noise_age = 0
         self._detector = params.detector       # this frame's (see _measure_frame)
-        self._noisy_detector = replace(params.detector, relaxed_circularity=1.0)
+        self._noisy_detector = replace(params.detector, relaxed_circularity=1.0, streak_radius_prior=False)
         self._line_search = True                # (see _find_smoothed)
         (xa, ya), (xb, yb) = beam_segment_px(rig, 0.0, 0.0)
         self._beam_direction = (float(xb - xa), float(yb - ya))

@@ -94,7 +94,7 @@ def _calibrate(d: Path, out: Path, capsys, plane: bool = False, typed_radius: bo
 
 def _track_cold(rig, d: Path, change=None) -> tuple[list[float], int, int]:
     """Every track and no-ball frame of rig folder ``d`` measured cold (``change``: a function
-    applied to each frame, as float64, first): (position errors in mm of the ``ok`` within
+    of each frame, as float64, and its truth row, applied first): (position errors in mm of the ``ok`` within
     10 mm, ``ok`` more than 10 mm off (another ball, bench_robustness.py's "wrong"), ``ok`` on
     frames without a ball)."""
     err, wrong, false = [], 0, 0
@@ -103,7 +103,7 @@ def _track_cold(rig, d: Path, change=None) -> tuple[list[float], int, int]:
             continue
         img = cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED)
         if change is not None:
-            img = np.clip(np.rint(change(img.astype(np.float64))), 0, 255).astype(np.uint8)
+            img = np.clip(np.rint(change(img.astype(np.float64), r)), 0, 255).astype(np.uint8)
         _, m = BallSensor(rig).measure(Frame(img, 0.0, 0))
         if r["kind"] == "noball":
             false += m.status is Status.OK
@@ -114,6 +114,19 @@ def _track_cold(rig, d: Path, change=None) -> tuple[list[float], int, int]:
             else:
                 err.append(e)
     return err, wrong, false
+
+
+def _swept(f: np.ndarray, r: dict) -> np.ndarray:
+    """The frame (float64) with its ball swept 10 px along the rows during the exposure, centred
+    on its true position: the frame averaged over the sweep inside the streak's outline (as
+    ``benchmarks/bench_robustness.py``'s ``motion10``), the rest as it was."""
+    if r["ball_visible"] != "1":
+        return f
+    x, y, rad = float(r["ellipse_x_px"]), float(r["ellipse_y_px"]), float(r["radius_px"])
+    swept = cv2.filter2D(f, -1, np.full((1, 11), 1.0 / 11.0), borderType=cv2.BORDER_REFLECT)
+    yy, xx = np.mgrid[0:f.shape[0], 0:f.shape[1]]
+    w = np.clip(rad + 3.0 - np.hypot(np.maximum(np.abs(xx - x) - 5.0, 0.0), yy - y), 0.0, 1.0)
+    return f + (swept - f) * (w[..., None] if f.ndim == 3 else w)
 
 
 def _copy_rig(src: Path, d: Path, image) -> None:
@@ -253,6 +266,7 @@ def test_frames_far_apart_tracked_in_order_by_one_sensor(tmp_path, capsys):
     ("yellow_far", "half the light", 15, 1.25, 2.2),
     ("yellow_far", "noise 8", 11, 1.25, 2.2),
     ("yellow_far", "blur 1.5", 11, 1.25, 2.2),
+    ("yellow_far", "motion 10 px", 2, 1.25, 2.2),
 ])
 def test_a_rig_finds_its_ball_in_light_the_calibration_did_not_see(name, change, n_found, rms_mm, max_mm,
                                                                    tmp_path, capsys):
@@ -270,15 +284,20 @@ def test_a_rig_finds_its_ball_in_light_the_calibration_did_not_see(name, change,
     the same normals, but a ball this faint is near the gates); no ball on its frames without one,
     no ok more than 10 mm off. yellow_far defocused (Gaussian blur 1.5 px): its beam's edge, 6
     levels, falls to 1.6 per pixel, under the angle's 3-level floor; the sensor's second try at
-    ``BeamAngleParams.faint_min_step`` measures it: 8 -> 13 of 16 found, 0.81 mm (max 1.41)."""
+    ``BeamAngleParams.faint_min_step`` measures it: 8 -> 13 of 16 found, 0.81 mm (max 1.41).
+    yellow_far's ball swept 10 px by its motion (``bench_robustness.py``'s ``motion10``): its
+    streak blob is the lit cap's; fitted as the expected ball's disc swept
+    (``detector._refine_streak``) 0 -> 3 of 16 (the bound 2: a gap the note reports, not a goal
+    met)."""
     d = DATA / name
     rig = load_rig(_calibrate(d, tmp_path, capsys))
     rng = np.random.default_rng(0)
     err, wrong, false = _track_cold(rig, d, {
-        "gamma 0.6": lambda f: 255.0 * (f / 255.0) ** 0.6,
-        "noise 8": lambda f: f + rng.normal(0.0, 8.0, f.shape),
-        "blur 1.5": lambda f: cv2.GaussianBlur(f, (0, 0), 1.5),
-        "half the light": lambda f: 0.5 * f}[change])
+        "gamma 0.6": lambda f, r: 255.0 * (f / 255.0) ** 0.6,
+        "noise 8": lambda f, r: f + rng.normal(0.0, 8.0, f.shape),
+        "blur 1.5": lambda f, r: cv2.GaussianBlur(f, (0, 0), 1.5),
+        "motion 10 px": lambda f, r: _swept(f, r),
+        "half the light": lambda f, r: 0.5 * f}[change])
     assert false == 0 and wrong == 0
     assert len(err) >= n_found
     assert math.sqrt(np.mean(np.square(err))) <= rms_mm and np.max(np.abs(err)) <= max_mm
