@@ -80,12 +80,14 @@ class SensorParams:
         (half and 1.5x the light, gamma 1.8, noise, blur, JPEG 40, vignetting, a gradient) found
         all 16 before and after.
     denoise_min_noise : float
-        A camera whose frames' noise (:func:`vision.denoise.noise_sigma`) is at least this many
-        grey levels has every frame smoothed for the ball's size before it is measured, the
-        beam's angle and the ball (:func:`vision.denoise.smoothing_sigma_px`; 0: never). Clean
-        frames estimate 0-1.05 (rendered, webcam JPEG: their median difference is 0 or 1 level).
+        A frame whose first look finds no ball, no beam angle or only a weak candidate gets a
+        second look on the frame smoothed (:meth:`BallSensor._second_look`) when the frames'
+        noise (:func:`vision.denoise.noise_sigma`) is at least this many grey levels (0: never).
+        Clean frames estimate 0-1.05 (rendered, webcam JPEG: their median difference is 0 or 1
+        level); frames the first look measures are never smoothed.
     noise_every_frames : int
-        The noise is estimated on the first frame and again every this many frames.
+        The noise is estimated on the first frame that needs a second look and again after this
+        many such frames (a camera's noise is its gain's; the estimate costs ~0.1 ms).
     noisy_confirm_score : float
         On a noisy frame, a ball found with a score below this stands only if the frame smoothed
         finds it too (see :meth:`BallSensor._second_look`). The POV rig green_clutter at noise 8:
@@ -112,10 +114,6 @@ class SensorParams:
     denoise_min_noise: float = 3.0
     noise_every_frames: int = 50
     noisy_confirm_score: float = 0.5
-
-
-
-
 
 
 def _within(det: Detection, segment_px: np.ndarray) -> bool:
@@ -181,9 +179,8 @@ class BallSensor:
         #: the frames' noise as last estimated, grey levels (see SensorParams.denoise_min_noise)
         self.noise_levels = 0.0
         self._noise_age = 0
-        self._detector = params.detector       # this frame's (see _measure_frame)
+        #: the detector of the second look on a smoothed frame (see _find_smoothed)
         self._noisy_detector = replace(params.detector, relaxed_circularity=1.0, streak_radius_prior=False)
-        self._line_search = True                # (see _find_smoothed)
         (xa, ya), (xb, yb) = beam_segment_px(rig, 0.0, 0.0)
         self._beam_direction = (float(xb - xa), float(yb - ya))
 
@@ -252,7 +249,6 @@ class BallSensor:
             fast = track_fast(self, img, grey, t_s, encoder_angle_rad, pred)
             if fast is not None:
                 return fast
-        self._detector = self.params.detector
         found, angle, sig_a, angle_source = self._locate(img, grey, encoder_angle_rad, pred)
         if found.status is Status.NO_BALL or not math.isfinite(sig_a) \
                 or (found.status is Status.OK and found.score < self.params.noisy_confirm_score):
@@ -361,11 +357,7 @@ class BallSensor:
         30 frames without one (smoothing rounds a fixture the ball's size, the steel rig's pivot
         block, into a disc the line search takes), so not there.
         """
-        self._detector, self._line_search = self._noisy_detector, line_search
-        try:
-            return self._find(smoothed(img, blur), angle, pred)
-        finally:
-            self._detector, self._line_search = self.params.detector, True
+        return self._find(smoothed(img, blur), angle, pred, self._noisy_detector, line_search)
 
     def _angle(self, img: np.ndarray, encoder: float | None, pred) -> tuple[float, float, str]:
         """This frame's beam angle, its sigma and where it came from (``Measurement.beam_angle_source``);
@@ -402,9 +394,8 @@ class BallSensor:
         return 0.0, math.nan, ""
 
     def _denoise_blur_px(self, grey: np.ndarray) -> float:
-        """The blur this frame is smoothed by (0: none): the camera's noise estimated on the first
-        frame and every ``noise_every_frames`` after it (a camera's noise is its gain's, it does
-        not change from frame to frame; the estimate costs ~0.1 ms)."""
+        """The second look's blur for this frame (0: not noisy enough for one); the noise estimated
+        as ``SensorParams.noise_every_frames`` says."""
         P = self.params
         if P.denoise_min_noise <= 0:
             return 0.0
@@ -425,8 +416,12 @@ class BallSensor:
                                     0.5 * self.rig.detection.search_margin_px)
         return self._fan
 
-    def _find(self, img: np.ndarray, angle: float | None, pred) -> Detection:
-        det = self._find_with(img, angle, pred, self.rig.detection)
+    def _find(self, img: np.ndarray, angle: float | None, pred, detector: DetectorParams | None = None,
+              line_search: bool = True) -> Detection:
+        """The ball in this frame (``detector``: the sensor's own by default; ``line_search``: the
+        search along the beam's line may follow a blob search that found nothing)."""
+        d = detector or self.params.detector
+        det = self._find_with(img, angle, pred, self.rig.detection, d, line_search)
         s = self.rig.detection
         if det.status is Status.NO_BALL and s.ball_colour_bgr is not None and self.params.wide_colour_factor > 1 \
                 and uses_colour(img, s):
@@ -435,12 +430,13 @@ class BallSensor:
             # ball's chroma; a wider look, as the pixel tracker's told colour is only a hint (the
             # colour gates and the edge fit decide as before)
             wide = replace(s, colour_tolerance=s.colour_tolerance * self.params.wide_colour_factor)
-            again = self._find_with(img, angle, pred, wide)
+            again = self._find_with(img, angle, pred, wide, d, line_search)
             if again.status is not Status.NO_BALL:
                 return again
         return det
 
-    def _find_with(self, img: np.ndarray, angle: float | None, pred, s) -> Detection:
+    def _find_with(self, img: np.ndarray, angle: float | None, pred, s, d: DetectorParams, line_search: bool
+                   ) -> Detection:
         rig, P = self.rig, self.params
         r = self.radius_px
         margin = s.search_margin_px
@@ -455,7 +451,7 @@ class BallSensor:
             if tr.coast == 0 and np.hypot(*tr.v) < 0.75 * r:
                 px, py = float(pred[0]), float(pred[1])
                 det = refine_at(FitImage(img, s), px, py, self.radius_at(px, py), shape_px2=self.shape_at(px, py),
-                                edge_sigma_px=tr.edge_sigma, min_contrast=0.5 * tr.contrast, params=self._detector)
+                                edge_sigma_px=tr.edge_sigma, min_contrast=0.5 * tr.contrast, params=d)
                 if det is not None:
                     tr.edge_sigma = det.edge_sigma_px
                     return det
@@ -463,7 +459,7 @@ class BallSensor:
             gate = (P.gate_px or 1.5 * r + 6) * (1 + tr.coast)
             det = find_ball(img, s, radius_px=r, predicted_xy=(float(pred[0]), float(pred[1])),
                             gate_px=gate, beam_segment=seg, beam_margin_px=margin,
-                            radius_at=self.radius_at, shape_at=self.shape_at, params=self._detector)
+                            radius_at=self.radius_at, shape_at=self.shape_at, params=d)
             if det.status is Status.OK:
                 return det
         if pred is None:
@@ -472,14 +468,14 @@ class BallSensor:
         x0, y0 = np.floor(seg.reshape(-1, 2).min(axis=0) - m).astype(int)
         x1, y1 = np.ceil(seg.reshape(-1, 2).max(axis=0) + m).astype(int) + 1
         det = find_ball(img, s, radius_px=r, region=(x0, y0, x1, y1), beam_segment=seg,
-                        beam_margin_px=margin, radius_at=self.radius_at, shape_at=self.shape_at, params=self._detector)
-        if angle is not None and self._line_search \
+                        beam_margin_px=margin, radius_at=self.radius_at, shape_at=self.shape_at, params=d)
+        if angle is not None and line_search \
                 and (det.status is Status.NO_BALL or not _within(det, beam_segment_px(self.rig, angle))):
             # no blob of the ball, or only one beyond the beam's ends (a fixture there): along the
             # ball-centre line at this angle (a ball touching a rod, shaded across the wall's
             # level, or among clutter)
             on_line = find_ball_on_line(img, s, beam_segment_px(self.rig, angle, 0.0), self.radius_at,
-                                        shape_at=self.shape_at, params=self._detector)
+                                        shape_at=self.shape_at, params=d)
             if on_line.status is Status.OK:
                 return on_line
         return det
