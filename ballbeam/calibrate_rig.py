@@ -72,13 +72,13 @@ SWEEP_OUTLIER_M, SWEEP_OUTLIER_RATIO = 0.003, 3.0
 
 #: teach-in images this noisy (grey levels) are searched smoothed (:func:`_noisy`) by
 #: TEACH_IN_BLUR_PX. The ball's size is not known yet, and a blur for a large ball lets a small
-#: one's shadow win: the POV set's images with noise 8 added (every image, the board's too),
-#: calibrated and then tracked (noisy frames) with 1 px: red_large 16/16 found at 0.44 mm,
-#: yellow_far 15/16 at 1.51 (its 7 px ball), orange_rods 15/16 at 0.62, black_glossy 16/16 at
-#: 0.88, ivory_groove 16/16 at 0.41, steel_rods and green_clutter refused (teach-in balls out of
-#: order); with the run-time sensor's 0.25 px per level (2.1 px) yellow_far took the ball's
-#: shadow (3/16, 4 wrong) and steel_rods a block (5/16, 3 wrong); without smoothing red_large,
-#: yellow_far, orange_rods and green_clutter were refused and steel_rods 1/16, 2 wrong
+#: one's shadow win. ``python benchmarks/bench_robustness.py --noisy-calibration 8`` (every image
+#: of each POV rig with noise 8 added, calibrated, the noisy frames tracked) with 1 px:
+#: black_glossy, ivory_groove, orange_rods, red_large 16/16 at 0.41-0.87 mm, yellow_far 15/16 at
+#: 1.51 (its 7 px ball), the other five refused (teach-in balls out of order); at noise 4, 7 of
+#: 10 calibrate (3 without smoothing). With the run-time sensor's 0.25 px per level (2.1 px at
+#: noise 8; scratch runs) yellow_far took the ball's shadow (3/16, 4 wrong) and steel_rods a block
+#: (5/16, 3 wrong)
 DENOISE_MIN_NOISE = SensorParams.denoise_min_noise
 TEACH_IN_BLUR_PX = 1.0
 
@@ -340,12 +340,10 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
                        projective)
     if not dets:
         return res, settings, notes, beam, ()
-    greys = [to_grey(im) for _, im in images]
-    if noise >= DENOISE_MIN_NOISE:
-        rig_d = build_rig(res, camera, beam, detection=settings)
-        greys = [_along_beam(to_grey(im), rig_d, noise) for _, im in raw]
-    edge = beam_edge_offset(greys, build_rig(res, camera, beam, detection=settings), [dets[i] for i in level],
-                            level)
+    rig_l = build_rig(res, camera, beam, detection=settings)
+    greys = ([_along_beam(to_grey(im), rig_l, noise) for _, im in raw] if noise >= DENOISE_MIN_NOISE
+             else [to_grey(im) for _, im in images])
+    edge = beam_edge_offset(greys, rig_l, [dets[i] for i in level], level)
     if math.isfinite(edge):
         settings = replace(settings, beam_edge_offset_px=round(edge, 2))
         notes.append(f"the beam's edge: {abs(edge):.1f} px below the ball-centre line (the beam angle is "

@@ -6,12 +6,12 @@ Each rig is calibrated from its own unchanged images (as ``bench_pov.py``'s firs
 the beam's length typed); then every track frame is changed and measured cold by a fresh
 :class:`vision.sensor.BallSensor`. Changes (8-bit, clipped): ``dark0.5`` / ``bright1.5`` (all
 channels scaled: a dimmer or brighter lamp, another exposure; 1.5 clips the bright walls),
-``gamma0.6`` / ``gamma1.8`` (another tone curve), ``noise4``, ``noise8`` (Gaussian noise, sigma 4 and 8 grey
-levels), ``blur1.5`` (Gaussian blur, sigma 1.5 px: defocus), ``motion10`` (the ball swept 10 px along
-the rows during the exposure), ``jpeg40`` (JPEG quality 40),
-``vignette`` (light falling to half at the corners), ``gradient`` (light from 0.6 to 1.2 across
-the image). Per change and rig: found (``ok``) of 16 and the position's RMS error over them; a
-wrong ``ok`` (more than 10 mm off) is counted apart (``wrong``), and so is an ``ok`` on the rig's frames
+``gamma0.6`` / ``gamma1.8`` (another tone curve), ``noise4``, ``noise8`` (Gaussian noise, sigma
+4 and 8 grey levels), ``blur1.5`` (Gaussian blur, sigma 1.5 px: defocus), ``motion10`` (the ball
+swept 10 px along the rows during the exposure), ``jpeg40`` (JPEG quality 40), ``vignette``
+(light falling to half at the corners), ``gradient`` (light from 0.6 to 1.2 across the image).
+Per change and rig: found (``ok``) of 16 and the position's RMS error over them; a wrong ``ok``
+(more than 10 mm off) is counted apart (``wrong``), and so is an ``ok`` on the rig's frames
 without a ball, changed the same way (``false``): the failures that matter most.
 Baseline: HoughCircles (told the radius, as in ``bench_pov.py``) on the changed grey frames,
 found = its first circle within 3 px of the true silhouette centre.
@@ -40,8 +40,8 @@ from vision.appearance import to_grey  # noqa: E402
 from vision.sensor import BallSensor  # noqa: E402
 from vision.types import Frame, Status  # noqa: E402
 
-CHANGES = ("none", "dark0.5", "bright1.5", "gamma0.6", "gamma1.8", "noise4", "noise8", "blur1.5", "motion10", "jpeg40", "vignette",
-           "gradient")
+CHANGES = ("none", "dark0.5", "bright1.5", "gamma0.6", "gamma1.8", "noise4", "noise8", "blur1.5", "motion10",
+           "jpeg40", "vignette", "gradient")
 #: an ``ok`` this far from the truth is a wrong ball, not an inaccurate one
 WRONG_M = 0.010
 

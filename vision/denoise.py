@@ -5,9 +5,12 @@ gives frames whose per-pixel noise is a large part of the ball's contrast. The e
 finds the outline on too few rays and the threshold breaks the ball's blob into specks, so the
 ball is not found although a person sees it at once. A Gaussian blur of a fraction of the ball's
 radius averages the noise away and leaves a disc's centre where it was (the blur is symmetric;
-it widens the edge, which the fit's edge width absorbs). The trackers use it only on a frame
-where the ball was not found and the frame is noisy (:func:`noise_sigma`), so every frame found
-before is measured exactly as before.
+it widens the edge, which the fit's edge width absorbs); a blur along the beam's image averages
+the noise on its straight edge and keeps the edge's profile across it (:func:`smoothed_along`).
+The sensor (:meth:`vision.sensor.BallSensor._second_look`) uses them only on a noisy frame
+(:func:`noise_sigma`) whose first look found no ball, no beam angle or only a weak candidate, so
+every frame its first look measures is measured exactly as before; the calibration
+(:mod:`ballbeam.calibrate_rig`) on a noisy camera's teach-in images.
 
 Not for: the synthetic camera's noise model (:mod:`vision.synthetic.photometry`).
 """

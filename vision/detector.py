@@ -372,11 +372,14 @@ def _refine_streak(fit_image: FitImage, blob: Blob, x: float, y: float, r: float
     semi-axes ``r_here + (a - b)`` and ``r_here`` (a shaded ball's streak blob is its lit cap's,
     narrower and shorter than the ball's streak, its centroid off the centre), the size term of
     the score is the fitted width's instead of the blob's, and the width must be within half the
-    radius tolerance. Measured (``bench_robustness.py``, the ball swept 10 px): yellow_far 0 -> 3
-    of 16, chrome_channel 1 -> 8 (its half-hidden ball's visible part is elongated too; unchanged
-    frames 7 -> 8, ``bench_pov.py`` with the board 3 -> 5); every other rig and change, the real
-    frames and our renderer's table as before. Without the half tolerance a streak fit 27%
-    narrower than the ball took green_clutter_colour's frame 4 (6 mm off).
+    radius tolerance. Measured (``bench_robustness.py``): the ball swept 10 px 88 -> 97 of 160
+    (yellow_far 0 -> 3 of 16, chrome_channel 1 -> 7: its half-hidden ball's visible part is
+    elongated too, unchanged frames 7 -> 8, ``bench_pov.py`` with the board 3 -> 5), 1.5x the
+    light 136 -> 140 with 2 -> 0 wrong balls; the real frames and our renderer's table as before;
+    but steel_rods' pivot block (a dark rectangle the ball's size) taken on 1-2 of its 3 frames
+    without a ball under noise 8 and JPEG 40 (by the relaxed pass's disc fit, which the refused
+    streak fits now leave room for). Without the half tolerance a streak fit 27% narrower than
+    the ball took green_clutter_colour's frame 4 (6 mm off).
     """
     s = r / (blob.radius_px * math.sqrt(blob.axis_ratio))
     a, b = blob.axes_px[0] * s, blob.axes_px[1] * s
@@ -666,7 +669,6 @@ def _circle_votes(sub: np.ndarray, rc: float, max_blobs: int = 8) -> list[tuple[
                  (int(px[i] - rc), int(py[i] - rc), int(2 * rc), int(2 * rc)), (rc, rc), 0.0)
         out.append((b, float(px[i]), float(py[i])))
     return out
-
 
 
 def _distance_to_segments(x: float, y: float, seg: np.ndarray) -> float:
