@@ -447,6 +447,14 @@ def _attempt(fit_image: FitImage, x, y, r, r_here, score, params, shape_at, rela
     return q, f
 
 
+#: The search along the beam's line refines its peaks best first, at most this many within
+#: ``_CLUSTER_RADII`` expected radii of each other: a textured patch on the line (a poster's
+#: pattern, a chessboard) lights a run of peaks a radius apart and would otherwise take every
+#: refinement the search makes.
+_CLUSTER_PEAKS = 2
+_CLUSTER_RADII = 3.0
+
+
 def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px: np.ndarray, radius_at, *,
                       shape_at=None, max_peaks: int = 6, offsets_r: tuple = (0.0, -0.5, 0.5),
                       params: DetectorParams = DetectorParams()) -> Detection:
@@ -454,7 +462,8 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
     where the blob search found none: a circle of the expected radius is scored at points every
     third of a radius along the line by the edge strength on it (the radial derivative's
     magnitude, polarity-free: a sphere whose shading crosses the wall's level still scores), and
-    the best few are refined with the edge fit (:func:`refine_at`, allowed to move a radius).
+    the best few are refined with the edge fit (:func:`refine_at`, allowed to move a radius;
+    at most ``_CLUSTER_PEAKS`` of them within ``_CLUSTER_RADII`` radii of each other).
     Clutter off the line cannot compete, and a ball that touches a rod as dark as itself needs
     no blob of its own.
 
@@ -505,7 +514,8 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
     order = [i for i in np.argsort(-score) if score[i] > max(params.min_contrast, 2.5 * typical)]
     picked: list[int] = []
     for i in order:
-        if all(math.hypot(cx[i] - cx[j], cy[i] - cy[j]) > r0 for j in picked):
+        near = [math.hypot(cx[i] - cx[j], cy[i] - cy[j]) for j in picked]
+        if all(dj > r0 for dj in near) and sum(dj <= _CLUSTER_RADII * r0 for dj in near) < _CLUSTER_PEAKS:
             picked.append(i)
         if len(picked) >= max_peaks:
             break

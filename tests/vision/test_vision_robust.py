@@ -209,3 +209,27 @@ def test_a_chessboard_in_view_gives_no_ball_at_an_angle_the_beam_cannot_take():
                 n_ok += 1
                 assert abs(m.beam_angle_rad) <= s.params.beam.max_angle_rad + 0.05
     assert n_ok <= 2      # (1 of 15 today: a field beside the board's edge, taken for the beam)
+
+
+def test_the_line_search_reaches_a_ball_past_a_textured_patch_on_the_line():
+    """A pattern lying on the ball-centre line (a poster's hexagons, a board) lights a run of
+    peaks a radius apart, each stronger than a faint ball's: the search refines at most two of
+    them within three radii, so the ball further along is still refined (POV-Ray green_clutter
+    with the board, frames 7 and 12: both missed with six refinements spent on the poster)."""
+    from calibration.rig import DetectionSettings
+    from vision.detector import find_ball_on_line
+
+    H, W, r = 200, 640, 9.0
+    img = np.full((H, W), 190, np.uint8)
+    y = 100.0
+    for k in range(7):                       # a patch of squares 2r wide, 0.4r apart, 16 r long
+        x0 = int(400 + 2.4 * r * k)
+        img[int(y - r):int(y + r), x0:x0 + int(2 * r)] = 0 if k % 2 == 0 else 255
+    yy, xx = np.mgrid[0:H, 0:W]
+    ball = np.clip(r + 0.5 - np.hypot(xx - 80.3, yy - y), 0.0, 1.0)     # a disc 40 levels darker
+    img = np.rint(img - 40.0 * ball).astype(np.uint8)
+    s = DetectionSettings(polarity="dark", ball_radius_px=r)
+    det = find_ball_on_line(img, s, np.array([[20.0, y], [620.0, y]]), lambda x, y: r)
+    assert det.status is Status.OK
+    # (a clean synthetic disc: its fit is good to a few hundredths of a pixel)
+    assert abs(det.x_px - 80.3) < 0.2 and abs(det.y_px - y) < 0.2
