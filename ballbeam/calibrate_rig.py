@@ -26,7 +26,7 @@ from calibration.report import teach_in_report_dict
 from calibration.rig import BeamGeometry, DetectionSettings, Rig, VoltageMap, search_margin_for
 from calibration.rig_file import load_camera
 from calibration.silhouette import SilhouetteTable, ball_centre_to_plane, expected_radius_px
-from calibration.rig_pose import (
+from calibration.rig_pose import (PITCH_PRIOR_SIGMA_RAD, 
     ANGLE_SIGMA_RAD,
     CENTRE_SIGMA_PX,
     MIN_TILT_RAD,
@@ -695,6 +695,22 @@ def _pivot_height_on_plane(points, dets, greys, angles, level, tilted, axis, cam
     return res, b, p, h, sp, sh, r
 
 
+def _tilt_note(fit) -> str:
+    """The report's line on where the fitted pose puts the camera: its distance from the pivot
+    axis, how far above or below the beam's level and to the side it looks from, and how well
+    the images measured the plane's tilt about the beam's axis (calibration.rig_pose)."""
+    R = cv2.Rodrigues(np.asarray(fit.rvec_cam_rig, float))[0]
+    C = -R.T @ np.asarray(fit.t_cam_rig_m, float)          # the camera centre in the rig frame
+    elev = math.degrees(math.atan2(C[1], C[2]))
+    side = math.degrees(math.atan2(C[0], C[2]))
+    s = math.degrees(fit.sigma_tilt_rad)
+    how = ("measured" if fit.sigma_tilt_rad < 0.5 * PITCH_PRIOR_SIGMA_RAD
+           else "hardly measured: the prior's sigma; a pattern flat on the beam's face (--plane) measures it")
+    return (f"camera {float(np.linalg.norm(C)):.2f} m from the pivot axis, {abs(elev):.1f} deg "
+            f"{'above' if elev >= 0 else 'below'} the beam's level (+/- {s:.1f} deg, {how}), "
+            f"{abs(side):.1f} deg to its {'right' if side >= 0 else 'left'}")
+
+
 def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings, res0, typed):
     """The pose fit with the tilted images, the angles re-measured with the fitted rig."""
     use = sorted(level + tilted)
@@ -776,7 +792,8 @@ def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings
         right_end_px=tuple(map(float, ends[2])),
         assumptions=("the calibrated camera's intrinsics", "the beam straight and rigid, turning about a fixed axis",
                      "the beam's angle in each image from its edges (vision.beam_angle)"),
-        warnings=tuple(warnings), notes=(f"pose fit: RMS {fit.rms_px:.3f} px over {len(use)} ball centres",))
+        warnings=tuple(warnings), notes=(f"pose fit: RMS {fit.rms_px:.3f} px over {len(use)} ball centres",
+                                         _tilt_note(fit)))
     return res, b, [], geometry
 
 

@@ -44,9 +44,19 @@ from calibration.validate import CalibrationError
 
 #: an image counts as tilted above this angle (rad): below it, it adds nothing to p and h
 MIN_TILT_RAD = 0.02
-#: the tilt about the beam's axis moves from the level line's by this (rad) for one pixel of
-#: residual (see fit_rig_pose)
-PITCH_PRIOR_RAD = 0.01
+#: one sigma of the prior on the plane's tilt about the beam's axis, away from the level line's
+#: start (fit_rig_pose), rad (about 6 deg). Ball centres see this tilt only through perspective,
+#: weakly, and a small error in the lens's focal length moves what they say (red_large's images
+#: at twice their size: 18 deg above the beam "measured to 2.3 deg" with a prior of 0.2 rad, 5 deg
+#: in truth); the prior keeps a fit with little to go on near the start and lets one with
+#: several tilted images move it. It was 0.002 rad (one pixel of residual per 0.01 rad at the
+#: centres' 0.2 px sigma), which held every start: a camera 12 deg below the beam (POV-Ray
+#: blue_backlit_colour) then fitted the ball centre's height 18 mm off with a sigma of 2.2 mm and
+#: its positions 2.3 mm rms. Chosen from 0.002, 0.01, 0.04, 0.07, 0.1 and 0.2 on the POV-Ray set
+#: calibrated from its images (benchmarks/bench_pov.py, the 12 rigs and red_large at 2x): the
+#: sum of the rigs' position RMS 9.5, 9.3, 8.2, 7.0, 7.0 and 7.6 mm, the worst 2.3, 2.2, 1.4,
+#: 1.0, 1.0 and 1.1 mm (chrome_channel and white_sidelit left out: lost balls, one tilted image).
+PITCH_PRIOR_SIGMA_RAD = 0.1
 
 
 @dataclass(frozen=True)
@@ -133,6 +143,9 @@ class RigPoseFit:
     rms_px : float
     fitted : tuple of str
         Which of "pivot", "height" were fitted (the others held).
+    tilt_rad, sigma_tilt_rad : float
+        The plane's tilt about the beam's axis away from the start's (the level line's map), and
+        its one sigma (the prior's, ``PITCH_PRIOR_SIGMA_RAD``, when the images say nothing).
     """
 
     rvec_cam_rig: tuple[float, float, float]
@@ -144,6 +157,8 @@ class RigPoseFit:
     residual_px: tuple
     rms_px: float
     fitted: tuple[str, ...]
+    tilt_rad: float = math.nan
+    sigma_tilt_rad: float = math.nan
 
     def plane(self, camera: CameraModel, source: str = "teach-in pose") -> PlaneMap:
         """The plane map of this pose."""
@@ -243,11 +258,11 @@ def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeo
     p0, h0 = beam.pivot_from_left_m, beam.ball_centre_height_m
 
     # the rotation is the start's times a small one in the rig frame (w: about X, the beam's
-    # axis; Y; Z): the tilt about the beam's axis is not observable from ball centres whose
+    # axis; Y; Z): the tilt about the beam's axis is hardly observable from ball centres whose
     # angles are measured in the same plane (a plane seen more obliquely reads every angle
-    # larger, and the centres agree), so it keeps the start's (the level line's map: the scale
-    # across the beam that along it) unless something else pulls: a prior of one pixel per
-    # PITCH_PRIOR_RAD
+    # larger, and the centres agree to first order; perspective tells them apart), so it
+    # starts at the start's (the level line's map: the scale across the beam that along it),
+    # held to it by a prior of PITCH_PRIOR_SIGMA_RAD
     n_fixed = 6 + int(fit_pivot) + int(fit_height)
     iu = np.flatnonzero(unknown)
     # the tilted points' angles as parameters, held to their measurements
@@ -284,7 +299,8 @@ def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeo
         return f * (u - u_obs)
 
     def resid(v):
-        out = [(centre_resid(v) / sc).ravel(), [v[0] / PITCH_PRIOR_RAD / sc]]
+        # (the prior in the residuals' units: sigmas, or pixels of centre_sigma_px each)
+        out = [(centre_resid(v) / sc).ravel(), [v[0] / PITCH_PRIOR_SIGMA_RAD * (centre_sigma_px / sc)]]
         if len(ia):
             out.append((v[n_fixed + len(iu):] - a[ia]) / float(angle_sigma_rad))
         return np.concatenate(out)
@@ -312,10 +328,11 @@ def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeo
     s2 = float(sol.fun @ sol.fun) / dof
     if angle_sigma_rad is not None:
         s2 = max(1.0, s2)     # the a priori errors, or the residuals when they say more
-    sig_p = sig_h = math.nan
+    sig_p = sig_h = sig_w = math.nan
     try:
         J = sol.jac
         cov = np.linalg.inv(J.T @ J) * s2
+        sig_w = math.sqrt(max(cov[0, 0], 0.0))
         if fit_pivot:
             sig_p = math.sqrt(max(cov[6, 6], 0.0))
         if fit_height:
@@ -325,7 +342,8 @@ def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeo
         pass
     return RigPoseFit(tuple(map(float, rvec)), tuple(map(float, tvec)), float(p), float(h), sig_p, sig_h,
                       tuple((float(x), float(y)) for x, y in r), float(np.sqrt(np.mean(r ** 2))),
-                      tuple(n for n, on in (("pivot", fit_pivot), ("height", fit_height)) if on))
+                      tuple(n for n, on in (("pivot", fit_pivot), ("height", fit_height)) if on),
+                      float(sol.x[0]), sig_w)
 
 
 def ball_radius_from_images(camera: CameraModel, fit: RigPoseFit, points: Sequence[PosePoint],

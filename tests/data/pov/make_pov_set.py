@@ -774,6 +774,48 @@ def all_rigs() -> list[Rig]:
             ball_look="polished steel ball (reflects the room: darker than the wall in grey, a "
                       "bright lamp highlight)",
             polarity="mixed (reflective)", mono=True, noball_angles=(0.0, 0.12)),
+        # ---- appended in the sixth session: two rigs made after the detector's last change, as
+        # a holdout (their figures were measured before anything was changed for them) ---------
+        Rig(name="white_sidelit",
+            title="white ball on a black beam before a dark wall, one hard lamp low on the right",
+            varies="bright matte ball on a black flat beam before a dark grey wall; one hard lamp "
+                   "low on the right and no fill, so the ball's left half lies in its own shadow "
+                   "near the wall's level (the outline shows on one side); camera 20 deg above "
+                   "looking down, yawed -5 deg; pincushion distortion (k1 > 0); 640x480 mono",
+            inc="white_sidelit.inc", width=640, height=480, fx=640.0, fy=640.0, cx=317.2, cy=243.5,
+            dist=(0.05, -0.01, 0.0, 0.0, 0.0),
+            cam_pos=(0.02 - 1.05 * math.sin(math.radians(-5)) * math.cos(math.radians(20)),
+                     0.02 + 1.05 * math.sin(math.radians(20)),
+                     1.05 * math.cos(math.radians(-5)) * math.cos(math.radians(20))),
+            cam_target=(0.02, 0.02, 0.0), cam_roll_deg=0.0,
+            length_m=0.80, pivot_from_left_m=0.40, ball_radius_m=0.020, beam_kind="flat",
+            beam={"depth_m": 0.040, "thick_m": 0.020, "contact_w": 0.012},
+            lamps=[_lamp((1.3, 0.35, 0.5), (1.9, 1.85, 1.75), 2.5)],
+            board=(9, 6, 0.025),
+            room={"wall_z": -0.20, "table_y": -0.26, "table_front_z": 0.12},
+            ball_look="white matte ball lit from one side (its left half in shadow)",
+            polarity="bright", mono=True, noball_angles=(0.0, -0.12)),
+        Rig(name="blue_backlit_colour",
+            title="blue ball on a light wooden beam, the wall behind brighter than the ball, colour",
+            varies="colour camera (JPEG q92): a blue glossy ball on a light wooden beam (wood "
+                   "grain) before a bright wall lit by a strong lamp behind and above the beam, a "
+                   "weak fill from the camera's side; camera 12 deg below looking up, yawed 15 deg "
+                   "from the right, rolled 4 deg; barrel distortion; 800x600",
+            inc="blue_backlit_colour.inc", width=800, height=600, fx=760.0, fy=760.0, cx=402.7,
+            cy=296.1, dist=(-0.08, 0.02, 0.0002, -0.0002, 0.0),
+            cam_pos=(0.03 + 1.15 * math.sin(math.radians(15)) * math.cos(math.radians(-12)),
+                     0.02 + 1.15 * math.sin(math.radians(-12)),
+                     1.15 * math.cos(math.radians(15)) * math.cos(math.radians(-12))),
+            cam_target=(0.03, 0.02, 0.0), cam_roll_deg=4.0,
+            length_m=0.90, pivot_from_left_m=0.45, ball_radius_m=0.022, beam_kind="flat",
+            beam={"depth_m": 0.045, "thick_m": 0.022, "contact_w": 0.012},
+            lamps=[_lamp((0.1, 0.9, -0.15), (1.8, 1.75, 1.65), 1.8, area=(0.3, 4)),
+                   _lamp((0.4, 0.1, 1.2), (0.35, 0.35, 0.38), 1.8)],
+            board=(9, 6, 0.025),
+            room={"wall_z": -0.28, "table_y": -0.26, "table_front_z": 0.12},
+            ball_look="blue glossy ball, darker than the bright wall behind it",
+            polarity="dark", image_ext="jpg", colour_stats=True, teach_tilt_range=(0.08, 0.15),
+            track_end_angles=True, jpeg_optimize=True, noball_angles=(0.0, 0.11)),
     ]
     return rigs
 
