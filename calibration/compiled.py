@@ -100,6 +100,22 @@ class KernelSet:
                 self._mod = mod
         return self._mod
 
+    def entry(self, name: str):
+        """The compiled machine-code entry of kernel ``name`` (one listed signature), called
+        without numba's dispatcher.
+
+        The dispatcher types every argument on every call to pick the signature (~0.1-0.2 us an
+        argument: ~5 us for the renderer's 38-argument frame kernel, a tenth of the Python
+        around it). The entry unboxes the arguments as the signature says and checks little
+        (an array's item size, not its dtype or layout): for callers that pass arrays they made
+        themselves with the signature's types (the tests compare those callers' results with
+        the numpy reference's). Kernels with several signatures: use the dispatcher."""
+        dispatcher = getattr(self.load(), name)
+        if len(dispatcher.overloads) != 1:
+            raise ValueError(f"{self.module}.{name}: {len(dispatcher.overloads)} compiled signatures, "
+                             "call the dispatcher")
+        return next(iter(dispatcher.overloads.values())).entry_point
+
 
 #: kernel modules this run will also need (module -> label), told by the application before
 #: the first kernel set loads (:func:`expect`)

@@ -24,9 +24,11 @@ _ONE_ANGLE = np.zeros(1)
 class CompiledDrawing:
     """Mixin of Renderer: the dynamic pixels and the base frame by the compiled kernels."""
 
-    def _setup_compiled(self, kernels) -> None:
-        """Pack the renderer's constants for the kernels (after every photometry change)."""
+    def _setup_compiled(self, kernels, frame_entry) -> None:
+        """Pack the renderer's constants for the kernels (after every photometry change);
+        ``frame_entry``: the frame kernel's compiled entry (``KernelSet.entry``)."""
         k = kernels
+        self._k_frame = frame_entry
         cam = self.rig.camera
         d = np.zeros(14)
         dist = np.asarray(cam.dist_coeffs, dtype=np.float64).ravel()
@@ -59,7 +61,7 @@ class CompiledDrawing:
 
     def _k_noise(self, noise: tuple) -> tuple:
         mode, key, off, sign = noise
-        return (_MODES[mode], np.uint64(key), self._k_ztab, self._k_bank, off, sign)
+        return (_MODES[mode], key, self._k_ztab, self._k_bank, off, sign)   # key: a Python int, unboxed as uint64
 
     def _frame_compiled(self, st, angles, rect, centres, lamp: float, noise: tuple, occ, fl) -> np.ndarray:
         """The whole frame: one kernel call (two when an occluder or a distractor is drawn: the
@@ -76,12 +78,12 @@ class CompiledDrawing:
                 + (draw_beam, angles if draw_beam else _ONE_ANGLE) + self._k_beam
                 + (float(lamp), ctr, self.eye, rect_in))
         if occ is None and fl.distractor is None:
-            self._k.frame(*args, _NO_E, 0)
+            self._k_frame(*args, _NO_E, 0)
             return img
-        rect_out, E = self._k.frame(*args, _NO_E, 1)
+        rect_out, E = self._k_frame(*args, _NO_E, 1)
         if rect_out[0] >= 0:
             x0, y0, x1, y1 = (int(v) for v in rect_out)
             E = np.ascontiguousarray(self._rect_faults(E, (x0, y0, x1, y1), occ, fl.distractor, lamp),
                                      dtype=np.float32)
-        self._k.frame(*args, E, 2)
+        self._k_frame(*args, E, 2)
         return img

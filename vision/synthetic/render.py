@@ -299,8 +299,10 @@ class Renderer(NumpyDrawing, CompiledDrawing):
         self._ramp_w = float(max(1, round(np.sqrt(1.0 + 12.0 * photometry.psf_sigma_px ** 2))))
         self._iw = 1.0 / self._ramp_w
         self._static_cache: OrderedDict[float, _Static] = OrderedDict()
+        self._static_key: float | None = None       # the last level asked for, and its maps
+        self._static_last: _Static | None = None
         if self.kernels == "compiled":
-            self._setup_compiled(KERNELS.load())
+            self._setup_compiled(KERNELS.load(), KERNELS.entry("frame"))
 
     def with_photometry(self, photometry: Photometry) -> "Renderer":
         """A renderer of the same scene (same background, fixed pattern, noise bank, random
@@ -314,6 +316,9 @@ class Renderer(NumpyDrawing, CompiledDrawing):
     # --- static part ------------------------------------------------------------------------
     def _static(self, lamp_factor: float) -> _Static:
         key = round(float(lamp_factor), 6)
+        if key == self._static_key:
+            # the common case, frame after frame at one lamp level: no dictionary work
+            return self._static_last
         st = self._static_cache.get(key)
         if st is None:
             E = self._E_amb + key * self._E_lamp
@@ -328,6 +333,7 @@ class Renderer(NumpyDrawing, CompiledDrawing):
                 self._static_cache.popitem(last=False)
         else:
             self._static_cache.move_to_end(key)
+        self._static_key, self._static_last = key, st
         return st
 
     # --- the frame ---------------------------------------------------------------------------
@@ -348,7 +354,9 @@ class Renderer(NumpyDrawing, CompiledDrawing):
         fl = faults if faults is not None else _NO_FAULTS
         p = self.photometry
         T = p.exposure_s if p.motion_blur else 0.0
-        lamp = fl.lamp_level * _faults.flicker_factor(state.t_s, p.exposure_s, fl.flicker_depth, fl.mains_hz)
+        # the same product as with the flicker's factor 1.0, without the call
+        lamp = fl.lamp_level * (1.0 if fl.flicker_depth <= 0 else
+                                _faults.flicker_factor(state.t_s, p.exposure_s, fl.flicker_depth, fl.mains_hz))
         st = self._static(lamp)
         blur_px, tau_b, tau_m = self._sub_instants(state, T)
         centres_all, proj, C_cam, radius_px = self._ball_geometry(state, tau_b)
@@ -439,7 +447,10 @@ class Renderer(NumpyDrawing, CompiledDrawing):
             rows.append((x * ca + h * sa, -x * sa + h * ca, 0.0))
         centres_all = np.array(rows)
         if self._lens is not None and len(rows) <= 6:
-            proj = [self._project_point(*c) for c in rows]
+            # a sub-instant at mid-exposure (one sub-instant: tau = 0) has the mid centre's
+            # coordinates: its projection is the same numbers, computed once
+            p0 = self._project_point(*rows[0])
+            proj = [p0] + [p0 if c == rows[0] else self._project_point(*c) for c in rows[1:]]
         else:
             proj = [tuple(p) for p in self._project(centres_all).reshape(-1, 2).tolist()]
         cx, cy, _ = rows[0]
@@ -456,33 +467,43 @@ class Renderer(NumpyDrawing, CompiledDrawing):
         [x0, y0, x1, y1] or None, the ball's sub-instant centres drawn in it, the occluder."""
         ball_present = not fl.no_ball
         x_px, y_px = proj[0]
-        rects = []
+        # the union's bounds as a running min/max over the parts in order (ball, occluder,
+        # distractor): the same fold, so the same floats, as min/max over a list of them
+        lx = ly = hx = hy = None
         occ = None
         if ball_present:
             centres = centres_all[1:]
-            xs_, ys_ = [q[0] for q in proj[1:]], [q[1] for q in proj[1:]]
             m = radius_px + self._ramp_w / 2 + 1.0
-            rects.append([min(xs_) - m, min(ys_) - m, max(xs_) + m, max(ys_) + m])
+            if len(proj) == 2:
+                (sx, sy), = proj[1:]
+                lx, ly, hx, hy = sx - m, sy - m, sx + m, sy + m
+            else:
+                xs_, ys_ = [q[0] for q in proj[1:]], [q[1] for q in proj[1:]]
+                lx, ly, hx, hy = min(xs_) - m, min(ys_) - m, max(xs_) + m, max(ys_) + m
             if fl.occlusion > 0:
                 ux, uy = {"top": (0, -1), "left": (-1, 0), "right": (1, 0)}[fl.occluder_from]
                 # a finger or cable reaching in from the image border
                 far = np.array([x_px if ux == 0 else (0.0 if ux < 0 else self.W - 1.0),
                                 0.0 if uy < 0 else y_px])
                 w = 1.4 * radius_px + 1
-                rects.append([min(x_px, far[0]) - w, min(y_px, far[1]) - w,
-                              max(x_px, far[0]) + w, max(y_px, far[1]) + w])
+                lx, ly = min(lx, min(x_px, far[0]) - w), min(ly, min(y_px, far[1]) - w)
+                hx, hy = max(hx, max(x_px, far[0]) + w), max(hy, max(y_px, far[1]) + w)
                 occ = (np.array([x_px, y_px]), radius_px, fl.occlusion, fl.occluder_from)
         else:
             centres = np.zeros((0, 3))
         if fl.distractor is not None:
             dx, dy, dr, _ = fl.distractor
-            rects.append([dx - dr - 2, dy - dr - 2, dx + dr + 2, dy + dr + 2])
+            if lx is None:
+                lx, ly, hx, hy = dx - dr - 2, dy - dr - 2, dx + dr + 2, dy + dr + 2
+            else:
+                lx, ly = min(lx, dx - dr - 2), min(ly, dy - dr - 2)
+                hx, hy = max(hx, dx + dr + 2), max(hy, dy + dr + 2)
         rect = None
-        if rects:
-            x0 = max(math.floor(min(r[0] for r in rects)), 0)
-            y0 = max(math.floor(min(r[1] for r in rects)), 0)
-            x1 = min(math.ceil(max(r[2] for r in rects)), self.W - 1)
-            y1 = min(math.ceil(max(r[3] for r in rects)), self.H - 1)
+        if lx is not None:
+            x0 = max(math.floor(lx), 0)
+            y0 = max(math.floor(ly), 0)
+            x1 = min(math.ceil(hx), self.W - 1)
+            y1 = min(math.ceil(hy), self.H - 1)
             if x1 >= x0 and y1 >= y0:
                 rect = [x0, y0, x1, y1]
         return rect, centres, occ
