@@ -704,8 +704,11 @@ def frame(out, level_q, sigma_q, Es, V, Dx, Dy, Dz, tone_level, tone_sigma, mode
             g0 = base >> 2
             ng = u(((base + W - 1) >> 2) - g0 + 1)
             gk = key + (u(g0) + u(1)) * _GAMMA
+            # the Weyl sequence by addition (the same uint64 values as gk + k * GAMMA): the
+            # vectorised loop then multiplies twice per hash, not three times (~12 us a frame)
             for k in range(ng):
-                bits[k] = _mix(gk + k * _GAMMA)
+                bits[k] = _mix(gk)
+                gk += _GAMMA
             for k in range(ng):
                 x = bits[k]
                 j = u(4) * k
