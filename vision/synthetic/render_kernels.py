@@ -343,30 +343,15 @@ def _clip01(x):
 
 
 @njit(**_JIT)
-def _strip(slq, ssq, sr0, sr1, Es, V, tone_level, tone_sigma, s32, yw, corners, slopes, Ef, Et, lo, K,
-           ca, cb, lmax, rmin, iw, acf, act, erow, tix, wr0, wr1):
-    """Rows sr0..sr1 of the beam strip in columns [ca, cb): where a row is one of a column's K
-    rows from lo (Renderer._draw_strip), the tone of the beam over the static scene replaces the
-    row's level/sigma in ``slq``/``ssq`` (row r at r - sr0). Coverage as
-    Renderer._beam_coverage: columns away from the ends in vectorised loops, those near or
-    beyond an end with the end cut.
-
-    Indices are unsigned (uint64) in the loops: numba's negative-index wraparound on signed
-    indices keeps LLVM from vectorising them (measured 8-13x slower)."""
-    if cb <= ca:
-        return
+def _strip_rows(sr0, sr1, lo, K, H, ca, cb, cmin, cmax, wr0, wr1):
+    """The beam strip's rows sr0..sr1 in columns [ca, cb) (Renderer._draw_strip: a column's K
+    rows from lo): per row (at r - sr0) the first and last column that has it (``cmin``,
+    ``cmax``; cmax < cmin: none), per column its rows in the image and the strip (``wr0``,
+    ``wr1``; wr1 < wr0: none)."""
     u = np.uint64
-    n = yw.shape[1]
-    H = Es.shape[0]
-    zero = np.float32(0.0)
-    one = np.float32(1.0)
-    iw32 = np.float32(iw)
-    nt_ = tone_level.size
-    # per row, the columns that have it among their K rows (the beam is tilted: the strip's
-    # bounding rows are ~2.5x its height; only these columns are computed)
-    nrow = sr1 - sr0 + 1
-    cmin = np.full(nrow, cb, np.int64)
-    cmax = np.full(nrow, ca - 1, np.int64)
+    for rr in range(sr1 - sr0 + 1):
+        cmin[rr] = cb
+        cmax[rr] = ca - 1
     for c in range(ca, cb):               # increasing: the first column to reach a row is its min
         l0 = int(lo[c])
         r0_, r1_ = max(l0, 0, sr0), min(l0 + K - 1, H - 1, sr1)
@@ -377,59 +362,74 @@ def _strip(slq, ssq, sr0, sr1, Es, V, tone_level, tone_sigma, s32, yw, corners, 
         for rr in range(u(r0_ - sr0), u(r1_ - sr0 + 1)):
             cmin[rr] = min(cmin[rr], c)
             cmax[rr] = c
+
+
+@njit(**_JIT)
+def _strip_row(lq, sq, r, ca_r, cb_r, Es, V, tone_level, tone_sigma, s32, yw, corners, slopes, Ef, Et,
+               lmax, rmin, iw, acf, act, erow, tix, wr0, wr1):
+    """Row r of the beam strip in its columns [ca_r, cb_r) (from ``_strip_rows``): where the row
+    is one of a column's rows, the tone of the beam over the static scene replaces the row's
+    level/sigma in ``lq``/``sq``. Coverage as Renderer._beam_coverage: columns away from the
+    ends in vectorised loops, those near or beyond an end with the end cut.
+
+    Indices are unsigned (uint64) in the loops: numba's negative-index wraparound on signed
+    indices keeps LLVM from vectorising them (measured 8-13x slower)."""
+    if cb_r <= ca_r:
+        return
+    u = np.uint64
+    n = yw.shape[1]
+    zero = np.float32(0.0)
+    one = np.float32(1.0)
+    iw32 = np.float32(iw)
+    nt_ = tone_level.size
     nf = np.float32(n)
-    for r in range(sr0, sr1 + 1):
-        ca_r, cb_r = cmin[r - sr0], cmax[r - sr0] + 1
-        if cb_r <= ca_r:
-            continue
-        e1 = min(cb_r, max(ca_r, int(math.floor(lmax)) + 1))       # [ca_r, e1): c <= lmax
-        s2 = max(e1, min(cb_r, int(math.ceil(rmin))))              # [s2, cb_r): c >= rmin
-        uca, ucb, ue1, us2 = u(ca_r), u(cb_r), u(e1), u(s2)
-        ur = u(r)
-        uq = u(r - sr0)
-        h = np.float32(0.5) - np.float32(r) * iw32
-        for c in range(uca, ucb):
-            acf[c] = zero
-            act[c] = zero
-        for k in range(u(n)):
-            for c in range(ue1, us2):
+    e1 = min(cb_r, max(ca_r, int(math.floor(lmax)) + 1))       # [ca_r, e1): c <= lmax
+    s2 = max(e1, min(cb_r, int(math.ceil(rmin))))              # [s2, cb_r): c >= rmin
+    uca, ucb, ue1, us2 = u(ca_r), u(cb_r), u(e1), u(s2)
+    ur = u(r)
+    h = np.float32(0.5) - np.float32(r) * iw32
+    for c in range(uca, ucb):
+        acf[c] = zero
+        act[c] = zero
+    for k in range(u(n)):
+        for c in range(ue1, us2):
+            rk = _clip01(yw[u(0), k, c] + h)
+            rt = _clip01(yw[u(1), k, c] + h)
+            acf[c] += _clip01(yw[u(2), k, c] + h) - rt
+            act[c] += max(rt - rk, zero)
+        for q in range(2):
+            a0, a1 = (uca, ue1) if q == 0 else (us2, ucb)
+            for c in range(a0, a1):
                 rk = _clip01(yw[u(0), k, c] + h)
                 rt = _clip01(yw[u(1), k, c] + h)
-                acf[c] += _clip01(yw[u(2), k, c] + h) - rt
-                act[c] += max(rt - rk, zero)
-            for q in range(2):
-                a0, a1 = (uca, ue1) if q == 0 else (us2, ucb)
-                for c in range(a0, a1):
-                    rk = _clip01(yw[u(0), k, c] + h)
-                    rt = _clip01(yw[u(1), k, c] + h)
-                    f0 = _clip01(yw[u(2), k, c] + h) - rt
-                    f1 = max(rt - rk, zero)
-                    cut = _end_cut(corners[k, u(0), u(0)], corners[k, u(0), u(1)], slopes[k, u(0)],
-                                   corners[k, u(2), u(0)], corners[k, u(2), u(1)], slopes[k, u(1)],
-                                   np.float32(r), np.float32(c), iw)
-                    acf[c] += np.float32(f0 * cut)
-                    act[c] += np.float32(f1 * cut)
-        if n > 1:
-            for c in range(uca, ucb):
-                acf[c] /= nf
-                act[c] /= nf
+                f0 = _clip01(yw[u(2), k, c] + h) - rt
+                f1 = max(rt - rk, zero)
+                cut = _end_cut(corners[k, u(0), u(0)], corners[k, u(0), u(1)], slopes[k, u(0)],
+                               corners[k, u(2), u(0)], corners[k, u(2), u(1)], slopes[k, u(1)],
+                               np.float32(r), np.float32(c), iw)
+                acf[c] += np.float32(f0 * cut)
+                act[c] += np.float32(f1 * cut)
+    if n > 1:
         for c in range(uca, ucb):
-            cf = acf[c]
-            ct = act[c]
-            v = V[ur, c]
-            E = Es[ur, c] * (one - cf - ct)
-            E += cf * (Ef[c] * v)
-            E += ct * (Et[c] * v)
-            erow[c] = E
-        # the table entries in a loop of their own (vectorised), the look-ups where the row is
-        # one of the column's: ~1.7x faster than both in one loop with the test
-        for c in range(uca, ucb):
-            tix[c] = _tone_index(erow[c], s32, nt_)
-        for c in range(uca, ucb):
-            if wr0[c] <= r <= wr1[c]:
-                idx = u(tix[c])
-                slq[uq, c] = tone_level[idx]
-                ssq[uq, c] = tone_sigma[idx]
+            acf[c] /= nf
+            act[c] /= nf
+    for c in range(uca, ucb):
+        cf = acf[c]
+        ct = act[c]
+        v = V[ur, c]
+        E = Es[ur, c] * (one - cf - ct)
+        E += cf * (Ef[c] * v)
+        E += ct * (Et[c] * v)
+        erow[c] = E
+    # the table entries in a loop of their own (vectorised), the look-ups where the row is one
+    # of the column's: ~1.7x faster than both in one loop with the test
+    for c in range(uca, ucb):
+        tix[c] = _tone_index(erow[c], s32, nt_)
+    for c in range(uca, ucb):
+        if wr0[c] <= r <= wr1[c]:
+            idx = u(tix[c])
+            lq[c] = tone_level[idx]
+            sq[c] = tone_sigma[idx]
 
 
 # --- the ball -------------------------------------------------------------------------------
@@ -668,26 +668,22 @@ def frame(out, level_q, sigma_q, Es, V, Dx, Dy, Dz, tone_level, tone_sigma, mode
         E = E_in
     else:
         E = np.zeros((0, 0), np.float32)
-    # --- the strip's rows: the static level/sigma with the beam drawn in
+    # --- the strip's rows and columns (its rows are drawn in the raster pass, into the row's
+    # level/sigma buffers: no copy of the strip's static rows)
     u = np.uint64
     uW = u(W)
     nsr = max(sr1 - sr0 + 1, 0)
-    slq = np.empty((nsr, W), np.uint16)
-    ssq = np.empty((nsr, W), np.uint16)
-    for a in range(u(nsr)):
-        for i in range(uW):
-            slq[a, i] = level_q[u(sr0) + a, i]
-            ssq[a, i] = sigma_q[u(sr0) + a, i]
+    cmin = np.empty((2, nsr), np.int64)
+    cmax = np.empty((2, nsr), np.int64)
+    acf = np.empty(W, np.float32)
+    act = np.empty(W, np.float32)
+    erow = np.empty(W, np.float32)
+    tix = np.empty(W, np.int32)
+    wr0 = np.empty(W, np.int64)
+    wr1 = np.empty(W, np.int64)
     if nsr > 0:
-        acf = np.empty(W, np.float32)
-        act = np.empty(W, np.float32)
-        erow = np.empty(W, np.float32)
-        tix = np.empty(W, np.int32)
-        wr0 = np.empty(W, np.int64)
-        wr1 = np.empty(W, np.int64)
         for q in range(2):
-            _strip(slq, ssq, sr0, sr1, Es, V, tone_level, tone_sigma, s32, yw, corners, slopes, Ef, Et, lo,
-                   K, ranges[2 * q], ranges[2 * q + 1], lmax, rmin, iw, acf, act, erow, tix, wr0, wr1)
+            _strip_rows(sr0, sr1, lo, K, H, ranges[2 * q], ranges[2 * q + 1], cmin[q], cmax[q], wr0, wr1)
     # --- one raster pass: row normals, row level/sigma (static, strip or rectangle), output
     zb = np.zeros(W + 8, np.int16)
     bits = np.empty(W // 4 + 3, np.uint64)
@@ -727,26 +723,21 @@ def frame(out, level_q, sigma_q, Es, V, Dx, Dy, Dz, tone_level, tone_sigma, mode
                     zb[i] = -bank[b0 + i]
         strip_row = sr0 <= r <= sr1
         rect_row = has_rect and y0 <= r <= y1
-        if strip_row and not rect_row:
-            uq = u(r - sr0)
+        if strip_row or rect_row:
             for i in range(uW):
-                v = np.int32(np.int32(slq[uq, i]) * zs + np.int32(ssq[uq, i]) * np.int32(zb[off + i]) + half) >> sh
-                out[ur, i] = np.uint8(min(max(np.int32(v), i0), i255))
-        elif rect_row:
+                lq[i] = level_q[ur, i]
+                sq[i] = sigma_q[ur, i]
             if strip_row:
-                uq = u(r - sr0)
-                for i in range(uW):
-                    lq[i] = slq[uq, i]
-                    sq[i] = ssq[uq, i]
-            else:
-                for i in range(uW):
-                    lq[i] = level_q[ur, i]
-                    sq[i] = sigma_q[ur, i]
-            ua = u(r - y0)
-            for b in range(u(x1 - x0 + 1)):
-                idx = u(_tone_index(E[ua, b], s32, nt_))
-                lq[u(x0) + b] = tone_level[idx]
-                sq[u(x0) + b] = tone_sigma[idx]
+                rq = r - sr0
+                for q in range(2):
+                    _strip_row(lq, sq, r, cmin[q, rq], cmax[q, rq] + 1, Es, V, tone_level, tone_sigma, s32, yw,
+                               corners, slopes, Ef, Et, lmax, rmin, iw, acf, act, erow, tix, wr0, wr1)
+            if rect_row:
+                ua = u(r - y0)
+                for b in range(u(x1 - x0 + 1)):
+                    idx = u(_tone_index(E[ua, b], s32, nt_))
+                    lq[u(x0) + b] = tone_level[idx]
+                    sq[u(x0) + b] = tone_sigma[idx]
             for i in range(uW):
                 v = np.int32(np.int32(lq[i]) * zs + np.int32(sq[i]) * np.int32(zb[off + i]) + half) >> sh
                 out[ur, i] = np.uint8(min(max(np.int32(v), i0), i255))
