@@ -136,6 +136,57 @@ _sample_ray_constant = _ray_sampler(BORDER_CONSTANT)
 
 
 @njit(**_JIT)
+def _sample_many(img, x0, y0, w, h, mx, my, N, out, wk, border):
+    """out[q] = the sample of the ``w x h`` window at (x0, y0) of ``img`` at window coordinates
+    (mx[q], my[q]), q < N, with this border: ``_sample``'s numbers, in three passes over the
+    samples instead of one sample at a time: the cells and weights (vectorised), the four
+    pixels of each (loads), the interpolation and rounding (vectorised); a sample outside the
+    window's interior then takes ``_sample`` (a sample inside computes the same either way).
+    ``wk``: work arrays (``_sample_work``), at least N long. About twice as fast as a ray at a
+    time for the disc fit's ~1 700 samples."""
+    IX, IY, INS, AX, AY, F00, F01, F10, F11 = wk
+    w1, h1 = np.float32(w - 1), np.float32(h - 1)
+    zero = np.float32(0.0)
+    if w < 2 or h < 2:
+        for q in range(N):
+            out[q] = _sample(img, x0, y0, w, h, mx[q], my[q], border)
+        return
+    for q in range(N):
+        sx, sy = mx[q], my[q]
+        ins = sx >= zero and sy >= zero and sx < w1 and sy < h1
+        INS[q] = ins
+        sx = sx if ins else zero               # (a cell inside, for the loads; redone below)
+        sy = sy if ins else zero
+        ix, iy = int(sx), int(sy)              # (non-negative: truncation is the floor)
+        AX[q] = sx - np.float32(ix)
+        AY[q] = sy - np.float32(iy)
+        IX[q] = ix + x0
+        IY[q] = iy + y0
+    for q in range(N):
+        ix, iy = IX[q], IY[q]
+        F00[q], F01[q] = np.float32(img[iy, ix]), np.float32(img[iy, ix + 1])
+        F10[q], F11[q] = np.float32(img[iy + 1, ix]), np.float32(img[iy + 1, ix + 1])
+    for q in range(N):
+        ax, ay = AX[q], AY[q]
+        f00, f01, f10, f11 = F00[q], F01[q], F10[q], F11[q]
+        v0 = _fma32(ax, f01 - f00, f00)
+        v1 = _fma32(ax, f11 - f10, f10)
+        v0 = _fma32(ay, v1 - v0, v0)
+        out[q] = max(float((v0 + _ROUND32) - _ROUND32), 0.0)
+    for q in range(N):
+        if not INS[q]:
+            out[q] = _sample(img, x0, y0, w, h, mx[q], my[q], border)
+
+
+@njit(**_JIT)
+def _sample_work(n):
+    """Work arrays of ``_sample_many`` for n samples."""
+    return (np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.bool_), np.empty(n, np.float32),
+            np.empty(n, np.float32), np.empty(n, np.float32), np.empty(n, np.float32), np.empty(n, np.float32),
+            np.empty(n, np.float32))
+
+
+@njit(**_JIT)
 def sample_rows(img, mx, my, border):
     """``cv2.remap(img, mx, my, INTER_LINEAR, border)`` as float64 (for the tests)."""
     H, W = img.shape
@@ -522,25 +573,19 @@ def _abs_median(res, good, n, buf):
 
 # --- the sub-pixel disc fit (vision.subpixel.refine_disc) -------------------------------------
 @njit(**_JIT)
-def _sample_disc(img, xa, ya, wc, hc, dx_c, dy_c, r, c, s, rel, m, d0, step, PT):
+def _sample_disc(img, xa, ya, wc, hc, dx_c, dy_c, r, c, s, rel, m, d0, step, PT, MX, MY, wk):
     """The rays' samples (subpixel._ray_offsets, then cv2.remap of the crop at (xa, ya) with its
-    border replicated): ``PT`` (m, n), a ray per column."""
-    dt = np.empty(m)
-    mxr = np.empty(m, np.float32)
-    myr = np.empty(m, np.float32)
-    rowbuf = np.empty(m)
-    for t in range(m):
-        dt[t] = d0 + step * t
-    for i in range(c.size):
+    border replicated): ``PT`` (m, n), a ray per column; ``MX``, ``MY`` (float32) and ``wk``
+    (``_sample_work``): work arrays of at least m n."""
+    n = c.size
+    for i in range(n):
         rr = r * rel[i]
         ci, si = c[i], s[i]
         for t in range(m):
-            rad = max(rr + dt[t], 0.0)
-            mxr[t] = np.float32(ci * rad + dx_c)
-            myr[t] = np.float32(si * rad + dy_c)
-        _sample_ray_replicate(img, xa, ya, wc, hc, mxr, myr, m, rowbuf)
-        for t in range(m):
-            PT[t, i] = rowbuf[t]
+            rad = max(rr + (d0 + step * t), 0.0)
+            MX[t * n + i] = np.float32(ci * rad + dx_c)
+            MY[t * n + i] = np.float32(si * rad + dy_c)
+    _sample_many(img, xa, ya, wc, hc, MX, MY, m * n, PT.reshape(m * n), wk, BORDER_REPLICATE)
 
 
 @njit(**_JIT)
@@ -729,6 +774,8 @@ def refine_disc(img, x, y, r, c, s, sa, sb, sd, has_shape, half_width, first_ext
     sol = np.zeros(3)
     sol2 = np.zeros(3)
     prior = np.array([prior_px, prior_sigma])
+    # the samplers' work arrays, for the first pass's samples (grown if a later pass needs more)
+    MX, MY, wk = np.empty(0, np.float32), np.empty(0, np.float32), _sample_work(0)
     for it in range(iterations):
         rng_e = half_width + (first_extra if it == 0 and iterations > 1 else 0.0)
         choose = choose_any and it == 0
@@ -754,7 +801,9 @@ def refine_disc(img, x, y, r, c, s, sa, sb, sd, has_shape, half_width, first_ext
         if xb - xa < 3 or yb - ya < 3:
             return fail
         PT = np.empty((m, n))
-        _sample_disc(img, xa, ya, xb - xa, yb - ya, x - xa, y - ya, r, c, s, rel, m, d0, step, PT)
+        if m * n > MX.size:
+            MX, MY, wk = np.empty(m * n, np.float32), np.empty(m * n, np.float32), _sample_work(m * n)
+        _sample_disc(img, xa, ya, xb - xa, yb - ya, x - xa, y - ya, r, c, s, rel, m, d0, step, PT, MX, MY, wk)
         w = (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty((e_n, n)),
              np.empty((e_n * 4, n)))
         if choose:
@@ -817,17 +866,19 @@ def profile_radius(img, x, y, rad, cth, sth, step):
     # (the samples are whole grey levels: their differences and sums are exact in any float type,
     # so the float32 mean is the float64 sum divided, then rounded, as numpy's mean computes it)
     gs = np.zeros(L - 2)
-    row = np.empty(L)
-    mx = np.empty(L, np.float32)
-    my = np.empty(L, np.float32)
+    N = nr * L
+    rows = np.empty(N)
+    mx = np.empty(N, np.float32)
+    my = np.empty(N, np.float32)
     for i in range(nr):
         ci, si = cth[i], sth[i]
         for t in range(L):
-            mx[t] = np.float32(x + ci * rad[t])
-            my[t] = np.float32(y + si * rad[t])
-        _sample_ray_replicate(img, 0, 0, W, H, mx, my, L, row)
+            mx[i * L + t] = np.float32(x + ci * rad[t])
+            my[i * L + t] = np.float32(y + si * rad[t])
+    _sample_many(img, 0, 0, W, H, mx, my, N, rows, _sample_work(N), BORDER_REPLICATE)
+    for i in range(nr):            # (the sums in the reference's order: ray after ray)
         for t in range(L - 2):
-            gs[t] += abs(row[t + 2] - row[t])
+            gs[t] += abs(rows[i * L + t + 2] - rows[i * L + t])
     g = np.empty(L - 2, np.float32)
     for t in range(L - 2):
         g[t] = np.float32(gs[t] / nr)
@@ -900,19 +951,21 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
     # (a row near the ball, not used, is not sampled: nothing downstream reads an unused row)
     D = np.empty((S, M - 1), np.float32)
     use = np.zeros(S, np.bool_)
-    row = np.empty(M)
-    mx = np.empty(M, np.float32)
-    my = np.empty(M, np.float32)
+    # the used rows' points one after the other (k-th used row at k M), sampled in one batch
+    mx = np.empty(S * M, np.float32)
+    my = np.empty(S * M, np.float32)
+    k = 0
     for q in range(S):
         px, py = np.float32(pts[q, 0]), np.float32(pts[q, 1])
         nx, ny = np.float32(nrm[q, 0]), np.float32(nrm[q, 1])
+        o = k * M
         for j in range(M):
             tj = np.float32(t[j])
-            mx[j] = px + tj * nx
-            my[j] = py + tj * ny
+            mx[o + j] = px + tj * nx
+            my[o + j] = py + tj * ny
         inside = True
         for j in (0, M - 1):
-            if not (mx[j] >= 0 and mx[j] <= W - 1 and my[j] >= 0 and my[j] <= H - 1):
+            if not (mx[o + j] >= 0 and mx[o + j] <= W - 1 and my[o + j] >= 0 and my[o + j] <= H - 1):
                 inside = False
         use[q] = inside
         if inside and ex_r > 0:
@@ -922,9 +975,16 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
             for j in range(M - 1):
                 D[q, j] = np.float32(nan)
             continue
-        _sample_ray_constant(img, 0, 0, W, H, mx, my, M, row)
-        for j in range(M - 1):
-            D[q, j] = np.float32(row[j + 1] - row[j])
+        k += 1
+    rows = np.empty(k * M)
+    _sample_many(img, 0, 0, W, H, mx, my, k * M, rows, _sample_work(k * M), BORDER_CONSTANT)
+    k = 0
+    for q in range(S):
+        if use[q]:
+            o = k * M
+            for j in range(M - 1):
+                D[q, j] = np.float32(rows[o + j + 1] - rows[o + j])
+            k += 1
     n_use = 0
     for q in range(S):
         n_use += use[q]
