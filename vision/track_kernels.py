@@ -632,16 +632,13 @@ def _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, 
 
 @njit(**_JIT)
 def _circle_fit(e, height, c, s, n, k, min_contrast, min_ray_fraction, with_prior, prior_px, r,
-                sol, sol2, res, G, Ae):
+                sol, sol2, res, G, Ae, ah, buf, wts, tw, good):
     """One pass's edges -> the circle's correction (subpixel.refine_disc, step 3): the rays
     weighted by their squared step, Tukey-reweighted twice, outliers dropped, the prior beside.
     ``sol`` gets (dr, dx, dy) (or (dx, dy) for k = 2), ``sol2`` the same without the prior, ``G``
-    the last Gram matrix, ``res`` the residuals. Returns (ok, rays used, median contrast)."""
-    ah = np.empty(n)
-    buf = np.empty(n)
-    wts = np.empty(n)
-    tw = np.empty(n)
-    good = np.zeros(n, np.bool_)
+    the last Gram matrix, ``res`` the residuals; ``ah``, ``buf``, ``wts``, ``tw`` (float) and
+    ``good`` (bool): work arrays of n (every entry written before it is read). Returns (ok, rays
+    used, median contrast)."""
     cnt = 0
     for i in range(n):
         ah[i] = abs(height[i])
@@ -774,8 +771,12 @@ def refine_disc(img, x, y, r, c, s, sa, sb, sd, has_shape, half_width, first_ext
     sol = np.zeros(3)
     sol2 = np.zeros(3)
     prior = np.array([prior_px, prior_sigma])
-    # the samplers' work arrays, for the first pass's samples (grown if a later pass needs more)
-    MX, MY, wk = np.empty(0, np.float32), np.empty(0, np.float32), _sample_work(0)
+    # work arrays made once per call, not per pass: the samplers' and the samples' (for the
+    # first pass's size, grown if a later pass needs more), the projections', the circle fit's
+    MX, MY, wk, PTbuf = np.empty(0, np.float32), np.empty(0, np.float32), _sample_work(0), np.empty(0)
+    pw_pp, pw_sp, pw_sdp, pw_A, pw_B = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    resbuf, zbuf = np.empty(0), np.empty(0)
+    cf_ah, cf_buf, cf_wts, cf_tw, cf_good = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.bool_)
     for it in range(iterations):
         rng_e = half_width + (first_extra if it == 0 and iterations > 1 else 0.0)
         choose = choose_any and it == 0
@@ -800,12 +801,15 @@ def refine_disc(img, x, y, r, c, s, sa, sb, sd, has_shape, half_width, first_ext
         ya, yb = max(0, int(y - reach)), min(H, int(math.ceil(y + reach)) + 1)
         if xb - xa < 3 or yb - ya < 3:
             return fail
-        PT = np.empty((m, n))
         if m * n > MX.size:
-            MX, MY, wk = np.empty(m * n, np.float32), np.empty(m * n, np.float32), _sample_work(m * n)
+            MX, MY, wk, PTbuf = np.empty(m * n, np.float32), np.empty(m * n, np.float32), _sample_work(m * n), \
+                np.empty(m * n)
+        PT = PTbuf[:m * n].reshape((m, n))
         _sample_disc(img, xa, ya, xb - xa, yb - ya, x - xa, y - ya, r, c, s, rel, m, d0, step, PT, MX, MY, wk)
-        w = (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty((e_n, n)),
-             np.empty((e_n * 4, n)))
+        if e_n * n > resbuf.size:
+            resbuf, zbuf = np.empty(e_n * n), np.empty(4 * e_n * n)
+        w = (pw_pp, pw_sp, pw_sdp, pw_A, pw_B, resbuf[:e_n * n].reshape((e_n, n)),
+             zbuf[:4 * e_n * n].reshape((4 * e_n, n)))
         if choose:
             sig_e = _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, wide_frac, r, w)
         B = _bases(cache, m, n_in, e_n, step, sig_e)
@@ -816,7 +820,8 @@ def refine_disc(img, x, y, r, c, s, sa, sb, sd, has_shape, half_width, first_ext
                        and prior_sigma * prior_px <= 0.5 * half_width)
         k = 2 if centre_only else 3
         ok, cnt, con_med = _circle_fit(e, height, c, s, n, k, min_contrast, min_ray_fraction,
-                                       has_prior and not centre_only, prior, r, sol, sol2, res, G, Ae)
+                                       has_prior and not centre_only, prior, r, sol, sol2, res, G, Ae,
+                                       cf_ah, cf_buf, cf_wts, cf_tw, cf_good)
         if not ok:
             return fail
         last = it == iterations - 1
