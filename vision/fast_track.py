@@ -15,6 +15,7 @@ anything, and the general path measures the frame from the start. Not for: findi
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -95,9 +96,11 @@ def track_fast(sensor, img: np.ndarray, grey: np.ndarray, t_s: float, encoder_an
         tr.angle, tr.angle_sigma, tr.edge_offset = angle_found[0], angle_found[1], angle_found[3]
         tr.last_angle, tr.angle_age = angle_found[0], 0
     tr.edge_sigma = sig_e
-    xy = np.array([x, y])
-    tr.v = 0.5 * tr.v + 0.5 * (xy - tr.xy)
-    tr.xy, tr.radius, tr.coast = xy, r, 0
+    # 0.5 v + 0.5 (xy - xy_old) element by element in floats: numpy's operations on the two
+    # elements, without four array operations
+    (v0, v1), (xo, yo) = tr.v.tolist(), tr.xy.tolist()
+    tr.v = np.array([0.5 * v0 + 0.5 * (x - xo), 0.5 * v1 + 0.5 * (y - yo)])
+    tr.xy, tr.radius, tr.coast = np.array([x, y]), r, 0
     if math.isfinite(con):
         tr.contrast = float(con)
     return det, meas
@@ -110,18 +113,13 @@ def _angle_near(kern, grey, rig, prior: float, ex_x: float, ex_y: float, ex_r: f
     window = _ba._EDGE_WINDOW_PX
     if edge_offset is None and math.isfinite(rig.detection.beam_edge_offset_px):
         edge_offset, window = rig.detection.beam_edge_offset_px, _ba._CALIBRATED_EDGE_WINDOW_PX
-    positions, t, tm = _ba._stations(rig.beam.length_m, params.stations, params.span,
-                                     float(params.band_px or rig.detection.search_margin_px))
-    if len(t) < _ba._MIN_PROFILE_SAMPLES:
+    consts = _beam_constants(rig, params)
+    if consts is None:
         return None
-    cam = camera_arrays(rig)
-    if cam is None:
-        return None
-    grid, pts_tab, nrm_tab = _ba._geometry_table(rig, positions)
-    out = kern.beam_fit(np.ascontiguousarray(grey), pts_tab, nrm_tab, float(grid[0]), _ba._GEOM_STEP_RAD, prior, read_only(t),
-                        read_only(tm), ex_x, ex_y, float(ex_r), math.nan if edge_offset is None else float(edge_offset),
-                        float(window), int(params.min_rows), float(params.min_step), float(params.min_snr),
-                        float(params.min_row_snr), cam.camera, cam.H, _ba.EDGE_FLOOR_PX)
+    pts_tab, nrm_tab, grid0, t, tm, cam, min_rows, min_step, min_snr, min_row_snr = consts
+    out = kern.beam_fit(np.ascontiguousarray(grey), pts_tab, nrm_tab, grid0, _ba._GEOM_STEP_RAD, prior, t, tm,
+                        ex_x, ex_y, float(ex_r), math.nan if edge_offset is None else float(edge_offset),
+                        float(window), min_rows, min_step, min_snr, min_row_snr, cam.camera, cam.H, _ba.EDGE_FLOOR_PX)
     if out[0] != kern.OK:
         return None
     ang, sig, rows, off = out[1], out[2], out[3], out[4]
@@ -131,6 +129,40 @@ def _angle_near(kern, grey, rig, prior: float, ex_x: float, ex_y: float, ex_r: f
             and rows >= params.min_row_fraction * params.stations and abs(ang - prior) <= params.max_step_rad):
         return None
     return ang, sig, rows, off
+
+
+#: the beam fit's arguments that depend only on the rig and the beam parameters, per (rig, params)
+_BEAM_CONSTANTS: dict = {}
+
+
+def _beam_constants(rig, params):
+    """``_angle_near``'s per-rig constants for ``beam_fit`` (cached; the rig and the parameters
+    are frozen): the geometry table (points, normals, its first angle), the profile offsets,
+    the packed camera, the gates as the kernel's types; None where ``_angle_near`` gives up
+    (too few profile samples, a camera the kernels do not model)."""
+    key = (id(rig), id(params))
+    hit = _BEAM_CONSTANTS.get(key)
+    if hit is not None and hit[0] is rig and hit[1] is params:
+        return hit[2]
+    positions, t, tm = _ba._stations(rig.beam.length_m, params.stations, params.span,
+                                     float(params.band_px or rig.detection.search_margin_px))
+    cam = camera_arrays(rig)
+    consts = None
+    if len(t) >= _ba._MIN_PROFILE_SAMPLES and cam is not None:
+        grid, pts_tab, nrm_tab = _ba._geometry_table(rig, positions)
+        consts = (pts_tab, nrm_tab, float(grid[0]), read_only(t), read_only(tm), cam, int(params.min_rows),
+                  float(params.min_step), float(params.min_snr), float(params.min_row_snr))
+    if len(_BEAM_CONSTANTS) > 8:
+        _BEAM_CONSTANTS.clear()
+    _BEAM_CONSTANTS[key] = (rig, params, consts)
+    return consts
+
+
+@lru_cache(maxsize=256)
+def _profile_radii(r_exp: float) -> np.ndarray:
+    """The size check's radii for an expected radius (cached: ``r_exp`` takes the few values of
+    the silhouette table's cells along the beam; the kernel only reads them)."""
+    return np.arange(max(0.5 * r_exp, 0.5), 1.5 * r_exp + 1e-9, 0.5)
 
 
 def _disc_at(kern, up, px: float, py: float, r_exp: float, shape, edge_sigma, min_contrast: float, d):
@@ -158,7 +190,7 @@ def _disc_at(kern, up, px: float, py: float, r_exp: float, shape, edge_sigma, mi
     if not (math.isfinite(x) and abs(rf / r_exp - 1) < d.radius_tolerance and used >= 0.5 * n and math.hypot(x - px, y - py) < 2.5
             and con >= min_contrast):
         return None
-    rad = np.arange(max(0.5 * r_exp, 0.5), 1.5 * r_exp + 1e-9, 0.5)
+    rad = _profile_radii(r_exp)
     if len(rad) < 5:
         return None
     cp, sp = _sp._profile_directions(32)
