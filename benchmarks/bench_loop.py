@@ -68,13 +68,14 @@ def main(argv=None) -> int:
     from vision.kernels import TRACK_KERNELS
     from vision.sensor import BallSensor, SensorParams
     from vision.synthetic.render import SceneState
+    from vision.types import Frame
 
     load0 = os.getloadavg()[0]
     PLANT_KERNELS.load()
     TRACK_KERNELS.load()
     sc = square_wave(duration_s=args.duration)
     rows, logs = [], {}
-    kept, in_loop = [], []        # frames of the camera run and their vision's time, replayed below
+    scenes, in_loop = [], []      # scenes of the camera run's frames and their vision's time, replayed below
     advance = simmod._advance
     for label in ("camera (VGA)", "ideal"):
         for kind in ("compiled", "reference"):
@@ -87,18 +88,30 @@ def main(argv=None) -> int:
                 sensor = CameraSensor(rng=np.random.default_rng(args.seed))
                 if kind == "reference":
                     sensor.sensor = BallSensor(sensor.rig, SensorParams(kernels="numpy"))
-                sensor.renderer.render = _Clock(acc, "render", sensor.renderer.render)
-                if kind == "compiled":      # its frames kept (400: 120 MB), to time the vision replayed
+                if kind == "compiled":
+                    # the scenes of its first 400 frames kept, to render those frames again
+                    # after the run (the same seed: the same frames) and time the vision on
+                    # them replayed. Not the frames themselves: with every frame kept alive, each
+                    # new one is rendered into memory fresh from the OS, whose first touch
+                    # costs ~0.15-0.19 ms a frame (page faults), which the loop of
+                    # ``ballbeam demo`` (frames dropped after use) does not pay
+                    render = sensor.renderer.render
+
+                    def keep_scene(state, *a, _r=render, **kw):
+                        if len(scenes) < 400:
+                            scenes.append(state)
+                        return _r(state, *a, **kw)
+                    sensor.renderer.render = keep_scene
                     measure = sensor.sensor.measure
 
-                    def keep(frame, *a, _m=measure, **kw):
+                    def timed(frame, *a, _m=measure, **kw):
                         c0 = time.thread_time()
                         out = _m(frame, *a, **kw)
-                        if len(kept) < 400:
-                            kept.append(frame)
+                        if len(in_loop) < 400:
                             in_loop.append(time.thread_time() - c0)
                         return out
-                    sensor.sensor.measure = keep
+                    sensor.sensor.measure = timed
+                sensor.renderer.render = _Clock(acc, "render", sensor.renderer.render)
                 sensor.sensor.measure = _Clock(acc, "detect", sensor.sensor.measure)
                 sensor.measure = _Clock(acc, "sensor", sensor.measure)
             ctl = build_controller(args.controller, latency_samples=sensor.latency_s / PAPER_DRY.Ts_s)
@@ -141,6 +154,7 @@ def main(argv=None) -> int:
     # the same frames measured again one after the other (a fresh sensor, tracking), and with a
     # frame rendered between two: what the loop's surroundings cost the vision
     cam = CameraSensor(rng=np.random.default_rng(args.seed))
+    kept = [Frame(cam.renderer.render(s)[0], s.t_s, k) for k, s in enumerate(scenes)]
     print(f"the camera run's vision on its first {len(kept)} frames: {1e3 * np.mean(in_loop):.3f} ms per frame "
           "in the loop")
     for between in (False, True):
