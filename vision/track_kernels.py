@@ -138,37 +138,39 @@ _sample_ray_constant = _ray_sampler(BORDER_CONSTANT)
 @njit(**_JIT)
 def _sample_many(img, x0, y0, w, h, mx, my, N, out, wk, border):
     """out[q] = the sample of the ``w x h`` window at (x0, y0) of ``img`` at window coordinates
-    (mx[q], my[q]), q < N, with this border: ``_sample``'s numbers, in three passes over the
-    samples instead of one sample at a time: the cells and weights (vectorised), the four
-    pixels of each (loads), the interpolation and rounding (vectorised); a sample outside the
-    window's interior then takes ``_sample`` (a sample inside computes the same either way).
-    ``wk``: work arrays (``_sample_work``), at least N long. About twice as fast as a ray at a
-    time for the disc fit's ~1 700 samples."""
-    IX, IY, INS, AX, AY, F00, F01, F10, F11 = wk
+    (mx[q], my[q]), q < N, with this border: ``_sample``'s numbers, in passes over the samples
+    instead of one sample at a time: the cells (as offsets into the image's pixels) and weights
+    (vectorised), the four pixels of each (loads), the interpolation and rounding (vectorised);
+    a sample outside the window's interior then takes ``_sample`` (a sample inside computes the
+    same either way). ``wk``: work arrays (``_sample_work``), at least N long. About 2.5x as
+    fast as a ray at a time for the disc fit's ~1 700 samples."""
+    IB, INS, AX, AY, P00, P01, P10, P11 = wk
     w1, h1 = np.float32(w - 1), np.float32(h - 1)
     zero = np.float32(0.0)
     if w < 2 or h < 2:
         for q in range(N):
             out[q] = _sample(img, x0, y0, w, h, mx[q], my[q], border)
         return
+    stride = img.shape[1]
+    flat = img.reshape(img.size)
+    base = y0 * stride + x0
     for q in range(N):
         sx, sy = mx[q], my[q]
-        ins = sx >= zero and sy >= zero and sx < w1 and sy < h1
+        ins = (sx >= zero) & (sy >= zero) & (sx < w1) & (sy < h1)
         INS[q] = ins
         sx = sx if ins else zero               # (a cell inside, for the loads; redone below)
         sy = sy if ins else zero
-        ix, iy = int(sx), int(sy)              # (non-negative: truncation is the floor)
+        ix, iy = np.int32(sx), np.int32(sy)    # (non-negative: truncation is the floor)
         AX[q] = sx - np.float32(ix)
         AY[q] = sy - np.float32(iy)
-        IX[q] = ix + x0
-        IY[q] = iy + y0
+        IB[q] = base + np.int64(iy) * stride + np.int64(ix)
     for q in range(N):
-        ix, iy = IX[q], IY[q]
-        F00[q], F01[q] = np.float32(img[iy, ix]), np.float32(img[iy, ix + 1])
-        F10[q], F11[q] = np.float32(img[iy + 1, ix]), np.float32(img[iy + 1, ix + 1])
+        b = IB[q]
+        P00[q], P01[q] = flat[b], flat[b + 1]
+        P10[q], P11[q] = flat[b + stride], flat[b + stride + 1]
     for q in range(N):
         ax, ay = AX[q], AY[q]
-        f00, f01, f10, f11 = F00[q], F01[q], F10[q], F11[q]
+        f00, f01, f10, f11 = np.float32(P00[q]), np.float32(P01[q]), np.float32(P10[q]), np.float32(P11[q])
         v0 = _fma32(ax, f01 - f00, f00)
         v1 = _fma32(ax, f11 - f10, f10)
         v0 = _fma32(ay, v1 - v0, v0)
@@ -181,9 +183,8 @@ def _sample_many(img, x0, y0, w, h, mx, my, N, out, wk, border):
 @njit(**_JIT)
 def _sample_work(n):
     """Work arrays of ``_sample_many`` for n samples."""
-    return (np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.bool_), np.empty(n, np.float32),
-            np.empty(n, np.float32), np.empty(n, np.float32), np.empty(n, np.float32), np.empty(n, np.float32),
-            np.empty(n, np.float32))
+    return (np.empty(n, np.int64), np.empty(n, np.bool_), np.empty(n, np.float32), np.empty(n, np.float32),
+            np.empty(n, np.uint8), np.empty(n, np.uint8), np.empty(n, np.uint8), np.empty(n, np.uint8))
 
 
 @njit(**_JIT)
@@ -419,16 +420,9 @@ def _bases(cache, m, n_in, e_n, step, sigma):
 
 
 @njit(fastmath={"contract"}, **_JIT)      # (fused multiply-adds: rounding-level changes only)
-def _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp, sdp, A, Bv, resT, zT):
-    """Residuals of every ray (``PT``: (m, n), a ray per column) on every trial edge, ``resT``
-    (e_n, n), and the projections ``Q^T p`` (4 per edge, ``zT``: (4 e_n, n)).
-
-    ``X^T p`` takes two sums per edge (of S p and S u p; the others are sums of p and of the
-    sample offset times p, once per ray), then ``Q^T p = R^-T X^T p``. The loops over the rays are
-    innermost: independent sums, vectorised, each summed over the samples in order, four samples
-    a pass."""
-    L = m + e_n - 1
-    base = 2 * L
+def _ray_sums(PT, n, m, d0, step, pp, sp, sdp):
+    """Per ray (``PT``: (m, n), a ray per column) the sums of p^2, p and the sample offset times
+    p, over the samples in order (``_project``'s; they do not depend on the edge model)."""
     for i in range(n):
         pp[i] = 0.0
         sp[i] = 0.0
@@ -440,6 +434,22 @@ def _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp, sdp, A, Bv, resT, zT):
             pp[i] += row[i] * row[i]
             sp[i] += row[i]
             sdp[i] += dt * row[i]
+
+
+@njit(fastmath={"contract"}, **_JIT)      # (fused multiply-adds: rounding-level changes only)
+def _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp, sdp, A, Bv, resT, zT, sums_done):
+    """Residuals of every ray (``PT``: (m, n), a ray per column) on every trial edge, ``resT``
+    (e_n, n), and the projections ``Q^T p`` (4 per edge, ``zT``: (4 e_n, n)).
+
+    ``X^T p`` takes two sums per edge (of S p and S u p; the others are sums of p and of the
+    sample offset times p, once per ray: ``_ray_sums``, here unless ``sums_done``: the width
+    choice projects the same rays on several models), then ``Q^T p = R^-T X^T p``. The loops
+    over the rays are innermost: independent sums, vectorised, each summed over the samples in
+    order, four samples a pass."""
+    L = m + e_n - 1
+    base = 2 * L
+    if not sums_done:
+        _ray_sums(PT, n, m, d0, step, pp, sp, sdp)
     m4 = m - m % 4
     for j in range(e_n):
         for i in range(n):
@@ -578,13 +588,12 @@ def _sample_disc(img, xa, ya, wc, hc, dx_c, dy_c, r, c, s, rel, m, d0, step, PT,
     border replicated): ``PT`` (m, n), a ray per column; ``MX``, ``MY`` (float32) and ``wk``
     (``_sample_work``): work arrays of at least m n."""
     n = c.size
-    for i in range(n):
-        rr = r * rel[i]
-        ci, si = c[i], s[i]
-        for t in range(m):
-            rad = max(rr + (d0 + step * t), 0.0)
-            MX[t * n + i] = np.float32(ci * rad + dx_c)
-            MY[t * n + i] = np.float32(si * rad + dy_c)
+    for t in range(m):              # (rays innermost: contiguous, vectorised)
+        dt = d0 + step * t
+        for i in range(n):
+            rad = max(r * rel[i] + dt, 0.0)
+            MX[t * n + i] = np.float32(c[i] * rad + dx_c)
+            MY[t * n + i] = np.float32(s[i] * rad + dy_c)
     _sample_many(img, xa, ya, wc, hc, MX, MY, m * n, PT.reshape(m * n), wk, BORDER_REPLICATE)
 
 
@@ -604,7 +613,9 @@ def _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, 
         if not (q < n_narrow or sigmas[q] <= wide_frac * r):
             continue
         B = _bases(cache, m, n_in, e_n, step, sigmas[q])
-        _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp_, sdp, Acc, Bcc, res_q, z_q)
+        if best_q < 0:
+            _ray_sums(PT, n, m, d0, step, pp, sp_, sdp)          # (once: the same rays each time)
+        _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp_, sdp, Acc, Bcc, res_q, z_q, True)
         resT_q = res_q
         for i in range(n):
             rmin[i] = resT_q[0, i]
@@ -814,7 +825,7 @@ def refine_disc(img, x, y, r, c, s, sa, sb, sd, has_shape, half_width, first_ext
             sig_e = _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, wide_frac, r, w)
         B = _bases(cache, m, n_in, e_n, step, sig_e)
         if not choose:
-            _project(PT, n, m, B, e_n, d0, e_lo, step, w[0], w[1], w[2], w[3], w[4], w[5], w[6])
+            _project(PT, n, m, B, e_n, d0, e_lo, step, w[0], w[1], w[2], w[3], w[4], w[5], w[6], False)
         _best_edges(w[5], w[6], B, n, m, e_n, step, e_lo, e, height)
         centre_only = (has_prior and it < iterations - 1
                        and prior_sigma * prior_px <= 0.5 * half_width)

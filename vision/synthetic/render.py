@@ -363,7 +363,14 @@ class Renderer(NumpyDrawing, CompiledDrawing):
         x_px, y_px = proj[0]
         ell = silhouette_centroid_px(self.rig.camera, np.array(C_cam), self.rig.beam.ball_radius_m) \
             if self.silhouette_truth else (float("nan"), float("nan"))
-        angles = state.beam_angle_rad + state.beam_rate_radps * tau_m if self.scene.draw_beam else None
+        angles = None
+        if self.scene.draw_beam:
+            if len(tau_m) == 1:
+                # the one instant's angle in float64 scalars (what the array operations compute
+                # element-wise), one array made instead of two operations
+                angles = np.array([float(state.beam_angle_rad) + float(state.beam_rate_radps) * float(tau_m[0])])
+            else:
+                angles = state.beam_angle_rad + state.beam_rate_radps * tau_m
         noise = self._draw_noise()
         rect, centres, occ = self._dynamic_rect(fl, centres_all, proj, radius_px)
         if self.kernels == "compiled":
