@@ -21,7 +21,7 @@ import numpy as np
 
 from vision import beam_angle as _ba
 from vision import subpixel as _sp
-from vision.kernels import active_kernels, camera_arrays, read_only
+from vision.kernels import TRACK_KERNELS, active_kernels, camera_arrays, read_only
 from vision.threshold import ball_up
 from vision.types import ANGLE_FROM_IMAGE, Detection, Measurement, Status
 
@@ -84,7 +84,7 @@ def track_fast(sensor, img: np.ndarray, grey: np.ndarray, t_s: float, encoder_an
     b2 = b * b
     c00, c01, c11 = cxx + b2, cxy + 0.0, cyy + b2
     a = angle if math.isfinite(angle) else 0.0
-    p, v, out, sigma_m, sig_px = kern.measure(x, y, r, c00, c01, c11, a, float(sig_a), float(P.sigma_inflation),
+    p, v, out, sigma_m, sig_px = _calls(kern)[3](x, y, r, c00, c01, c11, a, float(sig_a), float(P.sigma_inflation),
                                               packed.camera, packed.pose, packed.H, packed.beam)
     status = Status.OUT_OF_RANGE if out else Status.OK
     det = Detection(Status.OK, x, y, r, sig_px, angle, float(min(1.0, used / n)),
@@ -117,7 +117,7 @@ def _angle_near(kern, grey, rig, prior: float, ex_x: float, ex_y: float, ex_r: f
     if consts is None:
         return None
     pts_tab, nrm_tab, grid0, t, tm, cam, min_rows, min_step, min_snr, min_row_snr = consts
-    out = kern.beam_fit(np.ascontiguousarray(grey), pts_tab, nrm_tab, grid0, _ba._GEOM_STEP_RAD, prior, t, tm,
+    out = _calls(kern)[0](np.ascontiguousarray(grey), pts_tab, nrm_tab, grid0, _ba._GEOM_STEP_RAD, prior, t, tm,
                         ex_x, ex_y, float(ex_r), math.nan if edge_offset is None else float(edge_offset),
                         float(window), min_rows, min_step, min_snr, min_row_snr, cam.camera, cam.H, _ba.EDGE_FLOOR_PX)
     if out[0] != kern.OK:
@@ -129,6 +129,26 @@ def _angle_near(kern, grey, rig, prior: float, ex_x: float, ex_y: float, ex_r: f
             and rows >= params.min_row_fraction * params.stations and abs(ang - prior) <= params.max_step_rad):
         return None
     return ang, sig, rows, off
+
+
+_KERNEL_NAMES = ("beam_fit", "refine_disc", "profile_radius", "measure")
+_CALLS: dict = {}
+
+
+def _calls(kern) -> tuple:
+    """The fast path's kernels (beam_fit, refine_disc, profile_radius, measure) as it calls them:
+    the compiled entries of the vision's kernel set (``KernelSet.entry``: without the
+    dispatcher's typing of their 7-23 arguments, ~0.1 us each, every frame; the arguments here
+    are made with the signatures' types, and the tests compare this path's results with the
+    general path's), or ``kern``'s attributes for any other module."""
+    hit = _CALLS.get(id(kern))
+    if hit is None or hit[0] is not kern:
+        if TRACK_KERNELS.loaded and kern is TRACK_KERNELS.load():
+            calls = tuple(TRACK_KERNELS.entry(n) for n in _KERNEL_NAMES)
+        else:
+            calls = tuple(getattr(kern, n) for n in _KERNEL_NAMES)
+        hit = _CALLS[id(kern)] = (kern, calls)
+    return hit[1]
 
 
 #: the beam fit's arguments that depend only on the rig and the beam parameters, per (rig, params)
@@ -180,7 +200,7 @@ def _disc_at(kern, up, px: float, py: float, r_exp: float, shape, edge_sigma, mi
         (sa, sb), (_, sd) = shape.tolist()
     if not _sp._BASES_CACHE:
         _sp._BASES_CACHE.append(kern.new_bases_cache())
-    out = kern.refine_disc(up, px, py, r, c, s, sa, sb, sd, shape is not None, float(d.refine_half_width_px), 2.0, 2,
+    out = _calls(kern)[1](up, px, py, r, c, s, sa, sb, sd, shape is not None, float(d.refine_half_width_px), 2.0, 2,
                            0.5, 4.0, 0.3, r, float(d.radius_prior_sigma),
                            math.nan if edge_sigma is None else float(edge_sigma), _sp._ALL_SIGMAS, len(_sp._SIGMAS),
                            _sp._WIDE_FRAC, _sp._BASES_CACHE[0])
@@ -194,7 +214,7 @@ def _disc_at(kern, up, px: float, py: float, r_exp: float, shape, edge_sigma, mi
     if len(rad) < 5:
         return None
     cp, sp = _sp._profile_directions(32)
-    rp = kern.profile_radius(up, x, y, rad, cp, sp, 0.5)
+    rp = _calls(kern)[2](up, x, y, rad, cp, sp, 0.5)
     if not abs(rp / r_exp - 1) < 0.5 * d.radius_tolerance:
         return None
     return x, y, rf, cxx, cxy, cyy, used, n, con, sig_e
