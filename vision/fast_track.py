@@ -15,12 +15,13 @@ anything, and the general path measures the frame from the start. Not for: findi
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
 from vision import beam_angle as _ba
 from vision import subpixel as _sp
-from vision.kernels import active_kernels, camera_arrays, read_only
+from vision.kernels import TRACK_KERNELS, active_kernels, camera_arrays, read_only
 from vision.threshold import ball_up
 from vision.types import ANGLE_FROM_IMAGE, Detection, Measurement, Status
 
@@ -83,7 +84,7 @@ def track_fast(sensor, img: np.ndarray, grey: np.ndarray, t_s: float, encoder_an
     b2 = b * b
     c00, c01, c11 = cxx + b2, cxy + 0.0, cyy + b2
     a = angle if math.isfinite(angle) else 0.0
-    p, v, out, sigma_m, sig_px = kern.measure(x, y, r, c00, c01, c11, a, float(sig_a), float(P.sigma_inflation),
+    p, v, out, sigma_m, sig_px = _calls(kern)[3](x, y, r, c00, c01, c11, a, float(sig_a), float(P.sigma_inflation),
                                               packed.camera, packed.pose, packed.H, packed.beam)
     status = Status.OUT_OF_RANGE if out else Status.OK
     det = Detection(Status.OK, x, y, r, sig_px, angle, float(min(1.0, used / n)),
@@ -95,9 +96,11 @@ def track_fast(sensor, img: np.ndarray, grey: np.ndarray, t_s: float, encoder_an
         tr.angle, tr.angle_sigma, tr.edge_offset = angle_found[0], angle_found[1], angle_found[3]
         tr.last_angle, tr.angle_age = angle_found[0], 0
     tr.edge_sigma = sig_e
-    xy = np.array([x, y])
-    tr.v = 0.5 * tr.v + 0.5 * (xy - tr.xy)
-    tr.xy, tr.radius, tr.coast = xy, r, 0
+    # 0.5 v + 0.5 (xy - xy_old) element by element in floats: numpy's operations on the two
+    # elements, without four array operations
+    (v0, v1), (xo, yo) = tr.v.tolist(), tr.xy.tolist()
+    tr.v = np.array([0.5 * v0 + 0.5 * (x - xo), 0.5 * v1 + 0.5 * (y - yo)])
+    tr.xy, tr.radius, tr.coast = np.array([x, y]), r, 0
     if math.isfinite(con):
         tr.contrast = float(con)
     return det, meas
@@ -110,18 +113,13 @@ def _angle_near(kern, grey, rig, prior: float, ex_x: float, ex_y: float, ex_r: f
     window = _ba._EDGE_WINDOW_PX
     if edge_offset is None and math.isfinite(rig.detection.beam_edge_offset_px):
         edge_offset, window = rig.detection.beam_edge_offset_px, _ba._CALIBRATED_EDGE_WINDOW_PX
-    positions, t, tm = _ba._stations(rig.beam.length_m, params.stations, params.span,
-                                     float(params.band_px or rig.detection.search_margin_px))
-    if len(t) < _ba._MIN_PROFILE_SAMPLES:
+    consts = _beam_constants(rig, params)
+    if consts is None:
         return None
-    cam = camera_arrays(rig)
-    if cam is None:
-        return None
-    grid, pts_tab, nrm_tab = _ba._geometry_table(rig, positions)
-    out = kern.beam_fit(np.ascontiguousarray(grey), pts_tab, nrm_tab, float(grid[0]), _ba._GEOM_STEP_RAD, prior, read_only(t),
-                        read_only(tm), ex_x, ex_y, float(ex_r), math.nan if edge_offset is None else float(edge_offset),
-                        float(window), int(params.min_rows), float(params.min_step), float(params.min_snr),
-                        float(params.min_row_snr), cam.camera, cam.H, _ba.EDGE_FLOOR_PX)
+    pts_tab, nrm_tab, grid0, t, tm, cam, min_rows, min_step, min_snr, min_row_snr = consts
+    out = _calls(kern)[0](np.ascontiguousarray(grey), pts_tab, nrm_tab, grid0, _ba._GEOM_STEP_RAD, prior, t, tm,
+                        ex_x, ex_y, float(ex_r), math.nan if edge_offset is None else float(edge_offset),
+                        float(window), min_rows, min_step, min_snr, min_row_snr, cam.camera, cam.H, _ba.EDGE_FLOOR_PX)
     if out[0] != kern.OK:
         return None
     ang, sig, rows, off = out[1], out[2], out[3], out[4]
@@ -131,6 +129,60 @@ def _angle_near(kern, grey, rig, prior: float, ex_x: float, ex_y: float, ex_r: f
             and rows >= params.min_row_fraction * params.stations and abs(ang - prior) <= params.max_step_rad):
         return None
     return ang, sig, rows, off
+
+
+_KERNEL_NAMES = ("beam_fit", "refine_disc", "profile_radius", "measure")
+_CALLS: dict = {}
+
+
+def _calls(kern) -> tuple:
+    """The fast path's kernels (beam_fit, refine_disc, profile_radius, measure) as it calls them:
+    the compiled entries of the vision's kernel set (``KernelSet.entry``: without the
+    dispatcher's typing of their 7-23 arguments, ~0.1 us each, every frame; the arguments here
+    are made with the signatures' types, and the tests compare this path's results with the
+    general path's), or ``kern``'s attributes for any other module."""
+    hit = _CALLS.get(id(kern))
+    if hit is None or hit[0] is not kern:
+        if TRACK_KERNELS.loaded and kern is TRACK_KERNELS.load():
+            calls = tuple(TRACK_KERNELS.entry(n) for n in _KERNEL_NAMES)
+        else:
+            calls = tuple(getattr(kern, n) for n in _KERNEL_NAMES)
+        hit = _CALLS[id(kern)] = (kern, calls)
+    return hit[1]
+
+
+#: the beam fit's arguments that depend only on the rig and the beam parameters, per (rig, params)
+_BEAM_CONSTANTS: dict = {}
+
+
+def _beam_constants(rig, params):
+    """``_angle_near``'s per-rig constants for ``beam_fit`` (cached; the rig and the parameters
+    are frozen): the geometry table (points, normals, its first angle), the profile offsets,
+    the packed camera, the gates as the kernel's types; None where ``_angle_near`` gives up
+    (too few profile samples, a camera the kernels do not model)."""
+    key = (id(rig), id(params))
+    hit = _BEAM_CONSTANTS.get(key)
+    if hit is not None and hit[0] is rig and hit[1] is params:
+        return hit[2]
+    positions, t, tm = _ba._stations(rig.beam.length_m, params.stations, params.span,
+                                     float(params.band_px or rig.detection.search_margin_px))
+    cam = camera_arrays(rig)
+    consts = None
+    if len(t) >= _ba._MIN_PROFILE_SAMPLES and cam is not None:
+        grid, pts_tab, nrm_tab = _ba._geometry_table(rig, positions)
+        consts = (pts_tab, nrm_tab, float(grid[0]), read_only(t), read_only(tm), cam, int(params.min_rows),
+                  float(params.min_step), float(params.min_snr), float(params.min_row_snr))
+    if len(_BEAM_CONSTANTS) > 8:
+        _BEAM_CONSTANTS.clear()
+    _BEAM_CONSTANTS[key] = (rig, params, consts)
+    return consts
+
+
+@lru_cache(maxsize=256)
+def _profile_radii(r_exp: float) -> np.ndarray:
+    """The size check's radii for an expected radius (cached: ``r_exp`` takes the few values of
+    the silhouette table's cells along the beam; the kernel only reads them)."""
+    return np.arange(max(0.5 * r_exp, 0.5), 1.5 * r_exp + 1e-9, 0.5)
 
 
 def _disc_at(kern, up, px: float, py: float, r_exp: float, shape, edge_sigma, min_contrast: float, d):
@@ -148,7 +200,7 @@ def _disc_at(kern, up, px: float, py: float, r_exp: float, shape, edge_sigma, mi
         (sa, sb), (_, sd) = shape.tolist()
     if not _sp._BASES_CACHE:
         _sp._BASES_CACHE.append(kern.new_bases_cache())
-    out = kern.refine_disc(up, px, py, r, c, s, sa, sb, sd, shape is not None, float(d.refine_half_width_px), 2.0, 2,
+    out = _calls(kern)[1](up, px, py, r, c, s, sa, sb, sd, shape is not None, float(d.refine_half_width_px), 2.0, 2,
                            0.5, 4.0, 0.3, r, float(d.radius_prior_sigma),
                            math.nan if edge_sigma is None else float(edge_sigma), _sp._ALL_SIGMAS, len(_sp._SIGMAS),
                            _sp._WIDE_FRAC, _sp._BASES_CACHE[0])
@@ -158,11 +210,11 @@ def _disc_at(kern, up, px: float, py: float, r_exp: float, shape, edge_sigma, mi
     if not (math.isfinite(x) and abs(rf / r_exp - 1) < d.radius_tolerance and used >= 0.5 * n and math.hypot(x - px, y - py) < 2.5
             and con >= min_contrast):
         return None
-    rad = np.arange(max(0.5 * r_exp, 0.5), 1.5 * r_exp + 1e-9, 0.5)
+    rad = _profile_radii(r_exp)
     if len(rad) < 5:
         return None
     cp, sp = _sp._profile_directions(32)
-    rp = kern.profile_radius(up, x, y, rad, cp, sp, 0.5)
+    rp = _calls(kern)[2](up, x, y, rad, cp, sp, 0.5)
     if not abs(rp / r_exp - 1) < 0.5 * d.radius_tolerance:
         return None
     return x, y, rf, cxx, cxy, cyy, used, n, con, sig_e

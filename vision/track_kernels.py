@@ -136,6 +136,58 @@ _sample_ray_constant = _ray_sampler(BORDER_CONSTANT)
 
 
 @njit(**_JIT)
+def _sample_many(img, x0, y0, w, h, mx, my, N, out, wk, border):
+    """out[q] = the sample of the ``w x h`` window at (x0, y0) of ``img`` at window coordinates
+    (mx[q], my[q]), q < N, with this border: ``_sample``'s numbers, in passes over the samples
+    instead of one sample at a time: the cells (as offsets into the image's pixels) and weights
+    (vectorised), the four pixels of each (loads), the interpolation and rounding (vectorised);
+    a sample outside the window's interior then takes ``_sample`` (a sample inside computes the
+    same either way). ``wk``: work arrays (``_sample_work``), at least N long. About 2.5x as
+    fast as a ray at a time for the disc fit's ~1 700 samples."""
+    IB, INS, AX, AY, P00, P01, P10, P11 = wk
+    w1, h1 = np.float32(w - 1), np.float32(h - 1)
+    zero = np.float32(0.0)
+    if w < 2 or h < 2:
+        for q in range(N):
+            out[q] = _sample(img, x0, y0, w, h, mx[q], my[q], border)
+        return
+    stride = img.shape[1]
+    flat = img.reshape(img.size)
+    base = y0 * stride + x0
+    for q in range(N):
+        sx, sy = mx[q], my[q]
+        ins = (sx >= zero) & (sy >= zero) & (sx < w1) & (sy < h1)
+        INS[q] = ins
+        sx = sx if ins else zero               # (a cell inside, for the loads; redone below)
+        sy = sy if ins else zero
+        ix, iy = np.int32(sx), np.int32(sy)    # (non-negative: truncation is the floor)
+        AX[q] = sx - np.float32(ix)
+        AY[q] = sy - np.float32(iy)
+        IB[q] = base + np.int64(iy) * stride + np.int64(ix)
+    for q in range(N):
+        b = IB[q]
+        P00[q], P01[q] = flat[b], flat[b + 1]
+        P10[q], P11[q] = flat[b + stride], flat[b + stride + 1]
+    for q in range(N):
+        ax, ay = AX[q], AY[q]
+        f00, f01, f10, f11 = np.float32(P00[q]), np.float32(P01[q]), np.float32(P10[q]), np.float32(P11[q])
+        v0 = _fma32(ax, f01 - f00, f00)
+        v1 = _fma32(ax, f11 - f10, f10)
+        v0 = _fma32(ay, v1 - v0, v0)
+        out[q] = max(float((v0 + _ROUND32) - _ROUND32), 0.0)
+    for q in range(N):
+        if not INS[q]:
+            out[q] = _sample(img, x0, y0, w, h, mx[q], my[q], border)
+
+
+@njit(**_JIT)
+def _sample_work(n):
+    """Work arrays of ``_sample_many`` for n samples."""
+    return (np.empty(n, np.int64), np.empty(n, np.bool_), np.empty(n, np.float32), np.empty(n, np.float32),
+            np.empty(n, np.uint8), np.empty(n, np.uint8), np.empty(n, np.uint8), np.empty(n, np.uint8))
+
+
+@njit(**_JIT)
 def sample_rows(img, mx, my, border):
     """``cv2.remap(img, mx, my, INTER_LINEAR, border)`` as float64 (for the tests)."""
     H, W = img.shape
@@ -368,16 +420,9 @@ def _bases(cache, m, n_in, e_n, step, sigma):
 
 
 @njit(fastmath={"contract"}, **_JIT)      # (fused multiply-adds: rounding-level changes only)
-def _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp, sdp, A, Bv, resT, zT):
-    """Residuals of every ray (``PT``: (m, n), a ray per column) on every trial edge, ``resT``
-    (e_n, n), and the projections ``Q^T p`` (4 per edge, ``zT``: (4 e_n, n)).
-
-    ``X^T p`` takes two sums per edge (of S p and S u p; the others are sums of p and of the
-    sample offset times p, once per ray), then ``Q^T p = R^-T X^T p``. The loops over the rays are
-    innermost: independent sums, vectorised, each summed over the samples in order, four samples
-    a pass."""
-    L = m + e_n - 1
-    base = 2 * L
+def _ray_sums(PT, n, m, d0, step, pp, sp, sdp):
+    """Per ray (``PT``: (m, n), a ray per column) the sums of p^2, p and the sample offset times
+    p, over the samples in order (``_project``'s; they do not depend on the edge model)."""
     for i in range(n):
         pp[i] = 0.0
         sp[i] = 0.0
@@ -389,6 +434,22 @@ def _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp, sdp, A, Bv, resT, zT):
             pp[i] += row[i] * row[i]
             sp[i] += row[i]
             sdp[i] += dt * row[i]
+
+
+@njit(fastmath={"contract"}, **_JIT)      # (fused multiply-adds: rounding-level changes only)
+def _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp, sdp, A, Bv, resT, zT, sums_done):
+    """Residuals of every ray (``PT``: (m, n), a ray per column) on every trial edge, ``resT``
+    (e_n, n), and the projections ``Q^T p`` (4 per edge, ``zT``: (4 e_n, n)).
+
+    ``X^T p`` takes two sums per edge (of S p and S u p; the others are sums of p and of the
+    sample offset times p, once per ray: ``_ray_sums``, here unless ``sums_done``: the width
+    choice projects the same rays on several models), then ``Q^T p = R^-T X^T p``. The loops
+    over the rays are innermost: independent sums, vectorised, each summed over the samples in
+    order, four samples a pass."""
+    L = m + e_n - 1
+    base = 2 * L
+    if not sums_done:
+        _ray_sums(PT, n, m, d0, step, pp, sp, sdp)
     m4 = m - m % 4
     for j in range(e_n):
         for i in range(n):
@@ -522,25 +583,18 @@ def _abs_median(res, good, n, buf):
 
 # --- the sub-pixel disc fit (vision.subpixel.refine_disc) -------------------------------------
 @njit(**_JIT)
-def _sample_disc(img, xa, ya, wc, hc, dx_c, dy_c, r, c, s, rel, m, d0, step, PT):
+def _sample_disc(img, xa, ya, wc, hc, dx_c, dy_c, r, c, s, rel, m, d0, step, PT, MX, MY, wk):
     """The rays' samples (subpixel._ray_offsets, then cv2.remap of the crop at (xa, ya) with its
-    border replicated): ``PT`` (m, n), a ray per column."""
-    dt = np.empty(m)
-    mxr = np.empty(m, np.float32)
-    myr = np.empty(m, np.float32)
-    rowbuf = np.empty(m)
-    for t in range(m):
-        dt[t] = d0 + step * t
-    for i in range(c.size):
-        rr = r * rel[i]
-        ci, si = c[i], s[i]
-        for t in range(m):
-            rad = max(rr + dt[t], 0.0)
-            mxr[t] = np.float32(ci * rad + dx_c)
-            myr[t] = np.float32(si * rad + dy_c)
-        _sample_ray_replicate(img, xa, ya, wc, hc, mxr, myr, m, rowbuf)
-        for t in range(m):
-            PT[t, i] = rowbuf[t]
+    border replicated): ``PT`` (m, n), a ray per column; ``MX``, ``MY`` (float32) and ``wk``
+    (``_sample_work``): work arrays of at least m n."""
+    n = c.size
+    for t in range(m):              # (rays innermost: contiguous, vectorised)
+        dt = d0 + step * t
+        for i in range(n):
+            rad = max(r * rel[i] + dt, 0.0)
+            MX[t * n + i] = np.float32(c[i] * rad + dx_c)
+            MY[t * n + i] = np.float32(s[i] * rad + dy_c)
+    _sample_many(img, xa, ya, wc, hc, MX, MY, m * n, PT.reshape(m * n), wk, BORDER_REPLICATE)
 
 
 @njit(**_JIT)
@@ -559,7 +613,9 @@ def _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, 
         if not (q < n_narrow or sigmas[q] <= wide_frac * r):
             continue
         B = _bases(cache, m, n_in, e_n, step, sigmas[q])
-        _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp_, sdp, Acc, Bcc, res_q, z_q)
+        if best_q < 0:
+            _ray_sums(PT, n, m, d0, step, pp, sp_, sdp)          # (once: the same rays each time)
+        _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp_, sdp, Acc, Bcc, res_q, z_q, True)
         resT_q = res_q
         for i in range(n):
             rmin[i] = resT_q[0, i]
@@ -587,16 +643,13 @@ def _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, 
 
 @njit(**_JIT)
 def _circle_fit(e, height, c, s, n, k, min_contrast, min_ray_fraction, with_prior, prior_px, r,
-                sol, sol2, res, G, Ae):
+                sol, sol2, res, G, Ae, ah, buf, wts, tw, good):
     """One pass's edges -> the circle's correction (subpixel.refine_disc, step 3): the rays
     weighted by their squared step, Tukey-reweighted twice, outliers dropped, the prior beside.
     ``sol`` gets (dr, dx, dy) (or (dx, dy) for k = 2), ``sol2`` the same without the prior, ``G``
-    the last Gram matrix, ``res`` the residuals. Returns (ok, rays used, median contrast)."""
-    ah = np.empty(n)
-    buf = np.empty(n)
-    wts = np.empty(n)
-    tw = np.empty(n)
-    good = np.zeros(n, np.bool_)
+    the last Gram matrix, ``res`` the residuals; ``ah``, ``buf``, ``wts``, ``tw`` (float) and
+    ``good`` (bool): work arrays of n (every entry written before it is read). Returns (ok, rays
+    used, median contrast)."""
     cnt = 0
     for i in range(n):
         ah[i] = abs(height[i])
@@ -729,6 +782,12 @@ def refine_disc(img, x, y, r, c, s, sa, sb, sd, has_shape, half_width, first_ext
     sol = np.zeros(3)
     sol2 = np.zeros(3)
     prior = np.array([prior_px, prior_sigma])
+    # work arrays made once per call, not per pass: the samplers' and the samples' (for the
+    # first pass's size, grown if a later pass needs more), the projections', the circle fit's
+    MX, MY, wk, PTbuf = np.empty(0, np.float32), np.empty(0, np.float32), _sample_work(0), np.empty(0)
+    pw_pp, pw_sp, pw_sdp, pw_A, pw_B = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    resbuf, zbuf = np.empty(0), np.empty(0)
+    cf_ah, cf_buf, cf_wts, cf_tw, cf_good = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.bool_)
     for it in range(iterations):
         rng_e = half_width + (first_extra if it == 0 and iterations > 1 else 0.0)
         choose = choose_any and it == 0
@@ -753,21 +812,27 @@ def refine_disc(img, x, y, r, c, s, sa, sb, sd, has_shape, half_width, first_ext
         ya, yb = max(0, int(y - reach)), min(H, int(math.ceil(y + reach)) + 1)
         if xb - xa < 3 or yb - ya < 3:
             return fail
-        PT = np.empty((m, n))
-        _sample_disc(img, xa, ya, xb - xa, yb - ya, x - xa, y - ya, r, c, s, rel, m, d0, step, PT)
-        w = (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty((e_n, n)),
-             np.empty((e_n * 4, n)))
+        if m * n > MX.size:
+            MX, MY, wk, PTbuf = np.empty(m * n, np.float32), np.empty(m * n, np.float32), _sample_work(m * n), \
+                np.empty(m * n)
+        PT = PTbuf[:m * n].reshape((m, n))
+        _sample_disc(img, xa, ya, xb - xa, yb - ya, x - xa, y - ya, r, c, s, rel, m, d0, step, PT, MX, MY, wk)
+        if e_n * n > resbuf.size:
+            resbuf, zbuf = np.empty(e_n * n), np.empty(4 * e_n * n)
+        w = (pw_pp, pw_sp, pw_sdp, pw_A, pw_B, resbuf[:e_n * n].reshape((e_n, n)),
+             zbuf[:4 * e_n * n].reshape((4 * e_n, n)))
         if choose:
             sig_e = _choose_width(cache, PT, n, m, n_in, e_n, d0, e_lo, step, sigmas, n_narrow, wide_frac, r, w)
         B = _bases(cache, m, n_in, e_n, step, sig_e)
         if not choose:
-            _project(PT, n, m, B, e_n, d0, e_lo, step, w[0], w[1], w[2], w[3], w[4], w[5], w[6])
+            _project(PT, n, m, B, e_n, d0, e_lo, step, w[0], w[1], w[2], w[3], w[4], w[5], w[6], False)
         _best_edges(w[5], w[6], B, n, m, e_n, step, e_lo, e, height)
         centre_only = (has_prior and it < iterations - 1
                        and prior_sigma * prior_px <= 0.5 * half_width)
         k = 2 if centre_only else 3
         ok, cnt, con_med = _circle_fit(e, height, c, s, n, k, min_contrast, min_ray_fraction,
-                                       has_prior and not centre_only, prior, r, sol, sol2, res, G, Ae)
+                                       has_prior and not centre_only, prior, r, sol, sol2, res, G, Ae,
+                                       cf_ah, cf_buf, cf_wts, cf_tw, cf_good)
         if not ok:
             return fail
         last = it == iterations - 1
@@ -817,17 +882,19 @@ def profile_radius(img, x, y, rad, cth, sth, step):
     # (the samples are whole grey levels: their differences and sums are exact in any float type,
     # so the float32 mean is the float64 sum divided, then rounded, as numpy's mean computes it)
     gs = np.zeros(L - 2)
-    row = np.empty(L)
-    mx = np.empty(L, np.float32)
-    my = np.empty(L, np.float32)
+    N = nr * L
+    rows = np.empty(N)
+    mx = np.empty(N, np.float32)
+    my = np.empty(N, np.float32)
     for i in range(nr):
         ci, si = cth[i], sth[i]
         for t in range(L):
-            mx[t] = np.float32(x + ci * rad[t])
-            my[t] = np.float32(y + si * rad[t])
-        _sample_ray_replicate(img, 0, 0, W, H, mx, my, L, row)
+            mx[i * L + t] = np.float32(x + ci * rad[t])
+            my[i * L + t] = np.float32(y + si * rad[t])
+    _sample_many(img, 0, 0, W, H, mx, my, N, rows, _sample_work(N), BORDER_REPLICATE)
+    for i in range(nr):            # (the sums in the reference's order: ray after ray)
         for t in range(L - 2):
-            gs[t] += abs(row[t + 2] - row[t])
+            gs[t] += abs(rows[i * L + t + 2] - rows[i * L + t])
     g = np.empty(L - 2, np.float32)
     for t in range(L - 2):
         g[t] = np.float32(gs[t] / nr)
@@ -900,19 +967,21 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
     # (a row near the ball, not used, is not sampled: nothing downstream reads an unused row)
     D = np.empty((S, M - 1), np.float32)
     use = np.zeros(S, np.bool_)
-    row = np.empty(M)
-    mx = np.empty(M, np.float32)
-    my = np.empty(M, np.float32)
+    # the used rows' points one after the other (k-th used row at k M), sampled in one batch
+    mx = np.empty(S * M, np.float32)
+    my = np.empty(S * M, np.float32)
+    k = 0
     for q in range(S):
         px, py = np.float32(pts[q, 0]), np.float32(pts[q, 1])
         nx, ny = np.float32(nrm[q, 0]), np.float32(nrm[q, 1])
+        o = k * M
         for j in range(M):
             tj = np.float32(t[j])
-            mx[j] = px + tj * nx
-            my[j] = py + tj * ny
+            mx[o + j] = px + tj * nx
+            my[o + j] = py + tj * ny
         inside = True
         for j in (0, M - 1):
-            if not (mx[j] >= 0 and mx[j] <= W - 1 and my[j] >= 0 and my[j] <= H - 1):
+            if not (mx[o + j] >= 0 and mx[o + j] <= W - 1 and my[o + j] >= 0 and my[o + j] <= H - 1):
                 inside = False
         use[q] = inside
         if inside and ex_r > 0:
@@ -922,9 +991,16 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
             for j in range(M - 1):
                 D[q, j] = np.float32(nan)
             continue
-        _sample_ray_constant(img, 0, 0, W, H, mx, my, M, row)
-        for j in range(M - 1):
-            D[q, j] = np.float32(row[j + 1] - row[j])
+        k += 1
+    rows = np.empty(k * M)
+    _sample_many(img, 0, 0, W, H, mx, my, k * M, rows, _sample_work(k * M), BORDER_CONSTANT)
+    k = 0
+    for q in range(S):
+        if use[q]:
+            o = k * M
+            for j in range(M - 1):
+                D[q, j] = np.float32(rows[o + j + 1] - rows[o + j])
+            k += 1
     n_use = 0
     for q in range(S):
         n_use += use[q]
