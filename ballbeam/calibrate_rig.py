@@ -26,10 +26,11 @@ from calibration.report import teach_in_report_dict
 from calibration.rig import BeamGeometry, DetectionSettings, Rig, VoltageMap, search_margin_for
 from calibration.rig_file import load_camera
 from calibration.silhouette import SilhouetteTable, ball_centre_to_plane, expected_radius_px
-from calibration.rig_pose import (PITCH_PRIOR_SIGMA_RAD, 
+from calibration.rig_pose import (
     ANGLE_SIGMA_RAD,
     CENTRE_SIGMA_PX,
     MIN_TILT_RAD,
+    PITCH_PRIOR_SIGMA_RAD,
     MeasuredValue,
     PosePoint,
     ball_radius_from_images,

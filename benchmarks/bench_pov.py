@@ -46,6 +46,7 @@ import numpy as np
 import yaml
 
 from ballbeam.calibrate_rig import calibrate_beam
+import calibration.rig_pose as rig_pose
 from calibration.beam_map import image_to_plane, plane_to_position
 from calibration.intrinsics import calibrate_files
 from calibration.patterns import PatternSpec
@@ -192,7 +193,13 @@ def main() -> None:
                     help="every image of the rigs resized to WxH first (cubic; JPEG quality 92), e.g. "
                          "4000x3000 for photos at phone resolution; the 'true rig' column then does not "
                          "apply (its camera is the rendered size's)")
+    ap.add_argument("--tilt-prior", type=float, default=None, metavar="RAD",
+                    help="the pose fit's prior sigma on the plane's tilt about the beam's axis for this run "
+                         "(calibration.rig_pose.PITCH_PRIOR_SIGMA_RAD, default its value): how that value "
+                         "was chosen")
     args = ap.parse_args()
+    if args.tilt_prior is not None:
+        rig_pose.PITCH_PRIOR_SIGMA_RAD = float(args.tilt_prior)
     cv2.setNumThreads(1)
     data = Path(args.data)
     names = args.rig or sorted(p.name for p in data.iterdir() if (p / "truth.csv").exists())

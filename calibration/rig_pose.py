@@ -46,16 +46,18 @@ from calibration.validate import CalibrationError
 MIN_TILT_RAD = 0.02
 #: one sigma of the prior on the plane's tilt about the beam's axis, away from the level line's
 #: start (fit_rig_pose), rad (about 6 deg). Ball centres see this tilt only through perspective,
-#: weakly, and a small error in the lens's focal length moves what they say (red_large's images
-#: at twice their size: 18 deg above the beam "measured to 2.3 deg" with a prior of 0.2 rad, 5 deg
-#: in truth); the prior keeps a fit with little to go on near the start and lets one with
-#: several tilted images move it. It was 0.002 rad (one pixel of residual per 0.01 rad at the
-#: centres' 0.2 px sigma), which held every start: a camera 12 deg below the beam (POV-Ray
-#: blue_backlit_colour) then fitted the ball centre's height 18 mm off with a sigma of 2.2 mm and
-#: its positions 2.3 mm rms. Chosen from 0.002, 0.01, 0.04, 0.07, 0.1 and 0.2 on the POV-Ray set
-#: calibrated from its images (benchmarks/bench_pov.py, the 12 rigs and red_large at 2x): the
-#: sum of the rigs' position RMS 9.5, 9.3, 8.2, 7.0, 7.0 and 7.6 mm, the worst 2.3, 2.2, 1.4,
-#: 1.0, 1.0 and 1.1 mm (chrome_channel and white_sidelit left out: lost balls, one tilted image).
+#: weakly, and small changes of the images move what they say; the prior keeps a fit with
+#: little to go on near the start and lets one with several tilted images move it. It was 0.002
+#: rad (one pixel of residual per 0.01 rad at the centres' 0.2 px sigma), which held every
+#: start: a camera 12 deg below the beam (POV-Ray blue_backlit_colour) then fitted the ball
+#: centre's height 18 mm off with a sigma of 2.2 mm and its positions 2.3 mm rms. Chosen with
+#: ``python benchmarks/bench_pov.py --mode images --tilt-prior RAD`` (and ``--rig red_large
+#: --size 2560x1920``): over 0.002, 0.01, 0.04, 0.07, 0.1 and 0.2 the sum of the rigs' position
+#: RMS 9.54, 9.26, 8.06, 7.34, 7.10, 6.80 mm, the worst 2.33, 2.24, 1.41, 1.02, 1.01, 1.08 mm (11
+#: cases: the rigs without chrome_channel and white_sidelit, whose balls are lost or whose one
+#: tilted image says nothing, and red_large at 2x). 0.2 is not taken: the test's copy of
+#: red_large at 2x (JPEG 95 instead of 92) then fitted the camera 18 deg above the beam for 5,
+#: "measured to 2.3 deg", and tracked at 1.06 mm (0.42 mm with 0.1).
 PITCH_PRIOR_SIGMA_RAD = 0.1
 
 
@@ -143,9 +145,9 @@ class RigPoseFit:
     rms_px : float
     fitted : tuple of str
         Which of "pivot", "height" were fitted (the others held).
-    tilt_rad, sigma_tilt_rad : float
-        The plane's tilt about the beam's axis away from the start's (the level line's map), and
-        its one sigma (the prior's, ``PITCH_PRIOR_SIGMA_RAD``, when the images say nothing).
+    sigma_tilt_rad : float
+        One sigma of the plane's tilt about the beam's axis (about the prior's,
+        ``PITCH_PRIOR_SIGMA_RAD``, when the images say nothing about it).
     """
 
     rvec_cam_rig: tuple[float, float, float]
@@ -157,7 +159,6 @@ class RigPoseFit:
     residual_px: tuple
     rms_px: float
     fitted: tuple[str, ...]
-    tilt_rad: float = math.nan
     sigma_tilt_rad: float = math.nan
 
     def plane(self, camera: CameraModel, source: str = "teach-in pose") -> PlaneMap:
@@ -342,8 +343,7 @@ def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeo
         pass
     return RigPoseFit(tuple(map(float, rvec)), tuple(map(float, tvec)), float(p), float(h), sig_p, sig_h,
                       tuple((float(x), float(y)) for x, y in r), float(np.sqrt(np.mean(r ** 2))),
-                      tuple(n for n, on in (("pivot", fit_pivot), ("height", fit_height)) if on),
-                      float(sol.x[0]), sig_w)
+                      tuple(n for n, on in (("pivot", fit_pivot), ("height", fit_height)) if on), sig_w)
 
 
 def ball_radius_from_images(camera: CameraModel, fit: RigPoseFit, points: Sequence[PosePoint],
