@@ -1270,6 +1270,6 @@ SIGNATURES = [      # (sample_rows, for the tests only, compiles on first use)
 #: each listed kernel's compile time, s (one after the other from an empty cache, this project's
 #: 2-core machine, `benchmarks/bench_startup.py --per-kernel`): only their order matters, for the first run's pool
 #: (``calibration.compiled._schedule``: the longest first; under 0.3 s compiled by every process)
-COMPILE_SECONDS = {"sample_ray": 0.9, "_select": 0.12, "_median": 0.13, "_hist_median": 0.11, "_solve_gram": 0.19,
-                   "_line": 0.16, "refine_disc": 7.9, "profile_radius": 1.0, "measure": 0.8, "beam_fit": 3.7,
-                   "coarse_levels": 1.2, "label_blobs": 3.1}
+COMPILE_SECONDS = {"sample_ray": 1.2, "_select": 0.13, "_median": 0.12, "_hist_median": 0.13, "_solve_gram": 0.28,
+                   "_line": 0.23, "refine_disc": 13.4, "profile_radius": 1.6, "measure": 1.3, "beam_fit": 4.6,
+                   "coarse_levels": 1.1, "label_blobs": 3.5}
