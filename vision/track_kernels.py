@@ -97,44 +97,6 @@ def _sample(img, x0, y0, w, h, sx, sy, border):
     return min(max(float(v), 0.0), 255.0)
 
 
-def _ray_sampler(border):
-    """A sampler of rays, ``f(img, x0, y0, w, h, mx, my, m, out)``: out[t] = the sample of the
-    ``w x h`` window at (x0, y0) of ``img`` at window coordinates (mx[t], my[t]), t < m, with
-    this border (one function per border: the border's case folded away). A ray inside the
-    window's interior (the usual case) takes a loop without the border's cases."""
-
-    @njit(**_JIT)
-    def sample_ray(img, x0, y0, w, h, mx, my, m, out):
-        lo_x = hi_x = mx[0]
-        lo_y = hi_y = my[0]
-        for t in range(1, m):
-            lo_x, hi_x = min(lo_x, mx[t]), max(hi_x, mx[t])
-            lo_y, hi_y = min(lo_y, my[t]), max(hi_y, my[t])
-        if lo_x >= 0 and lo_y >= 0 and hi_x < w - 1 and hi_y < h - 1:
-            for t in range(m):
-                sx, sy = mx[t], my[t]
-                ix, iy = int(sx), int(sy)           # (non-negative: truncation is the floor)
-                ax = sx - np.float32(ix)
-                ay = sy - np.float32(iy)
-                ix += x0
-                iy += y0
-                f00, f01 = np.float32(img[iy, ix]), np.float32(img[iy, ix + 1])
-                f10, f11 = np.float32(img[iy + 1, ix]), np.float32(img[iy + 1, ix + 1])
-                v0 = _fma32(ax, f01 - f00, f00)
-                v1 = _fma32(ax, f11 - f10, f10)
-                v0 = _fma32(ay, v1 - v0, v0)
-                out[t] = max(float((v0 + _ROUND32) - _ROUND32), 0.0)
-        else:
-            for t in range(m):
-                out[t] = _sample(img, x0, y0, w, h, mx[t], my[t], border)
-
-    return sample_ray
-
-
-_sample_ray_replicate = _ray_sampler(BORDER_REPLICATE)
-_sample_ray_constant = _ray_sampler(BORDER_CONSTANT)
-
-
 @njit(**_JIT)
 def _sample_many(img, x0, y0, w, h, mx, my, N, out, wk, border):
     """out[q] = the sample of the ``w x h`` window at (x0, y0) of ``img`` at window coordinates
@@ -1250,8 +1212,6 @@ _WORK = nt.Tuple((_f64_1, _f64_1, _f64_1, _f64_1, _f64_1, _f64_2, _f64_2))
 # per literal argument, and the first run takes a third longer). The other helpers compile with
 # their callers, and the cache keeps them inside them (fewer entries to load at start-up).
 SIGNATURES = [      # (sample_rows, for the tests only, compiles on first use)
-    (_sample_ray_replicate, [nt.void(_u8_2, _i64, _i64, _i64, _i64, _f32_1, _f32_1, _i64, _f64_1)]),
-    (_sample_ray_constant, [nt.void(_u8_2, _i64, _i64, _i64, _i64, _f32_1, _f32_1, _i64, _f64_1)]),
     (_select, [_f64(_f64_1, _i64, _i64)]),
     (_median, [_f64(_f64_1, _i64)]),
     (_hist_median, [_f64(_i64_1, _i64, _i64, _f64)]),
@@ -1270,6 +1230,6 @@ SIGNATURES = [      # (sample_rows, for the tests only, compiles on first use)
 #: each listed kernel's compile time, s (one after the other from an empty cache, this project's
 #: 2-core machine, `benchmarks/bench_startup.py --per-kernel`): only their order matters, for the first run's pool
 #: (``calibration.compiled._schedule``: the longest first; under 0.3 s compiled by every process)
-COMPILE_SECONDS = {"sample_ray": 1.2, "_select": 0.13, "_median": 0.12, "_hist_median": 0.13, "_solve_gram": 0.28,
+COMPILE_SECONDS = {"_select": 0.13, "_median": 0.12, "_hist_median": 0.13, "_solve_gram": 0.28,
                    "_line": 0.23, "refine_disc": 13.4, "profile_radius": 1.6, "measure": 1.3, "beam_fit": 4.6,
                    "coarse_levels": 1.1, "label_blobs": 3.5}
