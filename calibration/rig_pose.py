@@ -57,7 +57,9 @@ MIN_TILT_RAD = 0.02
 #: cases: the rigs without chrome_channel and white_sidelit, whose balls are lost or whose one
 #: tilted image says nothing, and red_large at 2x). 0.2 is not taken: the test's copy of
 #: red_large at 2x (JPEG 95 instead of 92) then fitted the camera 18 deg above the beam for 5,
-#: "measured to 2.3 deg", and tracked at 1.06 mm (0.42 mm with 0.1).
+#: "measured to 2.3 deg", and tracked at 1.06 mm (0.42 mm with 0.1; a scratch run of the test's
+#: steps, test_a_rig_photographed_at_twice_the_resolution_calibrates_and_tracks, whose bound
+#: of 0.6 mm fails with 0.2).
 PITCH_PRIOR_SIGMA_RAD = 0.1
 
 
