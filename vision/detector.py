@@ -106,6 +106,18 @@ class DetectorParams:
         exceed the median in the ring 1.4 r .. 2.2 r around it by this (0..1), so that a speck or
         an object that is not the ball's colour (more than its surroundings are) is not taken
         for it, whatever its shape.
+    line_max_rms_px, line_max_rms_edge_widths : float
+        The search along the beam's line (:func:`find_ball_on_line`) takes a fit only when its
+        edge points lie on its circle within ``max(line_max_rms_px, line_max_rms_edge_widths *
+        edge width)`` (RMS, pixels): a ball's outline is a circle to the precision its edge's
+        sharpness allows, while straight edges that happen to touch a circle on the line (a
+        poster's corner above the beam, a pattern's edges) leave their points off it by more
+        than a sharp edge's width. Measured on the POV set under the changes of
+        ``bench_robustness.py`` (the line search's own answers): balls found 0.17 px median,
+        99 % under 0.66 px (those at edge widths >= 1.15 px); the look-alikes 0.55-0.84 px, all
+        but one at an edge width of 0.55 px. Over the twelve rigs and twelve changes: wrong balls
+        19 -> 8, ``ok`` on frames without a ball 20 -> 13, balls found 2066 -> 2055 (10 of them
+        chrome_channel's, whose calibration from its images moved; one yellow_far's at noise 8).
     """
 
     coarse_radius_px: float = 4.0
@@ -127,6 +139,8 @@ class DetectorParams:
     min_streak_fill: float = 0.85
     min_colour_match: float = 0.3
     streak_radius_prior: bool = True
+    line_max_rms_px: float = 0.5
+    line_max_rms_edge_widths: float = 1.0
 
 
 def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: float | None = None,
@@ -523,7 +537,8 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
     for i in picked:
         det = refine_at(fit_image, float(cx[i]), float(cy[i]), float(rr[i]),
                         shape_px2=shape_at(float(cx[i]), float(cy[i])) if shape_at is not None else None,
-                        max_shift_px=float(rr[i]), params=params)
+                        max_shift_px=float(rr[i]), params=params,
+                        max_rms=(params.line_max_rms_px, params.line_max_rms_edge_widths))
         # most of the outline must be seen (a circle that straddles the beam's straight edges
         # fits half its rays)
         if det is not None and det.score >= 0.7 and (best is None or det.score > best.score):
@@ -540,7 +555,8 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
 def refine_at(fit_image: FitImage, x_px: float, y_px: float, radius_px: float, *,
               shape_px2: np.ndarray | None = None, edge_sigma_px: float | None = None,
               min_contrast: float = 0.0, max_shift_px: float = 2.5,
-              params: DetectorParams = DetectorParams()) -> Detection | None:
+              params: DetectorParams = DetectorParams(),
+              max_rms: tuple[float, float] | None = None) -> Detection | None:
     """The tracker's fast path: a sub-pixel fit straight at a predicted centre, accepted only when
     it is the ball there (radius and profile radius within the tolerances, at least half the
     rays, moved less than ``max_shift_px``, contrast at least ``min_contrast``); else None.
@@ -554,6 +570,9 @@ def refine_at(fit_image: FitImage, x_px: float, y_px: float, radius_px: float, *
         Expected silhouette conic (see :func:`vision.subpixel.refine_disc`).
     edge_sigma_px : float, optional
         The edge width of the last frame (None: chosen by the fit).
+    max_rms : (floor_px, edge_widths), optional
+        Also required: the edge points' RMS distance from the fitted circle at most
+        ``max(floor_px, edge_widths * edge width)`` (see ``DetectorParams.line_max_rms_px``).
     """
     img, ox, oy = fit_image.around(x_px, y_px, radius_px)
     x, y = x_px - ox, y_px - oy
@@ -566,6 +585,8 @@ def refine_at(fit_image: FitImage, x_px: float, y_px: float, radius_px: float, *
             and fit.contrast >= min_contrast
             and abs(profile_radius(img, fit.x_px, fit.y_px, 0.5 * radius_px, 1.5 * radius_px)
                     / radius_px - 1) < 0.5 * params.radius_tolerance):
+        return None
+    if max_rms is not None and not fit.rms_px <= max(max_rms[0], max_rms[1] * fit.edge_sigma_px):
         return None
     if ox or oy:
         fit = replace(fit, x_px=fit.x_px + ox, y_px=fit.y_px + oy)

@@ -348,3 +348,32 @@ def test_a_noisy_camera_calibrates_from_its_noisy_images(tmp_path, capsys):
     assert false == 0 and wrong == 0
     assert len(err) >= 13
     assert math.sqrt(np.mean(np.square(err))) <= 2.2 and np.max(np.abs(err)) <= 5.0
+
+
+def test_straight_edges_touching_a_circle_on_the_line_are_not_a_ball(tmp_path, capsys):
+    """green_clutter's frame without a ball at 0.12 rad: the poster's corner above the beam, its
+    hexagons' edges and the beam's own top edge touch a circle of the ball's size on the
+    ball-centre line, and the search along the line fitted it (61 rays, 72 % of them kept) with
+    its edge points 0.63-0.69 px off the circle at a sharp edge (0.55 px wide), where the balls
+    it finds sit at 0.17 px (median; ``DetectorParams.line_max_rms_px``). Under half the light,
+    a darker tone curve (gamma 1.8) and JPEG 40 it was an ``ok`` at 88 mm on all three before
+    the gate; now none. The check can fail: without the gate the same frames give ``ok``."""
+    import dataclasses
+
+    from vision.detector import DetectorParams
+    from vision.sensor import SensorParams
+
+    d = DATA / "green_clutter"
+    rig = load_rig(_calibrate(d, tmp_path, capsys))
+    img = cv2.imread(str(d / "noball" / "noball_01.png"), cv2.IMREAD_UNCHANGED)
+    f = img.astype(np.float64)
+    jpeg = cv2.imdecode(cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 40])[1], cv2.IMREAD_UNCHANGED)
+    changed = [np.clip(np.rint(g), 0, 255).astype(np.uint8) for g in (0.5 * f, 255.0 * (f / 255.0) ** 1.8)]
+    changed.append(jpeg)
+
+    def n_ok(params: SensorParams) -> int:
+        return sum(BallSensor(rig, params).measure(Frame(g, 0.0, 0))[1].status is Status.OK for g in changed)
+
+    assert n_ok(SensorParams()) == 0
+    ungated = SensorParams(detector=dataclasses.replace(DetectorParams(), line_max_rms_px=math.inf))
+    assert n_ok(ungated) >= 2      # (3 of 3 today)
