@@ -7,8 +7,9 @@ the beam's length typed); then every track frame is changed and measured cold by
 :class:`vision.sensor.BallSensor`. Changes (8-bit, clipped): ``dark0.5`` / ``bright1.5`` (all
 channels scaled: a dimmer or brighter lamp, another exposure; 1.5 clips the bright walls),
 ``gamma0.6`` / ``gamma1.8`` (another tone curve), ``noise4``, ``noise8`` (Gaussian noise, sigma
-4 and 8 grey levels), ``blur1.5`` (Gaussian blur, sigma 1.5 px: defocus), ``motion10`` (the ball
-swept 10 px along the rows during the exposure), ``jpeg40`` (JPEG quality 40), ``vignette``
+4 and 8 grey levels), ``blur1.5`` (Gaussian blur, sigma 1.5 px: defocus), ``motion4`` and
+``motion10`` (the ball swept 4 or 10 px along the rows during the exposure: at 1 px per mm, a
+ball at 0.4 or 1 m/s in a 10 ms exposure), ``jpeg40`` (JPEG quality 40), ``vignette``
 (light falling to half at the corners), ``gradient`` (light from 0.6 to 1.2 across the image).
 Per change and rig: found (``ok``) of 16 and the position's RMS error over them; a wrong ``ok``
 (more than 10 mm off) is counted apart (``wrong``), and so is an ``ok`` on the rig's frames
@@ -40,7 +41,7 @@ from vision.appearance import to_grey  # noqa: E402
 from vision.sensor import BallSensor  # noqa: E402
 from vision.types import Frame, Status  # noqa: E402
 
-CHANGES = ("none", "dark0.5", "bright1.5", "gamma0.6", "gamma1.8", "noise4", "noise8", "blur1.5", "motion10",
+CHANGES = ("none", "dark0.5", "bright1.5", "gamma0.6", "gamma1.8", "noise4", "noise8", "blur1.5", "motion4", "motion10",
            "jpeg40", "vignette", "gradient")
 #: an ``ok`` this far from the truth is a wrong ball, not an inaccurate one
 WRONG_M = 0.010
@@ -48,7 +49,7 @@ WRONG_M = 0.010
 
 def change(kind: str, img: np.ndarray, rng: np.random.Generator, ball=None) -> np.ndarray:
     """The frame with one condition changed (module docstring); ``ball``: (x, y, radius) px of
-    the ball's true silhouette, for ``motion10`` (None: a frame without a ball, unchanged)."""
+    the ball's true silhouette, for ``motion4`` and ``motion10`` (None: a frame without a ball, unchanged)."""
     if kind == "jpeg40":
         ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 40])
         return cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
@@ -66,16 +67,17 @@ def change(kind: str, img: np.ndarray, rng: np.random.Generator, ball=None) -> n
         f = f + rng.normal(0.0, float(kind[5:]), f.shape)
     elif kind == "blur1.5":
         f = cv2.GaussianBlur(f, (0, 0), 1.5)
-    elif kind == "motion10":
-        # the ball swept 10 px along the image's rows during the exposure, centred on its
+    elif kind in ("motion4", "motion10"):
+        # the ball swept 4 or 10 px along the image's rows during the exposure, centred on its
         # mid-exposure position (it moves along a nearly level beam; the scene stands still):
         # the frame averaged over the sweep inside the streak's outline (the ball's disc swept,
         # 2 px wider), the rest as it was
         if ball is not None:
             x, y, r = ball
-            swept = cv2.filter2D(f, -1, np.full((1, 11), 1.0 / 11.0), borderType=cv2.BORDER_REFLECT)
+            n = int(kind[6:])
+            swept = cv2.filter2D(f, -1, np.full((1, n + 1), 1.0 / (n + 1)), borderType=cv2.BORDER_REFLECT)
             yy, xx = np.mgrid[0:H, 0:W]
-            d = np.hypot(np.maximum(np.abs(xx - x) - 5.0, 0.0), yy - y)
+            d = np.hypot(np.maximum(np.abs(xx - x) - 0.5 * n, 0.0), yy - y)
             w = np.clip(r + 3.0 - d, 0.0, 1.0)
             f = f + (swept - f) * (w[..., None] if f.ndim == 3 else w)
     elif kind in ("vignette", "gradient"):

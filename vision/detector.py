@@ -476,10 +476,12 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
     where the blob search found none: a circle of the expected radius is scored at points every
     third of a radius along the line by the edge strength on it (the radial derivative's
     magnitude, polarity-free: a sphere whose shading crosses the wall's level still scores), and
-    the best few are refined with the edge fit (:func:`refine_at`, allowed to move a radius;
-    at most ``_CLUSTER_PEAKS`` of them within ``_CLUSTER_RADII`` radii of each other).
-    Clutter off the line cannot compete, and a ball that touches a rod as dark as itself needs
-    no blob of its own.
+    the best are refined with the edge fit (:func:`refine_at`, allowed to move a radius; at
+    most ``_CLUSTER_PEAKS`` spots within ``_CLUSTER_RADII`` radii of each other, a spot tried
+    again on a neighbouring line when its first fit failed out of the fit's reach; the fit taken
+    only when its edge points lie on its circle, ``DetectorParams.line_max_rms_px``). Clutter
+    off the line cannot compete, and a ball that touches a rod as dark as itself needs no blob
+    of its own.
 
     Parameters
     ----------
@@ -489,6 +491,11 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
         The line's ends, pixels.
     radius_at : callable (x_px, y_px) -> float
         Expected radius along the line.
+    max_peaks : int
+        At most this many areas of the line are refined (an area: spots within
+        ``_CLUSTER_RADII`` radii of each other).
+    offsets_r : tuple of float
+        The lines searched, offset from the given one by these fractions of a radius.
     """
     grey = to_grey(image) if image.ndim == 3 else image
     fit_image = FitImage(image, settings)
@@ -501,6 +508,7 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
     t = np.tile(np.linspace(0.0, 1.0, n_along), len(offsets_r))
     # and on lines beside it, a fraction of a radius off (the rig's line is not exact)
     nx, ny = -(yb - ya) / L, (xb - xa) / L
+    ux, uy = ny, -nx
     off = np.repeat(np.asarray(offsets_r, np.float64) * r0, n_along)
     cx, cy = xa + t * (xb - xa) + off * nx, ya + t * (yb - ya) + off * ny
     n = len(cx)
@@ -526,26 +534,46 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
     # a peak well above the line's typical score
     typical = float(np.median(score))
     order = [i for i in np.argsort(-score) if score[i] > max(params.min_contrast, 2.5 * typical)]
-    picked: list[int] = []
-    for i in order:
-        near = [math.hypot(cx[i] - cx[j], cy[i] - cy[j]) for j in picked]
-        if all(dj > r0 for dj in near) and sum(dj <= _CLUSTER_RADII * r0 for dj in near) < _CLUSTER_PEAKS:
-            picked.append(i)
-        if len(picked) >= max_peaks:
-            break
+    # best first. A peak within a radius of one tried before is skipped, but the same spot on a
+    # neighbouring line (along the line within a third of a radius) is tried again when the
+    # first try failed and the fit could not have reached it (refine_at's first search: 2 px +
+    # refine_half_width_px): where rods or the beam's edges cross the circle on a line beside
+    # the ball's, that line's peak can outscore the ball's own and fail (POV-Ray orange_rods
+    # with the ball swept 4 px: 5 of 16 lost so). At most ``_CLUSTER_PEAKS`` spots within
+    # ``_CLUSTER_RADII`` radii of each other, at most ``max_peaks`` such areas.
+    reach = min(r0, 2.0 + params.refine_half_width_px)
+    tried: list[tuple[int, bool, bool]] = []       # (peak, fit taken, a spot's second try)
     best, like = None, None
-    for i in picked:
+    areas = 0
+    for i in order:
+        retry, skip, n_close = False, False, 0
+        for j, taken, again in tried:
+            dj = math.hypot(cx[i] - cx[j], cy[i] - cy[j])
+            if dj <= r0:
+                same_spot = (j // n_along != i // n_along
+                             and abs((cx[i] - cx[j]) * ux + (cy[i] - cy[j]) * uy) <= r0 / 3.0)
+                if taken or again or not same_spot or dj <= reach:
+                    skip = True
+                    break
+                retry = True
+            n_close += dj <= _CLUSTER_RADII * r0 and not again
+        if skip or (not retry and (n_close >= _CLUSTER_PEAKS or (n_close == 0 and areas >= max_peaks))):
+            continue
+        areas += n_close == 0 and not retry
         det = refine_at(fit_image, float(cx[i]), float(cy[i]), float(rr[i]),
                         shape_px2=shape_at(float(cx[i]), float(cy[i])) if shape_at is not None else None,
                         max_shift_px=float(rr[i]), params=params,
                         max_rms=(params.line_max_rms_px, params.line_max_rms_edge_widths))
         # most of the outline must be seen (a circle that straddles the beam's straight edges
         # fits half its rays)
-        if det is not None and det.score >= 0.7 and (best is None or det.score > best.score):
-            if fit_image.colour and like is None:
+        taken = det is not None and det.score >= 0.7
+        if taken and fit_image.colour:
+            if like is None:
                 like = detection_image(image, settings)
-            if fit_image.colour and _colour_match(like, det) < params.min_colour_match:
-                continue    # (the blob path's colour gate: an outline on a chessboard is not the ball)
+            # (the blob path's colour gate: an outline on a chessboard is not the ball)
+            taken = _colour_match(like, det) >= params.min_colour_match
+        tried.append((i, taken, retry))
+        if taken and (best is None or det.score > best.score):
             best = det
     if best is None:
         return Detection(Status.NO_BALL, note="no ball along the beam's line")
