@@ -140,16 +140,16 @@ def _track_cold(rig, d: Path, change=None) -> tuple[list[float], int, int]:
     return err, wrong, false
 
 
-def _swept(f: np.ndarray, r: dict) -> np.ndarray:
-    """The frame (float64) with its ball swept 10 px along the rows during the exposure, centred
-    on its true position: the frame averaged over the sweep inside the streak's outline (as
-    ``benchmarks/bench_robustness.py``'s ``motion10``), the rest as it was."""
+def _swept(f: np.ndarray, r: dict, n_px: int = 10) -> np.ndarray:
+    """The frame (float64) with its ball swept ``n_px`` along the rows during the exposure,
+    centred on its true position: the frame averaged over the sweep inside the streak's outline
+    (as ``benchmarks/bench_robustness.py``'s ``motion10`` and ``motion4``), the rest as it was."""
     if r["ball_visible"] != "1":
         return f
     x, y, rad = float(r["ellipse_x_px"]), float(r["ellipse_y_px"]), float(r["radius_px"])
-    swept = cv2.filter2D(f, -1, np.full((1, 11), 1.0 / 11.0), borderType=cv2.BORDER_REFLECT)
+    swept = cv2.filter2D(f, -1, np.full((1, n_px + 1), 1.0 / (n_px + 1)), borderType=cv2.BORDER_REFLECT)
     yy, xx = np.mgrid[0:f.shape[0], 0:f.shape[1]]
-    w = np.clip(rad + 3.0 - np.hypot(np.maximum(np.abs(xx - x) - 5.0, 0.0), yy - y), 0.0, 1.0)
+    w = np.clip(rad + 3.0 - np.hypot(np.maximum(np.abs(xx - x) - 0.5 * n_px, 0.0), yy - y), 0.0, 1.0)
     return f + (swept - f) * (w[..., None] if f.ndim == 3 else w)
 
 
@@ -377,3 +377,20 @@ def test_straight_edges_touching_a_circle_on_the_line_are_not_a_ball(tmp_path, c
     assert n_ok(SensorParams()) == 0
     ungated = SensorParams(detector=dataclasses.replace(DetectorParams(), line_max_rms_px=math.inf))
     assert n_ok(ungated) >= 2      # (3 of 3 today)
+
+
+def test_the_line_search_tries_the_balls_own_line_where_the_one_beside_it_failed(tmp_path, capsys):
+    """orange_rods with its ball swept 4 px by its motion: no blob is the ball (the streak merges
+    with the rods), and along the beam's line the best peak lies on the line half a radius below
+    the ball's, where the rods' edges cross the circle; its fit fails, and it used to block the
+    ball's own peak 6 px above it: 11 of 16 found, the other five taking a fixture beyond the
+    beam's end (``out_of_range``). The same spot is now tried again on the neighbouring line
+    when the first fit could not have reached it: 15 of 16 (``bench_robustness.py``'s
+    ``motion4``). Bounds: at least 14 found, no wrong ball, within the rig's cold test's error
+    bounds loosened for the blur (measured 0.65 mm rms)."""
+    d = DATA / "orange_rods"
+    rig = load_rig(_calibrate(d, tmp_path, capsys))
+    err, wrong, false = _track_cold(rig, d, lambda f, r: _swept(f, r, 4))
+    assert wrong == 0 and false == 0
+    assert len(err) >= 14
+    assert math.sqrt(np.mean(np.square(err))) <= 1.0 and np.max(np.abs(err)) <= 2.5
