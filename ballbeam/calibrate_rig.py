@@ -716,6 +716,7 @@ def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings
     """The pose fit with the tilted images, the angles re-measured with the fitted rig."""
     use = sorted(level + tilted)
     ang = {i: (0.0 if i in level else angles[i][0]) for i in use}
+    notes: list[str] = []
     plane = res0.plane
     fit_p, fit_h = "pivot_from_left_m" not in typed, "ball_centre_height_m" not in typed
     held: dict[str, str] = {}
@@ -733,6 +734,14 @@ def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings
             for i, (a, _) in zip(use, new):
                 if i in tilted and math.isfinite(a):
                     ang[i] = a
+            # a sweep image (its ball's position unknown) whose angle, re-measured with the
+            # fitted rig, is under the tilt a position fit needs: left out (else the fit refuses)
+            flat = [i for i in use if i in tilted and not math.isfinite(points[i].position_m)
+                    and abs(ang[i]) < MIN_TILT_RAD]
+            if flat:
+                use = [i for i in use if i not in flat]
+                notes += [f"sweep image {Path(points[i].label).name}: the beam nearly level there with the fitted "
+                          f"rig ({ang[i]:+.3f} rad): not used" for i in flat]
         if attempt:
             break
         # a value the tilted images measure worse than the assumption would be known (few or
@@ -795,7 +804,7 @@ def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings
                      "the beam's angle in each image from its edges (vision.beam_angle)"),
         warnings=tuple(warnings), notes=(f"pose fit: RMS {fit.rms_px:.3f} px over {len(use)} ball centres",
                                          _tilt_note(fit)))
-    return res, b, [], geometry
+    return res, b, notes, geometry
 
 
 def calibrate_beam(*, beam: BeamGeometry, ball_at: Sequence[tuple[float, str | Path]] = (),

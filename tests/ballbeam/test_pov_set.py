@@ -394,3 +394,25 @@ def test_the_line_search_tries_the_balls_own_line_where_the_one_beside_it_failed
     assert wrong == 0 and false == 0
     assert len(err) >= 14
     assert math.sqrt(np.mean(np.square(err))) <= 1.0 and np.max(np.abs(err)) <= 2.5
+
+
+def test_a_sweep_image_whose_refitted_angle_is_nearly_level_is_left_out(tmp_path, capsys):
+    """orange_rods_colour with noise of 4 grey levels in every image: one sweep image's beam,
+    measured at the tilt a position fit needs when it was taken, is re-measured nearly level
+    with the fitted rig, and the pose fit refused the whole calibration ("a sweep image (the
+    ball's position unknown) needs the beam tilted"). That image is now left out of the fit
+    with a note (here the fit with the sweep images is then dropped as less certain than the
+    teach-in images', which the report says) and the rig calibrates: 16 of 16 found at 0.82 mm (``bench_robustness.py --noisy-calibration
+    4``). Bounds: 15 found, 1.5 mm RMS, 4 mm max (the noise-free rig's bounds with the noise's
+    share)."""
+    d = tmp_path / "orange_rods_colour"
+    rng = np.random.default_rng(0)
+    _copy_rig(DATA / "orange_rods_colour", d,
+              lambda im: np.clip(np.rint(im + rng.normal(0.0, 4.0, im.shape)), 0, 255).astype(np.uint8))
+    out = tmp_path / "cal"
+    out.mkdir()
+    rig = load_rig(_calibrate(d, out, capsys))     # (refused before)
+    err, wrong, false = _track_cold(rig, d)
+    assert false == 0 and wrong == 0
+    assert len(err) >= 15
+    assert math.sqrt(np.mean(np.square(err))) <= 1.5 and np.max(np.abs(err)) <= 4.0
