@@ -96,18 +96,45 @@ def level_subset(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGe
     off it and three or more remain (a tilted image's ball leaves the level line by centimetres)."""
     idx = [i for i, q in enumerate(points) if q.on == "ball"]
     tol = max(0.002, 0.005 * beam.length_m)
+    reordered = False
     while len(idx) > 2:
         try:
             # (a projective map through three points fits them exactly: it cannot tell which is off)
             res = fit_teach_in([points[i] for i in idx], camera, beam, projective=projective if len(idx) >= 4 else False)
         except CalibrationError:
-            break
+            # the positions do not increase along the balls' line: a ball found in the wrong
+            # place (another round thing, under heavy noise); once, the largest set in order
+            keep = [] if reordered else _in_order([points[i] for i in idx], camera)
+            reordered = True
+            if not 2 <= len(keep) < len(idx):
+                break
+            idx = [idx[k] for k in keep]
+            continue
         off = np.abs(np.asarray(res.off_line_m))
         worst = int(np.argmax(off))
         if off[worst] <= tol:
             break
         idx.pop(worst)
     return idx
+
+
+def _in_order(points: Sequence[TeachPoint], camera: CameraModel) -> list[int]:
+    """Indices of the largest set of ``points`` whose image positions along their line
+    (undistorted, the line's total least squares direction) increase with their typed positions
+    (the longest such subsequence; the first of equally long ones)."""
+    xy = camera.undistort_px(np.array([[q.x_px, q.y_px] for q in points], np.float64))
+    pos = np.array([q.position_m for q in points])
+    c = xy - xy.mean(axis=0)
+    e = np.linalg.svd(c)[2][0]
+    u = c @ e
+    if np.dot(u - u.mean(), pos - pos.mean()) < 0:
+        u = -u
+    order = sorted(range(len(points)), key=lambda k: (pos[k], u[k]))
+    best: list[list[int]] = []          # best[k]: the longest run in order ending at order[k]
+    for k, i in enumerate(order):
+        prev = [best[j] for j in range(k) if u[order[j]] < u[i] and pos[order[j]] < pos[i]]
+        best.append(max(prev, key=len, default=[]) + [i])
+    return sorted(max(best, key=len, default=[]))
 
 
 def _enough_level(level: list[int], points, why: str) -> None:
@@ -484,11 +511,12 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
             on_plane = _fit_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam, settings,
                                      res, typed, ball_plane, face_plane, plane_rms_px, projective)
             rig_sw = build_rig(on_plane[0], camera, on_plane[1], detection=settings)
-        n0 = len(points)
+        n0, n_level = len(points), 0
         for path in sweep:
             found_sw = _sweep_ball(path, rig_sw, noise)
             if isinstance(found_sw, str):
                 notes.append(found_sw)
+                n_level += "the beam is level there" in found_sw
                 continue
             img_sw, d_sw, a_sw = found_sw
             images.append((str(path), img_sw))
@@ -498,6 +526,11 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
             angles.append((a_sw, math.nan))
             tilted.append(len(points) - 1)
         notes.append(f"{len(points) - n0} of {len(sweep)} sweep images used (the ball's position there fitted)")
+        if len(sweep) >= 3 and n_level == len(sweep):
+            # (POV-Ray steel_rods with noise 8 in every image: a level edge taken for the beam's)
+            notes.append(f"warning: the beam measured level in all {len(sweep)} sweep images: the edge taken for "
+                         "the beam's may be another one (track a sweep image with --overlay: the ball-centre line is drawn at the angle measured), or "
+                         "the recording did not tilt the beam")
     if tilted and ball_plane is None and camera_calibrated:
         fitted = _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings, res, typed)
         if first is not None and len(fitted[3]) == len(first[3]):
