@@ -36,6 +36,7 @@ from dataclasses import replace
 from calibration.rig import DetectionSettings
 from vision.appearance import FitImage, detection_image, to_grey
 from vision.blobs import Blob, blobs_above
+from vision.fast_search import search_fast
 from vision.subpixel import DiscFit, profile_radius, refine_disc
 from vision.threshold import coarse_levels
 from vision.types import Detection, Status
@@ -190,6 +191,11 @@ def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: floa
     if x1 - x0 < 4 or y1 - y0 < 4:
         return Detection(Status.NO_BALL, note="search region outside the image")
 
+    # a grey frame with the compiled kernels: the same search with less Python around them
+    det = search_fast(up, fit_image, (x0, y0, x1, y1), r_exp, settings, params, predicted_xy, gate, beam_segment,
+                      beam_margin_px, radius_at, shape_at)
+    if det is not None:
+        return det
     return _select(up, fit_image, (x0, y0, x1, y1), r_exp, settings, params, predicted_xy, gate, beam_segment,
                    beam_margin_px, radius_at, shape_at, relaxed=False)
 
