@@ -252,6 +252,7 @@ class SilhouetteTable:
         self.has_pose = rig.plane.has_pose
         self._outside: dict[tuple[int, int], np.ndarray | None] = {}
         self._table = None
+        self._terms: dict[tuple[int, int], tuple[float, tuple[float, float, float] | None]] = {}
 
     def expected_at(self, x_px: float, y_px: float) -> tuple[float, np.ndarray | None]:
         """(:meth:`radius_at`, :meth:`shape_at`) at an image point, from one look-up of the grid
@@ -260,6 +261,32 @@ class SilhouetteTable:
         if hit is not None:
             return (hit[1] if hit[0] is not None else self.fallback_radius_px), hit[0]
         return self.radius_at(x_px, y_px), self.shape_at(x_px, y_px)
+
+    def expected_terms_at(self, x_px: float, y_px: float) -> tuple[float, tuple[float, float, float] | None]:
+        """:meth:`expected_at` with the conic as its terms ``(S[0, 0], S[0, 1], S[1, 1])`` (None
+        where there is none), cached per grid cell (both depend only on the cell): the tracked
+        frame's fast path asks for them every frame, where the grid's look-up, the conic's copy
+        and its conversion to floats cost several microseconds."""
+        if not self.has_pose:
+            return self.fallback_radius_px, None
+        key = None
+        if math.isfinite(x_px) and math.isfinite(y_px):
+            step = self.STEP_PX
+            key = (int(round(x_px / step)), int(round(y_px / step)))
+            hit = self._terms.get(key)
+            if hit is not None:
+                return hit
+        r, S = self.expected_at(x_px, y_px)
+        terms = None
+        if S is not None:
+            (sa, sb), (_, sd) = S.tolist()
+            terms = (sa, sb, sd)
+        out = (r, terms)
+        if key is not None:
+            if len(self._terms) > self._MAX_OUTSIDE:
+                self._terms.clear()
+            self._terms[key] = out
+        return out
 
     def radius_at(self, x_px: float, y_px: float) -> float:
         """Expected apparent (mean) radius at an image point, pixels."""

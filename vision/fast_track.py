@@ -66,7 +66,7 @@ def track_fast(sensor, img: np.ndarray, grey: np.ndarray, t_s: float, encoder_an
         angle, sig_a, _, _ = angle_found
         source = ANGLE_FROM_IMAGE
     # --- the ball at the prediction (BallSensor._find's first try, detector.refine_at) ---------
-    r_exp, shape = sensor.expected_at(px, py)
+    r_exp, shape = sensor.expected_terms_at(px, py)
     d = P.detector
     up = np.ascontiguousarray(ball_up(img, rig.detection.polarity))
     fit = _disc_at(kern, up, px, py, r_exp, shape, tr.edge_sigma, 0.5 * tr.contrast, d)
@@ -186,8 +186,9 @@ def _profile_radii(r_exp: float) -> np.ndarray:
 
 
 def _disc_at(kern, up, px: float, py: float, r_exp: float, shape, edge_sigma, min_contrast: float, d):
-    """detector.refine_at(FitImage, px, py, r_exp, shape_px2=shape, edge_sigma_px=edge_sigma,
-    min_contrast=min_contrast) on a grey frame: (x, y, r, cov_xx, cov_xy, cov_yy, rays used,
+    """detector.refine_at(FitImage, px, py, r_exp, shape_px2=S, edge_sigma_px=edge_sigma,
+    min_contrast=min_contrast) on a grey frame, ``shape`` the terms (S[0, 0], S[0, 1], S[1, 1]) of
+    the conic S or None (``SilhouetteTable.expected_terms_at``): (x, y, r, cov_xx, cov_xy, cov_yy, rays used,
     rays, contrast, edge sigma) or None where refine_at returns None (refine_disc's arguments as
     refine_at passes them: 2 iterations, 0.5 px steps, its default contrast and ray floors)."""
     if not r_exp > 0:
@@ -197,7 +198,7 @@ def _disc_at(kern, up, px: float, py: float, r_exp: float, shape, edge_sigma, mi
     c, s, _ = _sp._circle_cached(n)
     sa = sb = sd = 0.0
     if shape is not None:
-        (sa, sb), (_, sd) = shape.tolist()
+        sa, sb, sd = shape
     if not _sp._BASES_CACHE:
         _sp._BASES_CACHE.append(kern.new_bases_cache())
     out = _calls(kern)[1](up, px, py, r, c, s, sa, sb, sd, shape is not None, float(d.refine_half_width_px), 2.0, 2,

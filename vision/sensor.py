@@ -172,6 +172,7 @@ class BallSensor:
         self.radius_at = self._silhouette.radius_at
         self.shape_at = self._silhouette.shape_at
         self.expected_at = self._silhouette.expected_at
+        self.expected_terms_at = self._silhouette.expected_terms_at
         self._previous: np.ndarray | None = None
         self._track = _Track()
         self._fan: np.ndarray | None = None

@@ -57,3 +57,22 @@ def test_the_fast_path_gives_the_general_paths_results(case, monkeypatch):
         assert repr(mg) == repr(mf)
     assert sum(taken) >= 0.9 * len(frames)
     assert sum(m.status.value == "ok" for _, m in results["fast"]) >= 0.95 * len(frames)
+
+
+def test_the_silhouette_terms_are_the_conics_and_radii():
+    """SilhouetteTable.expected_terms_at (the fast path's, cached per grid cell) against
+    expected_at, on and off the image's grid and at points of one cell asked twice."""
+    from calibration.silhouette import SilhouetteTable
+
+    rig = default_rig()
+    table = SilhouetteTable(rig, 11.0)
+    rng = np.random.default_rng(5)
+    pts = np.column_stack([rng.uniform(-40, 680, 300), rng.uniform(-40, 520, 300)])
+    pts = np.vstack([pts, pts + 0.3])          # (mostly the same cells again: from the cache)
+    for x, y in pts.tolist():
+        r, S = table.expected_at(x, y)
+        rt, terms = table.expected_terms_at(x, y)
+        assert rt == r
+        assert (terms is None) == (S is None)
+        if S is not None:
+            assert terms == (S[0, 0], S[0, 1], S[1, 1])
