@@ -173,23 +173,26 @@ def _blobs_above(calls, sub: np.ndarray, threshold: int, lo: float, hi: float) -
     k = len(areas)
     if k == 0:
         return []
-    al = areas.tolist()
-    thin = meas[:, 9].tolist()
-    if any(t > 0 and a > 2 for t, a in zip(thin, al)):
-        return [_blob_tuple(b.x_px, b.y_px, b.area_px, b.radius_px, b.circularity, b.bbox, b.axes_px, b.angle_rad)
-                for b in find_blobs(binarize(sub, threshold), lo, hi, 64)]
+    al, ml = areas.tolist(), meas.tolist()
+    for i in range(k):
+        if ml[i][9] > 0 and al[i] > 2:
+            return [_blob_tuple(b.x_px, b.y_px, b.area_px, b.radius_px, b.circularity, b.bbox, b.axes_px,
+                                b.angle_rad) for b in find_blobs(binarize(sub, threshold), lo, hi, 64)]
     if k == 1:
         order = [0]
     elif len(set(al)) == k:
-        order = sorted(range(k), key=lambda i: -al[i])[:64]    # (distinct: any sort's order)
+        order = sorted(range(k), key=al.__getitem__, reverse=True)[:64]   # (distinct: any sort's order)
     else:
-        order = np.argsort(-areas)[:64].tolist()               # (ties: blobs_above's order)
-    ml, sl = meas.tolist(), stats.tolist()
+        order = np.argsort(-areas)[:64].tolist()                        # (ties: blobs_above's order)
+    sl = stats.tolist()
     out = []
     for i in order:
         cx, cy, area, circ, a, b, angle = ml[i][:7]
-        x, y, w, h = sl[i]
-        out.append(_blob_tuple(cx, cy, area, math.sqrt(area / _PI), circ, (x, y, w, h), (a, b), angle))
+        # (_blob_tuple inline)
+        ratio = b / a if a > 0 else 1.0
+        ae = _PI * a * b
+        fill = min(area, ae) / max(area, ae) if ae > 0 else 0.0
+        out.append((cx, cy, area, math.sqrt(area / _PI), circ, tuple(sl[i]), (a, b), angle, ratio, fill))
     return out
 
 
@@ -227,9 +230,12 @@ def _candidates(calls, up: np.ndarray, region, r_exp: float, settings, params, m
             r = b[3] * s
             if r_exp <= 0 and r < params.min_radius_px:
                 continue
-            dup = next((i for i, (b2, x2, y2, r2) in enumerate(out)
-                        if math.hypot(x - x2, y - y2) < 0.5 * max(r, r2)), None)
-            if dup is None:
+            dup = -1
+            for i, (_, x2, y2, r2) in enumerate(out):
+                if math.hypot(x - x2, y - y2) < 0.5 * max(r, r2):
+                    dup = i
+                    break
+            if dup < 0:
                 out.append((b, x, y, r))
             elif b[4] > out[dup][0][4]:
                 out[dup] = (b, x, y, r)
