@@ -155,16 +155,16 @@ _GEOM_CACHE: dict = {}
 
 
 def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`_geometry`, interpolated in a table over angles (computed once per rig and
-    stations, vectorised): the tracking path's angle changes every frame.
+    """:func:`_geometry`, interpolated in a table over angles (computed per rig and stations as
+    its rows are needed, vectorised): the tracking path's angle changes every frame.
 
     The table's step (2 mrad) makes linear interpolation exact to ~1e-4 px (the points move
     along circles of a few hundred pixels: error ``step^2 / 8 * |d2p/da2|``); for angles
     outside the table (beyond ``+/- 0.5 rad``) the geometry is computed directly.
     """
     angles = np.asarray(angles, dtype=np.float64)
-    grid, pts, nrm = _geometry_table(rig, positions)
     if angles.size == 1:   # the tracking path: scalar arithmetic
+        grid, pts, nrm = _geometry_table(rig, positions, float(angles.ravel()[0]))
         u1 = (float(angles.ravel()[0]) - grid[0]) / _GEOM_STEP_RAD
         i1 = math.floor(u1) if math.isfinite(u1) else -1
         if 0 <= i1 < len(grid) - 1:
@@ -173,6 +173,7 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
             n = nrm[i1] + f1 * (nrm[i1 + 1] - nrm[i1])
             n /= np.sqrt((n * n).sum(axis=-1))[..., None]
             return p[None], n[None]
+    grid, pts, nrm = _geometry_table(rig, positions, angles)
     u = (angles - grid[0]) / _GEOM_STEP_RAD
     i = np.floor(u).astype(np.intp)
     if i.min() < 0 or i.max() >= len(grid) - 1:
@@ -184,18 +185,68 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
     return p, n
 
 
-def _geometry_table(rig: Rig, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+#: rows of the geometry table computed at once when a tracked angle needs a row not yet computed
+#: (a run's beam stays within a few blocks: a seventh of the table's projections for +/- 0.1 rad)
+_GEOM_BLOCK = 16
+
+
+def _geometry_table(rig: Rig, positions: np.ndarray, angles=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The table of :func:`_geometry_at`: angles (G,), points and normals (G, S, 2), per rig and
-    stations (cached)."""
+    stations (cached, :func:`_geometry_entry`), with the rows that interpolating at ``angles``
+    (a float or an array; None: every angle of the table) reads computed (:func:`_fill_rows`).
+    Callers that hand the table to a kernel pass the angle it interpolates at."""
+    entry = _geometry_entry(rig, positions)
+    _fill_rows(entry, positions, angles)
+    return entry[1], entry[2], entry[3]
+
+
+def _geometry_entry(rig: Rig, positions: np.ndarray) -> tuple:
+    """The cached table of a rig and stations: (rig, grid (G,), points, normals (G, S, 2), rows
+    computed (G,) bool); its rows NaN until :func:`_fill_rows` computes them."""
     key = (id(rig), positions.tobytes())
     hit = _GEOM_CACHE.get(key)
     if hit is None or hit[0] is not rig:
         grid = np.arange(-0.5, 0.5 + 1e-9, _GEOM_STEP_RAD)
-        pts, nrm = _geometry(rig, grid, positions)
+        G, S = len(grid), len(positions)
         if len(_GEOM_CACHE) > 8:
             _GEOM_CACHE.clear()
-        hit = _GEOM_CACHE[key] = (rig, grid, pts, nrm)
-    return hit[1], hit[2], hit[3]
+        hit = _GEOM_CACHE[key] = (rig, grid, np.full((G, S, 2), np.nan), np.full((G, S, 2), np.nan),
+                                  np.zeros(G, bool))
+    return hit
+
+
+def _fill_rows(entry: tuple, positions: np.ndarray, angles=None) -> None:
+    """Compute the rows of a table (:func:`_geometry_entry`) that interpolating at ``angles``
+    reads (None: all), in place.
+
+    For one angle the row's block of ``_GEOM_BLOCK`` rows (the beam moves little from frame to
+    frame), for several exactly the rows read (the scan's angles spread over the table). A row
+    is :func:`_geometry` at its angle whichever rows are computed with it (each point is
+    projected on its own: the same numbers as the whole table at once, tested).
+    """
+    rig, grid, pts, nrm, done = entry
+    G = len(grid)
+    if angles is None:
+        need = np.arange(G)
+    elif np.ndim(angles) == 0:
+        u = (float(angles) - grid[0]) / _GEOM_STEP_RAD
+        if not math.isfinite(u):
+            return
+        i1 = math.floor(u)
+        if not (0 <= i1 < G - 1) or (done[i1] and done[i1 + 1]):
+            return
+        b0 = (i1 // _GEOM_BLOCK) * _GEOM_BLOCK
+        need = np.arange(b0, min(max(b0 + _GEOM_BLOCK, i1 + 2), G))
+    else:
+        u = (np.asarray(angles, dtype=np.float64).ravel() - grid[0]) / _GEOM_STEP_RAD
+        i = np.floor(u[np.isfinite(u)]).astype(np.intp)
+        i = i[(i >= 0) & (i < G - 1)]
+        need = np.unique(np.concatenate([i, i + 1]))
+    need = need[~done[need]]
+    if len(need):
+        p, n = _geometry(rig, grid[need], positions)
+        pts[need], nrm[need] = p, n
+        done[need] = True
 
 
 def _profiles(image: np.ndarray, pts: np.ndarray, nrm: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -485,7 +536,7 @@ def _fit_compiled(kern, image, rig, angle, positions, t, tm, exclude_xy, exclude
     cam = camera_arrays(rig)
     if cam is None:
         return None
-    grid, pts_tab, nrm_tab = _geometry_table(rig, positions)
+    grid, pts_tab, nrm_tab = _geometry_table(rig, positions, float(angle))
     ex_x, ex_y = (float(exclude_xy[0]), float(exclude_xy[1])) if exclude_xy is not None else (0.0, 0.0)
     out = kern.beam_fit(np.ascontiguousarray(image), pts_tab, nrm_tab, float(grid[0]), _GEOM_STEP_RAD, float(angle), read_only(t), read_only(tm), ex_x, ex_y,
                         float(exclude_r) if exclude_xy is not None else 0.0,

@@ -116,7 +116,14 @@ def _angle_near(kern, grey, rig, prior: float, ex_x: float, ex_y: float, ex_r: f
     consts = _beam_constants(rig, params)
     if consts is None:
         return None
-    pts_tab, nrm_tab, grid0, t, tm, cam, min_rows, min_step, min_snr, min_row_snr = consts
+    pts_tab, nrm_tab, grid0, t, tm, cam, min_rows, min_step, min_snr, min_row_snr, geo, positions = consts
+    # the geometry table's two rows beam_fit interpolates at the prior, computed if not yet
+    # (beam_angle._fill_rows; the kernel's own index arithmetic)
+    u1 = (prior - grid0) / _ba._GEOM_STEP_RAD
+    if math.isfinite(u1):
+        i1, done = math.floor(u1), geo[4]
+        if 0 <= i1 < len(done) - 1 and not (done[i1] and done[i1 + 1]):
+            _ba._fill_rows(geo, positions, prior)
     out = _calls(kern)[0](np.ascontiguousarray(grey), pts_tab, nrm_tab, grid0, _ba._GEOM_STEP_RAD, prior, t, tm,
                         ex_x, ex_y, float(ex_r), math.nan if edge_offset is None else float(edge_offset),
                         float(window), min_rows, min_step, min_snr, min_row_snr, cam.camera, cam.H, _ba.EDGE_FLOOR_PX)
@@ -157,8 +164,9 @@ _BEAM_CONSTANTS: dict = {}
 
 def _beam_constants(rig, params):
     """``_angle_near``'s per-rig constants for ``beam_fit`` (cached; the rig and the parameters
-    are frozen): the geometry table (points, normals, its first angle), the profile offsets,
-    the packed camera, the gates as the kernel's types; None where ``_angle_near`` gives up
+    are frozen): the geometry table (points, normals, its first angle; its rows computed as
+    needed: the table's cache entry and the stations), the profile offsets, the packed camera,
+    the gates as the kernel's types; None where ``_angle_near`` gives up
     (too few profile samples, a camera the kernels do not model)."""
     key = (id(rig), id(params))
     hit = _BEAM_CONSTANTS.get(key)
@@ -169,9 +177,10 @@ def _beam_constants(rig, params):
     cam = camera_arrays(rig)
     consts = None
     if len(t) >= _ba._MIN_PROFILE_SAMPLES and cam is not None:
-        grid, pts_tab, nrm_tab = _ba._geometry_table(rig, positions)
+        geo = _ba._geometry_entry(rig, positions)
+        _, grid, pts_tab, nrm_tab, _ = geo
         consts = (pts_tab, nrm_tab, float(grid[0]), read_only(t), read_only(tm), cam, int(params.min_rows),
-                  float(params.min_step), float(params.min_snr), float(params.min_row_snr))
+                  float(params.min_step), float(params.min_snr), float(params.min_row_snr), geo, positions)
     if len(_BEAM_CONSTANTS) > 8:
         _BEAM_CONSTANTS.clear()
     _BEAM_CONSTANTS[key] = (rig, params, consts)

@@ -76,3 +76,28 @@ def test_the_silhouette_terms_are_the_conics_and_radii():
         assert (terms is None) == (S is None)
         if S is not None:
             assert terms == (S[0, 0], S[0, 1], S[1, 1])
+
+
+def test_the_geometry_table_filled_as_needed_is_the_whole_tables_numbers():
+    """beam_angle's table of the beam's points and normals, filled a block or a few rows at a time
+    (as a run's angles need them) in any order, equals the whole table computed at once, to the
+    bit (each point is projected on its own), and only the rows asked for are computed."""
+    from vision import beam_angle as ba
+
+    rig = default_rig()
+    p = ba.BeamAngleParams()
+    positions, _, _ = ba._stations(rig.beam.length_m, p.stations, p.span,
+                                   float(p.band_px or rig.detection.search_margin_px))
+    grid = np.arange(-0.5, 0.5 + 1e-9, ba._GEOM_STEP_RAD)
+    pts, nrm = ba._geometry(rig, grid, positions)
+    ba._GEOM_CACHE.clear()
+    entry = ba._geometry_entry(rig, positions)
+    ba._fill_rows(entry, positions, 0.0314)
+    assert entry[4].sum() == ba._GEOM_BLOCK
+    ba._fill_rows(entry, positions, np.array([-0.3, 0.2, 0.45]))
+    assert entry[4].sum() == ba._GEOM_BLOCK + 6
+    for a in np.random.default_rng(2).uniform(-0.55, 0.55, 40):
+        ba._fill_rows(entry, positions, float(a))
+    ba._fill_rows(entry, positions)
+    assert entry[4].all()
+    assert np.array_equal(entry[2], pts) and np.array_equal(entry[3], nrm)
