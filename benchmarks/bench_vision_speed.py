@@ -10,7 +10,8 @@ noise) of a ball rolling along a beam that tilts. Timed per frame, each row on e
 * sensor, tracking, angle from an encoder (the ball alone);
 * (printed after the table) the two tracking rows with and without the tracked frame's fast path
   (``vision.fast_track``; without it the general path's Python runs around the same kernels),
-  two sensors measuring each frame in turn;
+  two sensors measuring each frame in turn; and the full frame with and without its fast path
+  (``vision.fast_search``), each frame searched both ways, which first alternating;
 * SimpleBlobDetector on the whole image (bright blobs, area and circularity filters set from
   the expected radius), the usual script's detector.
 
@@ -41,6 +42,7 @@ from dataclasses import replace
 import cv2
 import numpy as np
 
+import vision.detector as detector_mod
 from vision.detector import find_ball
 from vision.kernels import TRACK_KERNELS, use_kernels
 import vision.sensor as sensor_mod
@@ -143,6 +145,22 @@ def main(argv=None) -> int:
                     ta.append(c1 - c0)
                     tb.append(time.thread_time() - c1)
                 general[label] = (1e3 * float(np.median(ta[1:])), 1e3 * float(np.median(tb[1:])))
+            # the full-frame search with and without its fast path (vision.fast_search), frame by
+            # frame, which one first alternating (the second reads a frame the first brought in)
+            search = detector_mod.search_fast
+            ta, tb = [], []
+            with use_kernels(kind):
+                for f in frames:
+                    for fast_first in ((True, False) if f.index % 2 == 0 else (False, True)):
+                        if not fast_first:
+                            detector_mod.search_fast = lambda *a: None
+                        try:
+                            c0 = time.thread_time()
+                            find_ball(f.image, st, radius_px=r)
+                            (ta if fast_first else tb).append(time.thread_time() - c0)
+                        finally:
+                            detector_mod.search_fast = search
+            general["full"] = (1e3 * float(np.median(ta)), 1e3 * float(np.median(tb)))
 
     sbd = _sbd(BallSensor(rig, SensorParams(kernels="numpy")).radius_px)
     wall_sbd, cpu_sbd, kps = _time(lambda f: sbd.detect(f.image), frames)
@@ -175,6 +193,9 @@ def main(argv=None) -> int:
     print(f"tracking with / without the tracked frame's fast path (vision.fast_track; without: the general "
           f"path's Python around the same kernels), interleaved frame by frame: {fa:.3f} / {ga:.3f} ms, "
           f"encoder {fe:.3f} / {ge:.3f} ms")
+    fa, ga = general["full"]
+    print(f"full frame with / without its fast path (vision.fast_search; without: the general path's Python "
+          f"around the same kernels), frame by frame, the order alternating: {fa:.3f} / {ga:.3f} ms")
     med = {name: float(np.median(cpu)) for name, _, cpu, _, _ in rows}
     goals = [("tracking, image angle <= 0.1 ms", med["sensor, tracking [compiled]"] <= 0.1),
              ("tracking, encoder <= 0.07 ms", med["sensor, tracking, encoder [compiled]"] <= 0.07),
