@@ -92,11 +92,12 @@ def _select(ctx, relaxed: bool) -> Detection:
 
 def _detection(fit: tuple, status: Status, score: float, note: str, k: float) -> Detection:
     """detector.detection_from_fit of a fit tuple."""
-    x, y, rr, cxx, cxy, cyy, _, _, con, _, es, _ = fit
+    x, y, r, cxx, cxy, cyy, _, _, con, _, es, _ = fit
+    es, rr = float(es), float(r)
     b = k * es * es / rr if math.isfinite(es) and rr > 0 else 0.0
     b2 = b * b
     c00, c01, c11 = cxx + b2, cxy + 0.0, cyy + b2
-    return Detection(status, x, y, rr, sigma_px=float(math.sqrt(max(c00, c11))), score=float(min(1.0, score)),
+    return Detection(status, x, y, r, sigma_px=float(math.sqrt(max(c00, c11))), score=float(min(1.0, score)),
                      note=note, cov_px2=(c00, c01, c11), contrast=float(con), edge_sigma_px=float(es))
 
 

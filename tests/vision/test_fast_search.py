@@ -89,6 +89,31 @@ def test_the_fast_search_gives_the_general_paths_detections(case, monkeypatch):
     assert found >= {"no radius": 0.25, "faults": 0.5, "streaks": 0.5}.get(case, 0.9) * len(frames), found
 
 
+def test_streak_fits_give_the_same_detections(monkeypatch):
+    """A ball at 5 m/s (a 20 px streak in the 4 ms exposure), searched without an expected
+    radius: the streak fits (detector._refine_streak, called by both paths) pass and are the
+    detections."""
+    rig = default_rig()
+    ren = Renderer(rig, rng=np.random.default_rng(11))
+    frames = [ren.render(SceneState(0.05 * i, 0.49 + 0.3 * math.sin(0.03 * i), 0.05,
+                                    velocity_mps=5.0 if i % 2 else -5.0))[0] for i in range(30)]
+    st = replace(rig.detection, ball_radius_px=0.0)
+    streaks = []
+    refine_streak = det_mod._refine_streak
+
+    def counting(*a, **kw):
+        q, fit = refine_streak(*a, **kw)
+        streaks.append(q is not None)
+        return q, fit
+
+    monkeypatch.setattr(det_mod, "_refine_streak", counting)
+    fast, general, taken = _both(monkeypatch, lambda: [find_ball(f, st) for f in frames])
+    for a, b in zip(fast, general):
+        assert repr(a) == repr(b)
+    assert all(taken)
+    assert sum(streaks) >= 10      # (both paths': 5 or more frames each)
+
+
 def test_the_sensors_searches_take_it_with_the_same_results(monkeypatch):
     """The sensor lost (band, beam lines, radius and shape tables) and gated around a prediction
     (the tracked frame's fit refused: a fast ball)."""
