@@ -407,13 +407,48 @@ def _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp, sdp, A, Bv, resT, zT, sum
     sample offset times p, once per ray: ``_ray_sums``, here unless ``sums_done``: the width
     choice projects the same rays on several models), then ``Q^T p = R^-T X^T p``. The loops
     over the rays are innermost: independent sums, vectorised, each summed over the samples in
-    order, four samples a pass."""
+    order, four samples a pass; two trial edges a pass over the samples (each sample row loaded
+    once for both: the loop was bound by its loads and stores), each edge's sums the same
+    operations in the same order as one edge at a time."""
     L = m + e_n - 1
-    base = 2 * L
     if not sums_done:
         _ray_sums(PT, n, m, d0, step, pp, sp, sdp)
+    A2 = np.empty(n)
+    B2 = np.empty(n)
     m4 = m - m % 4
-    for j in range(e_n):
+    j = 0
+    while j + 1 < e_n:
+        for i in range(n):
+            A[i] = 0.0
+            Bv[i] = 0.0
+            A2[i] = 0.0
+            B2[i] = 0.0
+        off = e_n - 1 - j          # (edge j + 1: off - 1)
+        for t in range(0, m4, 4):
+            g0, g1, g2, g3 = B[t + off], B[t + 1 + off], B[t + 2 + off], B[t + 3 + off]
+            h0, h1, h2, h3 = B[L + t + off], B[L + t + 1 + off], B[L + t + 2 + off], B[L + t + 3 + off]
+            k0, k1, k2, k3 = B[t - 1 + off], g0, g1, g2
+            l0, l1, l2, l3 = B[L + t - 1 + off], h0, h1, h2
+            r0, r1, r2, r3 = PT[t], PT[t + 1], PT[t + 2], PT[t + 3]
+            for i in range(n):
+                p0, p1, p2, p3 = r0[i], r1[i], r2[i], r3[i]
+                A[i] = (((A[i] + g0 * p0) + g1 * p1) + g2 * p2) + g3 * p3
+                Bv[i] = (((Bv[i] + h0 * p0) + h1 * p1) + h2 * p2) + h3 * p3
+                A2[i] = (((A2[i] + k0 * p0) + k1 * p1) + k2 * p2) + k3 * p3
+                B2[i] = (((B2[i] + l0 * p0) + l1 * p1) + l2 * p2) + l3 * p3
+        for t in range(m4, m):
+            g0, h0 = B[t + off], B[L + t + off]
+            k0, l0 = B[t - 1 + off], B[L + t - 1 + off]
+            r0 = PT[t]
+            for i in range(n):
+                A[i] += g0 * r0[i]
+                Bv[i] += h0 * r0[i]
+                A2[i] += k0 * r0[i]
+                B2[i] += l0 * r0[i]
+        _edge_projections(j, n, e_n, m, B, e_lo, step, pp, sp, sdp, A, Bv, resT, zT)
+        _edge_projections(j + 1, n, e_n, m, B, e_lo, step, pp, sp, sdp, A2, B2, resT, zT)
+        j += 2
+    if j < e_n:
         for i in range(n):
             A[i] = 0.0
             Bv[i] = 0.0
@@ -431,23 +466,29 @@ def _project(PT, n, m, B, e_n, d0, e_lo, step, pp, sp, sdp, A, Bv, resT, zT, sum
             for i in range(n):
                 A[i] += g0 * r0[i]
                 Bv[i] += h0 * r0[i]
-        e = e_lo + step * j
-        o = base + 20 * j
-        r00, r01, r02, r03 = B[o], B[o + 1], B[o + 2], B[o + 3]
-        r11, r12, r13 = B[o + 5], B[o + 6], B[o + 7]
-        r22, r23, r33 = B[o + 10], B[o + 11], B[o + 15]
-        z0r, z1r, z2r, z3r, rr = zT[4 * j], zT[4 * j + 1], zT[4 * j + 2], zT[4 * j + 3], resT[j]
-        for i in range(n):
-            b0 = sp[i] - A[i]
-            b1 = (sdp[i] - e * sp[i]) - Bv[i]
-            b2 = A[i]
-            b3 = Bv[i]
-            z0 = r00 * b0
-            z1 = r01 * b0 + r11 * b1
-            z2 = r02 * b0 + r12 * b1 + r22 * b2
-            z3 = r03 * b0 + r13 * b1 + r23 * b2 + r33 * b3
-            z0r[i], z1r[i], z2r[i], z3r[i] = z0, z1, z2, z3
-            rr[i] = pp[i] - (z0 * z0 + z1 * z1 + z2 * z2 + z3 * z3)
+        _edge_projections(j, n, e_n, m, B, e_lo, step, pp, sp, sdp, A, Bv, resT, zT)
+
+
+@njit(fastmath={"contract"}, **_JIT)      # (fused multiply-adds: rounding-level changes only)
+def _edge_projections(j, n, e_n, m, B, e_lo, step, pp, sp, sdp, A, Bv, resT, zT):
+    """Trial edge j's projections and residuals from its two sums (``_project``)."""
+    e = e_lo + step * j
+    o = 2 * (m + e_n - 1) + 20 * j
+    r00, r01, r02, r03 = B[o], B[o + 1], B[o + 2], B[o + 3]
+    r11, r12, r13 = B[o + 5], B[o + 6], B[o + 7]
+    r22, r23, r33 = B[o + 10], B[o + 11], B[o + 15]
+    z0r, z1r, z2r, z3r, rr = zT[4 * j], zT[4 * j + 1], zT[4 * j + 2], zT[4 * j + 3], resT[j]
+    for i in range(n):
+        b0 = sp[i] - A[i]
+        b1 = (sdp[i] - e * sp[i]) - Bv[i]
+        b2 = A[i]
+        b3 = Bv[i]
+        z0 = r00 * b0
+        z1 = r01 * b0 + r11 * b1
+        z2 = r02 * b0 + r12 * b1 + r22 * b2
+        z3 = r03 * b0 + r13 * b1 + r23 * b2 + r33 * b3
+        z0r[i], z1r[i], z2r[i], z3r[i] = z0, z1, z2, z3
+        rr[i] = pp[i] - (z0 * z0 + z1 * z1 + z2 * z2 + z3 * z3)
 
 
 @njit(**_JIT)
