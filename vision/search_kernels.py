@@ -128,7 +128,7 @@ def label_blobs(sub, thr, min_area, max_area):
     any_fg = False
     t8 = np.uint8(thr)
     # (the max in a loop of its own, without the spans' search in its body: vectorised, 2-3x
-    # faster; the spans' ends found 16 pixels at a time by their max, then pixel by pixel)
+    # faster)
     for y in range(h):
         row = sub[y]
         mx = np.uint8(0)
@@ -140,24 +140,9 @@ def label_blobs(sub, thr, min_area, max_area):
             row = sub[y]
             any_fg = True
             a = 0
-            while a + 16 <= w:
-                m = np.uint8(0)
-                for k in range(16):
-                    m = max(m, row[a + k])
-                if m > t8:
-                    break
-                a += 16
             while row[a] <= t8:
                 a += 1
-            b = w
-            while b >= 16:
-                m = np.uint8(0)
-                for k in range(16):
-                    m = max(m, row[b - 16 + k])
-                if m > t8:
-                    break
-                b -= 16
-            b -= 1
+            b = w - 1
             while row[b] <= t8:
                 b -= 1
             xlo[y], xhi[y] = a, b + 1
