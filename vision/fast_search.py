@@ -4,7 +4,8 @@ path (``detector._select``, ``_refine_all``, ``_candidates``, ``blobs.blobs_abov
 ``_refine_candidate``, ``_attempt``, ``_quality``, ``detection_from_fit``), so the same Detection
 field by field; what it leaves out is their Python (a frozen ``Blob`` per component, a ``Levels``
 and a ``DiscFit`` per step, numba's dispatcher typing each kernel's 4-23 arguments, a numpy
-``arange`` per size check), about a quarter of a full-frame search's time.
+``arange`` per size check): ~0.045 ms a VGA frame (``benchmarks/bench_vision_speed.py``'s line
+with and without it).
 
 The rare branches call the general path's own functions: a thin component (the reference's
 contour measures, ``blobs.find_blobs``), no blob of the ball's size (``detector._circle_votes``),
