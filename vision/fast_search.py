@@ -28,6 +28,7 @@ from vision.kernels import TRACK_KERNELS, active_kernels
 from vision.threshold import binarize
 from vision.types import Detection, Status
 
+
 def _general():
     """vision.detector (imported here, not at the top: it imports this module)."""
     from vision import detector
