@@ -289,25 +289,10 @@ def _refine_all(up, fit_image, region, r_exp, settings, params, predicted_xy, ga
     scored = []
     min_circ = settings.min_circularity * (params.relaxed_circularity if relaxed else 1.0)
     for b, x, y, r in cands:
-        round_enough = b.circularity >= min_circ
-        if not round_enough:
-            r = r * math.sqrt(b.axis_ratio)     # a streak's radius is its half width
-        # a streak is a second choice: a round candidate with the same support comes first
-        score = b.circularity if round_enough else b.ellipse_fill * b.axis_ratio
-        r_here = float(radius_at(x, y)) if radius_at is not None else r_exp
-        if r_here > 0:
-            score *= math.exp(-0.5 * ((r / r_here - 1.0) / 0.25) ** 2)
-        if beam_segment is not None:
-            dist = _distance_to_segments(x, y, np.asarray(beam_segment, dtype=np.float64))
-            if dist > margin:
-                continue
-            score *= math.exp(-0.5 * (dist / margin) ** 2)
-        if predicted_xy is not None:
-            dp = math.hypot(x - predicted_xy[0], y - predicted_xy[1])
-            if dp > gate:
-                continue
-            score *= math.exp(-0.5 * (dp / (0.5 * gate)) ** 2)
-        scored.append((score, x, y, r, r_here, b, round_enough))
+        sc = candidate_score(b.circularity, b.axis_ratio, b.ellipse_fill, x, y, r, r_exp, min_circ, radius_at,
+                             beam_segment, margin, predicted_xy, gate)
+        if sc is not None:
+            scored.append((sc[0], x, y, sc[1], sc[2], b, sc[3]))
     scored.sort(key=lambda t: -t[0])
 
     refined = []
@@ -327,6 +312,34 @@ def _refine_all(up, fit_image, region, r_exp, settings, params, predicted_xy, ga
         if q is not None:
             refined.append((q, fit))
     return refined, scored
+
+
+def candidate_score(circularity: float, axis_ratio: float, ellipse_fill: float, x: float, y: float, r: float,
+                    r_exp: float, min_circ: float, radius_at, beam_segment, margin: float, predicted_xy,
+                    gate: float) -> tuple[float, float, float, bool] | None:
+    """A blob's score before its fit (its shape, its size against the expected radius, its
+    distance to the beam's image and to the prediction) as ``(score, radius, expected radius,
+    round enough)``, or None when it lies outside the beam's band or the gate (then it is not the
+    ball, whatever it looks like). Shared by :func:`_refine_all` and ``vision.fast_search``."""
+    round_enough = circularity >= min_circ
+    if not round_enough:
+        r = r * math.sqrt(axis_ratio)     # a streak's radius is its half width
+    # a streak is a second choice: a round candidate with the same support comes first
+    score = circularity if round_enough else ellipse_fill * axis_ratio
+    r_here = float(radius_at(x, y)) if radius_at is not None else r_exp
+    if r_here > 0:
+        score *= math.exp(-0.5 * ((r / r_here - 1.0) / 0.25) ** 2)
+    if beam_segment is not None:
+        dist = _distance_to_segments(x, y, np.asarray(beam_segment, dtype=np.float64))
+        if dist > margin:
+            return None
+        score *= math.exp(-0.5 * (dist / margin) ** 2)
+    if predicted_xy is not None:
+        dp = math.hypot(x - predicted_xy[0], y - predicted_xy[1])
+        if dp > gate:
+            return None
+        score *= math.exp(-0.5 * (dp / (0.5 * gate)) ** 2)
+    return score, r, r_here, round_enough
 
 
 def _colour_match(likelihood: np.ndarray, fit: "DiscFit | Detection") -> float:

@@ -24,7 +24,7 @@ import numpy as np
 
 from vision import subpixel as _sp
 from vision.blobs import Blob, find_blobs
-from vision.kernels import TRACK_KERNELS, active_kernels
+from vision.kernels import TRACK_KERNELS, active_kernels, compiled_calls
 from vision.threshold import binarize
 from vision.types import Detection, Status
 
@@ -111,26 +111,12 @@ def _refine_all(ctx, relaxed: bool) -> tuple[list, list]:
     cands = _candidates(calls, up, region, r_exp, settings, params, min_circ)
     margin = beam_margin_px if beam_margin_px else settings.search_margin_px
     scored = []
+    candidate_score = _general().candidate_score
     for b, x, y, r in cands:
-        circ, ratio = b[4], b[8]
-        round_enough = circ >= min_circ
-        if not round_enough:
-            r = r * math.sqrt(ratio)
-        score = circ if round_enough else b[9] * ratio
-        r_here = float(radius_at(x, y)) if radius_at is not None else r_exp
-        if r_here > 0:
-            score *= math.exp(-0.5 * ((r / r_here - 1.0) / 0.25) ** 2)
-        if beam_segment is not None:
-            dist = _general()._distance_to_segments(x, y, np.asarray(beam_segment, dtype=np.float64))
-            if dist > margin:
-                continue
-            score *= math.exp(-0.5 * (dist / margin) ** 2)
-        if predicted_xy is not None:
-            dp = math.hypot(x - predicted_xy[0], y - predicted_xy[1])
-            if dp > gate:
-                continue
-            score *= math.exp(-0.5 * (dp / (0.5 * gate)) ** 2)
-        scored.append((score, x, y, r, r_here, b, round_enough))
+        sc = candidate_score(b[4], b[8], b[9], x, y, r, r_exp, min_circ, radius_at, beam_segment, margin,
+                             predicted_xy, gate)
+        if sc is not None:
+            scored.append((sc[0], x, y, sc[1], sc[2], b, sc[3]))
     scored.sort(key=lambda t: -t[0])
 
     refined = []
@@ -339,16 +325,5 @@ _CALLS: dict = {}
 
 
 def _calls(kern) -> tuple:
-    """The search's kernels (coarse_levels, label_blobs, refine_disc, profile_radius) as it calls
-    them: the compiled entries of the vision's kernel set (``KernelSet.entry``: no dispatcher's
-    typing of their arguments; the arguments here are made with the signatures' types, and the
-    tests compare this path's results with the general path's), or ``kern``'s attributes for any
-    other module."""
-    hit = _CALLS.get(id(kern))
-    if hit is None or hit[0] is not kern:
-        if TRACK_KERNELS.loaded and kern is TRACK_KERNELS.load():
-            calls = tuple(TRACK_KERNELS.entry(n) for n in _KERNEL_NAMES)
-        else:
-            calls = tuple(getattr(kern, n) for n in _KERNEL_NAMES)
-        hit = _CALLS[id(kern)] = (kern, calls)
-    return hit[1]
+    """The search's kernels (``_KERNEL_NAMES``) as it calls them (``vision.kernels.compiled_calls``)."""
+    return compiled_calls(kern, _KERNEL_NAMES, _CALLS)

@@ -21,7 +21,7 @@ import numpy as np
 
 from vision import beam_angle as _ba
 from vision import subpixel as _sp
-from vision.kernels import TRACK_KERNELS, active_kernels, camera_arrays, read_only
+from vision.kernels import active_kernels, camera_arrays, compiled_calls, read_only
 from vision.threshold import ball_up
 from vision.types import ANGLE_FROM_IMAGE, Detection, Measurement, Status
 
@@ -143,19 +143,8 @@ _CALLS: dict = {}
 
 
 def _calls(kern) -> tuple:
-    """The fast path's kernels (beam_fit, refine_disc, profile_radius, measure) as it calls them:
-    the compiled entries of the vision's kernel set (``KernelSet.entry``: without the
-    dispatcher's typing of their 7-23 arguments, ~0.1 us each, every frame; the arguments here
-    are made with the signatures' types, and the tests compare this path's results with the
-    general path's), or ``kern``'s attributes for any other module."""
-    hit = _CALLS.get(id(kern))
-    if hit is None or hit[0] is not kern:
-        if TRACK_KERNELS.loaded and kern is TRACK_KERNELS.load():
-            calls = tuple(TRACK_KERNELS.entry(n) for n in _KERNEL_NAMES)
-        else:
-            calls = tuple(getattr(kern, n) for n in _KERNEL_NAMES)
-        hit = _CALLS[id(kern)] = (kern, calls)
-    return hit[1]
+    """The fast path's kernels (``_KERNEL_NAMES``) as it calls them (``vision.kernels.compiled_calls``)."""
+    return compiled_calls(kern, _KERNEL_NAMES, _CALLS)
 
 
 #: the beam fit's arguments that depend only on the rig and the beam parameters, per (rig, params)

@@ -119,6 +119,23 @@ def camera_arrays(rig: Rig) -> CameraArrays | None:
     return packed
 
 
+def compiled_calls(kern: ModuleType, names: tuple[str, ...], cache: dict) -> tuple:
+    """The kernels ``names`` of ``kern`` as a fast path calls them (``vision.fast_track``,
+    ``vision.fast_search``): the compiled entries of the vision's kernel set
+    (``KernelSet.entry``: without the dispatcher's typing of their arguments, ~0.1 us a call; the
+    callers make the arguments with the signatures' types, and their tests compare their results
+    with the general path's), or ``kern``'s attributes for any other module. Kept in ``cache``
+    (the caller's, keyed by the module's id and holding the module, so a new module is seen)."""
+    hit = cache.get(id(kern))
+    if hit is None or hit[0] is not kern:
+        if TRACK_KERNELS.loaded and kern is TRACK_KERNELS.load():
+            calls = tuple(TRACK_KERNELS.entry(n) for n in names)
+        else:
+            calls = tuple(getattr(kern, n) for n in names)
+        hit = cache[id(kern)] = (kern, calls)
+    return hit[1]
+
+
 def read_only(a: np.ndarray) -> np.ndarray:
     """``a`` as a read-only array (the kernels take the reference's cached, read-only tables)."""
     if not a.flags.writeable:
