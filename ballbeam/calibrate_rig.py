@@ -93,7 +93,9 @@ def level_subset(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGe
                  projective: bool | None) -> list[int]:
     """Indices of the ball points that lie on one line (the level ones): the point farthest from
     the line of the others is dropped while it is more than ``max(2 mm, 0.5 % of the length)``
-    off it and three or more remain (a tilted image's ball leaves the level line by centimetres)."""
+    off it and three or more remain (a tilted image's ball leaves the level line by centimetres).
+    When the balls' image positions are out of order against their typed positions (the line's
+    fit refuses), once, the largest set in order is kept (:func:`_in_order`)."""
     idx = [i for i, q in enumerate(points) if q.on == "ball"]
     tol = max(0.002, 0.005 * beam.length_m)
     reordered = False
@@ -164,6 +166,10 @@ def _angles(greys: list[np.ndarray], rig: Rig, dets: list, priors: list[float] |
     return out
 
 
+#: the note of a sweep image whose beam is level (counted: every sweep image level is warned about)
+_LEVEL_SWEEP = "the beam is level there"
+
+
 def _sweep_ball(path, rig: Rig, noise: float = 0.0):
     """(image, detection, angle) of a sweep image: the beam's angle measured, the ball found
     along the ball-centre line at it; or a note saying why the image is not used. ``noise``: the
@@ -178,7 +184,7 @@ def _sweep_ball(path, rig: Rig, noise: float = 0.0):
     if not m.ok:
         return f"sweep image {name}: no beam edge found: not used"
     if abs(m.angle_rad) < MIN_TILT_RAD:
-        return f"sweep image {name}: the beam is level there ({m.angle_rad:+.3f} rad): not used"
+        return f"sweep image {name}: {_LEVEL_SWEEP} ({m.angle_rad:+.3f} rad): not used"
     table = SilhouetteTable(rig, expected_radius_px(rig))
     d = find_ball_on_line(img if rig.detection.ball_colour_bgr is not None else grey, rig.detection,
                           beam_segment_px(rig, m.angle_rad), table.radius_at, shape_at=table.shape_at)
@@ -516,7 +522,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
             found_sw = _sweep_ball(path, rig_sw, noise)
             if isinstance(found_sw, str):
                 notes.append(found_sw)
-                n_level += "the beam is level there" in found_sw
+                n_level += _LEVEL_SWEEP in found_sw
                 continue
             img_sw, d_sw, a_sw = found_sw
             images.append((str(path), img_sw))
@@ -528,9 +534,10 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
         notes.append(f"{len(points) - n0} of {len(sweep)} sweep images used (the ball's position there fitted)")
         if len(sweep) >= 3 and n_level == len(sweep):
             # (POV-Ray steel_rods with noise 8 in every image: a level edge taken for the beam's)
-            notes.append(f"warning: the beam measured level in all {len(sweep)} sweep images: the edge taken for "
-                         "the beam's may be another one (track a sweep image with --overlay: the ball-centre line is drawn at the angle measured), or "
-                         "the recording did not tilt the beam")
+            notes.append(f"warning: the beam measured level in all {len(sweep)} sweep images: the edge taken "
+                         "for the beam's may be another one (track a sweep image with --overlay: the "
+                         "ball-centre line is drawn at the angle measured), or the recording did not tilt "
+                         "the beam")
     if tilted and ball_plane is None and camera_calibrated:
         fitted = _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings, res, typed)
         if first is not None and len(fitted[3]) == len(first[3]):
