@@ -114,7 +114,8 @@ class DetectorParams:
         sharpness allows, while straight edges that happen to touch a circle on the line (a
         poster's corner above the beam, a pattern's edges) leave their points off it by more
         than a sharp edge's width. Measured on the POV set under the changes of
-        ``bench_robustness.py`` (the line search's own answers): balls found 0.17 px median,
+        ``bench_robustness.py`` (a scratch run logging the line search's own answers, their
+        fits' ``rms_px``): balls found 0.17 px median,
         99 % under 0.66 px (those at edge widths >= 1.15 px); the look-alikes 0.55-0.84 px, all
         but one at an edge width of 0.55 px. Over the twelve rigs and twelve changes: wrong balls
         19 -> 8, ``ok`` on frames without a ball 20 -> 13, balls found 2066 -> 2055 (10 of them

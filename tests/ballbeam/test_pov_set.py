@@ -14,6 +14,7 @@ margin (about 1.5x, at least 0.1 mm) for other numpy/OpenCV versions' round-off 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 from pathlib import Path
 
@@ -24,7 +25,8 @@ import yaml
 
 from ballbeam.cli import main
 from calibration.rig_file import load_rig
-from vision.sensor import BallSensor
+from vision.detector import DetectorParams
+from vision.sensor import BallSensor, SensorParams
 from vision.types import Frame, Status
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "pov"
@@ -355,14 +357,10 @@ def test_straight_edges_touching_a_circle_on_the_line_are_not_a_ball(tmp_path, c
     hexagons' edges and the beam's own top edge touch a circle of the ball's size on the
     ball-centre line, and the search along the line fitted it (61 rays, 72 % of them kept) with
     its edge points 0.63-0.69 px off the circle at a sharp edge (0.55 px wide), where the balls
-    it finds sit at 0.17 px (median; ``DetectorParams.line_max_rms_px``). Under half the light,
+    it finds sit at 0.17 px (median, a scratch run over ``bench_robustness.py``'s frames;
+    ``DetectorParams.line_max_rms_px``). Under half the light,
     a darker tone curve (gamma 1.8) and JPEG 40 it was an ``ok`` at 88 mm on all three before
     the gate; now none. The check can fail: without the gate the same frames give ``ok``."""
-    import dataclasses
-
-    from vision.detector import DetectorParams
-    from vision.sensor import SensorParams
-
     d = DATA / "green_clutter"
     rig = load_rig(_calibrate(d, tmp_path, capsys))
     img = cv2.imread(str(d / "noball" / "noball_01.png"), cv2.IMREAD_UNCHANGED)
