@@ -210,6 +210,12 @@ def main(argv=None) -> int:
     for kind in kinds:
         f, n, w, h, nr, fa, ne = totals[kind]
         print(f"{'all ' + str(nr) + ' rigs':<22}{kind:<11}{f:>4}/{n:<4}{'':>4}{w:>6}{fa:>4}/{ne:<2} | {h:>8}/{n}")
+    if len(kinds) > 1:
+        # every row above summed (``none`` counted as one of the changes): one figure by which to
+        # compare two versions
+        f, n, w, h, _, fa, ne = (sum(totals[k][i] for k in kinds) for i in range(7))
+        print(f"{'all rigs':<22}{str(len(kinds)) + ' changes':<11}{f:>4}/{n:<4}{'':>4}{w:>6}{fa:>4}/{ne:<2} | "
+              f"{h:>8}/{n}")
     print(f"found: ok within {1e3 * WRONG_M:.0f} mm of the truth; wrong: ok further off (a wrong ball); "
           f"false: ok on the rig's frames without a ball; "
           f"Hough: its first circle within 3 px of the true centre ({time.perf_counter() - t0:.0f} s)")
