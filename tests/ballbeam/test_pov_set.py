@@ -155,6 +155,18 @@ def _swept(f: np.ndarray, r: dict, n_px: int = 10) -> np.ndarray:
     return f + (swept - f) * (w[..., None] if f.ndim == 3 else w)
 
 
+def _noisy_rig(name: str, sigma: float, tmp_path: Path, capsys):
+    """Rig folder ``name`` copied with Gaussian noise of ``sigma`` grey levels added to every image
+    (``bench_robustness.py --noisy-calibration``'s draws) and calibrated from it: (folder, rig)."""
+    d = tmp_path / name
+    rng = np.random.default_rng(0)
+    _copy_rig(DATA / name, d,
+              lambda im: np.clip(np.rint(im + rng.normal(0.0, sigma, im.shape)), 0, 255).astype(np.uint8))
+    out = tmp_path / "cal"
+    out.mkdir()
+    return d, load_rig(_calibrate(d, out, capsys))
+
+
 def _copy_rig(src: Path, d: Path, image) -> None:
     """Rig folder ``src`` copied to ``d`` with every image passed through ``image`` (uint8 in and
     out; JPEGs written at quality 95) and every other file as it is."""
@@ -338,13 +350,7 @@ def test_a_noisy_camera_calibrates_from_its_noisy_images(tmp_path, capsys):
     ``python benchmarks/bench_robustness.py --noisy-calibration 4`` for all rigs). Bounds: 13
     found, 2.2 mm RMS (the noise-free rig's 0.81 mm, with the noise's share), 5 mm max; no ball
     on its frames without one, none more than 10 mm off."""
-    d = tmp_path / "yellow_far"
-    rng = np.random.default_rng(0)
-    _copy_rig(DATA / "yellow_far", d,
-              lambda im: np.clip(np.rint(im + rng.normal(0.0, 4.0, im.shape)), 0, 255).astype(np.uint8))
-    out = tmp_path / "cal"
-    out.mkdir()
-    rig = load_rig(_calibrate(d, out, capsys))
+    d, rig = _noisy_rig("yellow_far", 4.0, tmp_path, capsys)
     assert "teach-in images noisy" in " ".join(rig.provenance["report"].get("notes", []))
     err, wrong, false = _track_cold(rig, d)
     assert false == 0 and wrong == 0
@@ -400,16 +406,10 @@ def test_a_sweep_image_whose_refitted_angle_is_nearly_level_is_left_out(tmp_path
     with the fitted rig, and the pose fit refused the whole calibration ("a sweep image (the
     ball's position unknown) needs the beam tilted"). That image is now left out of the fit
     with a note (here the fit with the sweep images is then dropped as less certain than the
-    teach-in images', which the report says) and the rig calibrates: 16 of 16 found at 0.82 mm (``bench_robustness.py --noisy-calibration
-    4``). Bounds: 15 found, 1.5 mm RMS, 4 mm max (the noise-free rig's bounds with the noise's
+    teach-in images', which the report says) and the rig calibrates: 16 of 16 found at 0.82 mm
+    (``bench_robustness.py --noisy-calibration 4``). Bounds: 15 found, 1.5 mm RMS, 4 mm max (the noise-free rig's bounds with the noise's
     share)."""
-    d = tmp_path / "orange_rods_colour"
-    rng = np.random.default_rng(0)
-    _copy_rig(DATA / "orange_rods_colour", d,
-              lambda im: np.clip(np.rint(im + rng.normal(0.0, 4.0, im.shape)), 0, 255).astype(np.uint8))
-    out = tmp_path / "cal"
-    out.mkdir()
-    rig = load_rig(_calibrate(d, out, capsys))     # (refused before)
+    d, rig = _noisy_rig("orange_rods_colour", 4.0, tmp_path, capsys)     # (refused before)
     err, wrong, false = _track_cold(rig, d)
     assert false == 0 and wrong == 0
     assert len(err) >= 15
