@@ -93,7 +93,8 @@ BOUNDS = {
 }
 
 
-def _calibrate(d: Path, out: Path, capsys, plane: bool = False, typed_radius: bool = False) -> Path:
+def _calibrate(d: Path, out: Path, capsys, plane: bool = False, typed_radius: bool = False,
+               sweep: list[str] | None = None) -> Path:
     rows = list(csv.DictReader(open(d / "truth.csv")))
     truth = yaml.safe_load(open(d / "rig_truth.yaml"))
     b = truth["board"]
@@ -106,7 +107,9 @@ def _calibrate(d: Path, out: Path, capsys, plane: bool = False, typed_radius: bo
     for r in rows:
         if r["kind"] == "teach":
             argv += ["--ball-at", r["position_m"], str(d / r["file"])]
-    argv += ["--sweep", *[str(d / r["file"]) for r in rows if r["kind"] == "sweep"]]
+    if sweep is None:
+        sweep = [str(d / r["file"]) for r in rows if r["kind"] == "sweep"]
+    argv += ["--sweep", *sweep]
     if typed_radius:
         argv += ["--ball-radius", str(truth["beam"]["ball_radius_m"])]
     if plane:
@@ -414,3 +417,17 @@ def test_a_sweep_image_whose_refitted_angle_is_nearly_level_is_left_out(tmp_path
     assert false == 0 and wrong == 0
     assert len(err) >= 15
     assert math.sqrt(np.mean(np.square(err))) <= 1.5 and np.max(np.abs(err)) <= 4.0
+
+
+def test_sweep_images_that_all_measure_the_beam_level_are_warned_about(tmp_path, capsys):
+    """A sweep (a recording of the beam moving) whose every image measures the beam level: the
+    edge taken for the beam's may be another one (POV-Ray steel_rods with noise 8 in every
+    image: a level edge, the rig calibrated poorly from its other images), or the recording did
+    not tilt the beam. Here the level teach-in images are given again as the sweep: the rig still
+    calibrates from the teach-in images, and the report warns."""
+    d = DATA / "ivory_groove"
+    level = [str(d / r["file"]) for r in csv.DictReader(open(d / "truth.csv"))
+             if r["kind"] == "teach" and float(r["beam_angle_rad"]) == 0.0]
+    rig = load_rig(_calibrate(d, tmp_path, capsys, sweep=level))
+    notes = " ".join(rig.provenance["report"].get("notes", []))
+    assert f"the beam measured level in all {len(level)} sweep images" in notes
