@@ -343,8 +343,8 @@ def run_beam(args: argparse.Namespace) -> int:
         rig_dir=Path(args.output).resolve().parent, command=args.command_line,
         polarity=args.polarity, colour=args.ball_colour, typed=typed, sweep=args.sweep)
     print(format_teach_in_report(res))
-    for n in notes:
-        print(f"  note: {n}")
+    for n in notes:     # (a note that is a warning says so itself)
+        print(f"  {n}" if n.startswith("warning: ") else f"  note: {n}")
     questions = question_rig(res, rig.camera)
     if questions and not args.force:
         raise WorkFailed("the rig is questionable, not written: " + "; ".join(questions)
