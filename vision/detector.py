@@ -117,9 +117,12 @@ class DetectorParams:
         ``bench_robustness.py`` (a scratch run logging the line search's own answers, their
         fits' ``rms_px``): balls found 0.17 px median,
         99 % under 0.66 px (those at edge widths >= 1.15 px); the look-alikes 0.55-0.84 px, all
-        but one at an edge width of 0.55 px. Over the twelve rigs and twelve changes: wrong balls
-        19 -> 8, ``ok`` on frames without a ball 20 -> 13, balls found 2066 -> 2055 (10 of them
-        chrome_channel's, whose calibration from its images moved; one yellow_far's at noise 8).
+        but one at an edge width of 0.55 px. Over the twelve rigs and twelve changes, when the
+        gate was added: wrong balls 19 -> 8, ``ok`` on frames without a ball 20 -> 13, balls
+        found 2066 -> 2055 (10 of them chrome_channel's, whose calibration from its images moved;
+        one yellow_far's at noise 8); the retry on the neighbouring line that followed moved the
+        totals to 2084 found and 19 wrong, the new ones chrome_channel's (``bench_robustness.py``'s
+        last line).
     """
 
     coarse_radius_px: float = 4.0
