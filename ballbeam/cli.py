@@ -26,6 +26,20 @@ def _version() -> str:
         return "unknown"
 
 
+def _one_blas_thread() -> None:
+    """OpenBLAS (numpy's and scipy's) on one thread, unless the environment says otherwise.
+
+    The command's matrices are small (the plant's 4 states, 3x3 rotations, per-ray fits); the
+    few large products (a ray per pixel, once) gain nothing from threads, and after each
+    threaded call OpenBLAS's workers spin for ~0.1 s: in ``demo`` they took the core the
+    renderer's second thread needs, ~4 ms lost on one frame in eight for the loop's first
+    ~50 frames (measured on this project's 2-core machine). Must run before numpy is
+    imported (``ballbeam`` itself imports none)."""
+    import os
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
 def _quiet_libraries() -> None:
     """No log lines from OpenCV and FFmpeg on stderr (a broken PNG, a cut video, a missing
     camera): each is reported once, by ballbeam, as a status row or a message; ``--debug``
@@ -68,6 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     in the files written (``args.command_line``) is the words this call was given.
     """
     words = list(sys.argv[1:] if argv is None else argv)
+    _one_blas_thread()
     parser = build_parser()
     try:
         args = parser.parse_args(words)

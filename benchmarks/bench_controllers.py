@@ -132,6 +132,15 @@ def run_case(kind: str, seed: int, friction: bool, sensor: str, sigma_m: float =
     return tuple(float(getattr(m, f)) for f in FIELDS[:7]) + tuple(float(v) for v in ident)
 
 
+def _one_thread_each() -> None:
+    """A worker's renderers draw on its own thread (``Renderer(threads=None)`` takes numba's
+    thread count): the workers already fill the cores, and threads of their own would only
+    wait for each other."""
+    import numba
+
+    numba.set_num_threads(1)
+
+
 def _job(args):
     kind, seed, kw = args
     return run_case(kind, seed, **kw)
@@ -147,7 +156,8 @@ def run_rows(cases, controllers, seeds, jobs: int) -> dict:
     else:
         # spawned, not forked: a fork of a process whose libraries run threads (BLAS,
         # OpenCV) can deadlock in the child
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as ex:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
+                                 initializer=_one_thread_each) as ex:
             results = list(ex.map(_job, args, chunksize=1))
     out: dict = {}
     for (label, kind, _, _), res in zip(tasks, results):

@@ -3,21 +3,25 @@ kernels beside the reference in the same run.
 
 Run: python benchmarks/bench_loop.py [--duration 20] [--controller camera-lqg]
 
-One thread (the loop is single-threaded; OpenCV is limited to one thread here). Stages per
-sample: render (the synthetic VGA frame, the renderer's compiled kernels in every row), detect
-(vision.sensor.BallSensor), filter + control (Kalman correct/predict + feedback), integrate (RK4,
-10 substeps of the nonlinear plant with dry friction and the motor's lag), and the rest of the
-loop. The loop as ``ballbeam demo`` runs it: the camera's 27 ms latency (the plant integrated up
-to each exposure instant), the motor, dry friction. Rows:
-``[compiled]``: the vision's and the loop's kernels (the defaults); ``[reference]``: the vision's
-numpy path (``SensorParams(kernels="numpy")``) and the loop's Python/filterpy path
-(``use_plant_kernels("numpy")``), i.e. the loop before the kernels. Each stage is timed in this
-thread's CPU time (the machine may be shared: wall time counts other jobs' time too); ``RT cpu``
-is simulated time over the loop's CPU time, ``RT wall`` over its wall time. With the ideal sensor
-the two paths' logs agree to ~1e-13; with the camera they agree until a last-bit difference
-flips a rendered pixel (printed). Last, the camera run's frames (400 of them) are measured again by
-a fresh sensor, one frame after the other and with a frame rendered between two: the vision's
-cost outside the loop, and what the renderer's passage through the caches adds.
+The loop runs in one Python thread; the renderer's raster pass (noise and 8-bit output) runs in
+bands of rows on numba's threads (``Renderer(threads=...)``: the machine's cores by default, here
+2; OpenCV is limited to one thread). Stages per sample: render (the synthetic VGA frame, the
+renderer's compiled kernels in every row), detect (vision.sensor.BallSensor), filter + control
+(Kalman correct/predict + feedback), integrate (RK4, 10 substeps of the nonlinear plant with dry
+friction and the motor's lag), and the rest of the loop. The loop as ``ballbeam demo`` runs it:
+the camera's 27 ms latency (the plant integrated up to each exposure instant), the motor, dry
+friction. Rows: ``[compiled]``: the vision's and the loop's kernels and the renderer on its
+default threads (the defaults); ``[compiled, 1 thread]``: the same with the renderer in the
+loop's thread; ``[reference]``: the vision's numpy path (``SensorParams(kernels="numpy")``) and
+the loop's Python/filterpy path (``use_plant_kernels("numpy")``), i.e. the loop before the
+kernels. Stages are wall time (a stage that waits for the renderer's threads counts its wait;
+the machine may be shared: other jobs' time counts too); ``RT wall`` is simulated time over the
+loop's wall time (the goal), ``cores`` the process's CPU time (all threads) over its wall time.
+With the ideal sensor the two paths' logs agree to ~1e-13; with the camera they agree until a
+last-bit difference flips a rendered pixel (printed). Last, the camera run's frames (400 of
+them) are measured again by a fresh sensor, one frame after the other and with a frame
+rendered between two: the vision's cost outside the loop, and what the renderer's passage
+through the caches adds.
 Goals: realtime factor >= 100 with the camera in the loop (0.5 ms per 50 ms sample), >= 1000
 with the ideal sensor.
 """
@@ -25,22 +29,26 @@ from __future__ import annotations
 
 import argparse
 import os
+
+# as the ballbeam command does (ballbeam.cli._one_blas_thread): OpenBLAS's spinning workers
+# would take the core the renderer's second thread needs for the loop's first ~0.1 s
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import time
 from contextlib import nullcontext
 
 
 class _Clock:
-    """Adds a callable's CPU time to ``acc[key]``."""
+    """Adds a callable's wall time to ``acc[key]``."""
 
     def __init__(self, acc: dict, key: str, fn):
         self.acc, self.key, self.fn = acc, key, fn
 
     def __call__(self, *a, **kw):
-        c0 = time.thread_time()
+        c0 = time.perf_counter()
         try:
             return self.fn(*a, **kw)
         finally:
-            self.acc[self.key] = self.acc.get(self.key, 0.0) + time.thread_time() - c0
+            self.acc[self.key] = self.acc.get(self.key, 0.0) + time.perf_counter() - c0
 
 
 def main(argv=None) -> int:
@@ -71,6 +79,9 @@ def main(argv=None) -> int:
     from vision.types import Frame
 
     load0 = os.getloadavg()[0]
+    from vision.synthetic.render import KERNELS as RENDER_KERNELS
+
+    bands = RENDER_KERNELS.load().default_bands()
     PLANT_KERNELS.load()
     TRACK_KERNELS.load()
     sc = square_wave(duration_s=args.duration)
@@ -78,14 +89,16 @@ def main(argv=None) -> int:
     scenes, in_loop = [], []      # scenes of the camera run's frames and their vision's time, replayed below
     advance = simmod._advance
     for label in ("camera (VGA)", "ideal"):
-        for kind in ("compiled", "reference"):
+        for kind in (("compiled", "compiled, 1 thread", "reference") if label != "ideal"
+                     else ("compiled", "reference")):
             acc: dict = {}
             if label == "ideal":
                 sensor = IdealSensor(0.11e-3, np.random.default_rng(args.seed),
                                      latency_s=CAMERA_TIMING.latency_s)
                 sensor.measure = _Clock(acc, "sensor", sensor.measure)
             else:
-                sensor = CameraSensor(rng=np.random.default_rng(args.seed))
+                sensor = CameraSensor(rng=np.random.default_rng(args.seed),
+                                      renderer_kwargs={"threads": 1} if kind == "compiled, 1 thread" else None)
                 if kind == "reference":
                     sensor.sensor = BallSensor(sensor.rig, SensorParams(kernels="numpy"))
                 if kind == "compiled":
@@ -105,10 +118,10 @@ def main(argv=None) -> int:
                     measure = sensor.sensor.measure
 
                     def timed(frame, *a, _m=measure, **kw):
-                        c0 = time.thread_time()
+                        c0 = time.perf_counter()
                         out = _m(frame, *a, **kw)
                         if len(in_loop) < 400:
-                            in_loop.append(time.thread_time() - c0)
+                            in_loop.append(time.perf_counter() - c0)
                         return out
                     sensor.sensor.measure = timed
                 sensor.renderer.render = _Clock(acc, "render", sensor.renderer.render)
@@ -119,28 +132,28 @@ def main(argv=None) -> int:
             simmod._advance = _Clock(acc, "integrate", advance)
             try:
                 with use_plant_kernels("numpy") if kind == "reference" else nullcontext():
-                    c0, t0 = time.thread_time(), time.perf_counter()
+                    c0, t0 = time.process_time(), time.perf_counter()
                     log = simmod.simulate(ctl, sc, sensor, np.random.default_rng(args.seed + 1),
                                           params=PAPER_DRY, motor=BW500_MOTOR)
-                    cpu, wall = time.thread_time() - c0, time.perf_counter() - t0
+                    cpu, wall = time.process_time() - c0, time.perf_counter() - t0
             finally:
                 simmod._advance = advance
             n = len(log.t_s)
             logs[(label, kind)] = log
             render, detect = acc.get("render", 0.0), acc.get("detect", 0.0)
             other_sensor = acc["sensor"] - render - detect
-            other = cpu - acc["sensor"] - acc["control"] - acc["integrate"]
+            other = wall - acc["sensor"] - acc["control"] - acc["integrate"]
             rows.append((f"{label} [{kind}]", n, render / n, detect / n, other_sensor / n, acc["control"] / n,
-                         acc["integrate"] / n, other / n, cpu / n, n * log.Ts_s / cpu, n * log.Ts_s / wall))
+                         acc["integrate"] / n, other / n, wall / n, cpu / wall, n * log.Ts_s / wall))
     hdr = (f"{'sensor':<26} {'samples':>7} {'render':>8} {'detect':>8} {'sens.oth':>8} {'filt+ctl':>8} "
-           f"{'integr.':>8} {'loop oth':>8} {'total':>8} {'RT cpu':>8} {'RT wall':>8}")
-    print(f"ms per sample (Ts = 50 ms, CPU time), {args.controller}, dry friction, motor, "
+           f"{'integr.':>8} {'loop oth':>8} {'total':>8} {'cores':>8} {'RT wall':>8}")
+    print(f"ms per sample (Ts = 50 ms, wall time), renderer on {bands} threads, {args.controller}, dry friction, motor, "
           f"{CAMERA_TIMING.latency_s * 1e3:.0f} ms camera latency, {args.duration:g} s simulated")
     print(hdr)
     print("-" * len(hdr))
     for r in rows:
         print(f"{r[0]:<26} {r[1]:>7d} " + " ".join(f"{v * 1e3:>8.3f}" for v in r[2:9])
-              + f" {r[9]:>8.1f} {r[10]:>8.1f}")
+              + f" {r[9]:>8.2f} {r[10]:>8.1f}")
     a, b = logs[("ideal", "compiled")], logs[("ideal", "reference")]
     print(f"ideal: compiled vs reference, states within {np.abs(a.state - b.state).max():.1e}, forces within "
           f"{np.abs(a.u_N - b.u_N).max():.1e} N, corrections {'equal' if (a.correction == b.correction).all() else 'DIFFER'}")
@@ -163,16 +176,16 @@ def main(argv=None) -> int:
         for k, fr in enumerate(kept):
             if between:
                 cam.renderer.render(SceneState(t_s=0.05 * k, position_m=0.3, beam_angle_rad=0.0))
-            c0 = time.thread_time()
+            c0 = time.perf_counter()
             s2.measure(fr)
-            t_acc += time.thread_time() - c0
+            t_acc += time.perf_counter() - c0
         what = "with a frame rendered between two" if between else "one after the other"
         print(f"  the same frames replayed by a fresh sensor, {what}: "
               f"{1e3 * t_acc / max(len(kept), 1):.3f} ms per frame")
     print(f"load average: {load0:.2f} -> {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    cam = rows[0][9]
-    ideal = rows[2][9]
-    print(f"goals (RT cpu): camera in the loop >= 100: {'met' if cam >= 100 else 'NOT met'} ({cam:.0f}); "
+    cam = rows[0][10]
+    ideal = rows[3][10]
+    print(f"goals (RT wall): camera in the loop >= 100: {'met' if cam >= 100 else 'NOT met'} ({cam:.0f}); "
           f"ideal sensor >= 1000: {'met' if ideal >= 1000 else 'NOT met'} ({ideal:.0f})")
     return 0
 

@@ -2,23 +2,27 @@
 supersampled drawing, timed in the same run; their agreement, the noise's statistics, and what
 a compiled frame spends its time on.
 
-Run: ``python benchmarks/bench_render.py [--frames N]``. One OpenCV thread (the target is one
-core). All renderers draw the same trajectory (a closed-loop-like motion: ball and beam moving,
+Run: ``python benchmarks/bench_render.py [--frames N]``. One OpenCV thread. All renderers draw the same trajectory (a closed-loop-like motion: ball and beam moving,
 so motion blur is active; "at rest": the same states without velocities) and end with noise
 and 8-bit quantisation:
 
-* ``compiled``: ``Renderer`` with its defaults (numba kernels, fresh noise every frame): what
-  the loop uses. ``compiled, noise bank``: the option ``noise_source="bank"``.
+* ``compiled``: ``Renderer`` with its defaults (numba kernels, fresh noise every frame, the
+  raster pass on numba's threads: the machine's cores, here 2): what the loop uses.
+  ``compiled, 1 thread``: ``threads=1``, the whole frame in the calling thread (the goal of
+  0.4 ms was set for one core). ``compiled, noise bank``: the option ``noise_source="bank"``.
 * ``numpy reference``: ``Renderer(kernels="numpy")``, the implementation the kernels are tested
   against (same frames, see the agreement line).
 * ``plain 4x4 supersampled``: per frame, a copy of the cached background at 4x4 resolution, the
   beam with ``cv2.fillPoly`` and the ball with ``cv2.circle`` on it, ``cv2.resize(INTER_AREA)``
   down to VGA, fresh Gaussian noise (one normal per pixel) and rounding. No shading, no blur,
   no lens distortion of the shapes: a lower bound for the straightforward way. The ratio is to
-  this row; a "no noise" row shows what the drawing alone costs.
+  this row; a "no noise" row shows what the drawing alone costs. It runs on one thread:
+  compare it with the ``1 thread`` row for like with like.
 
-Times are medians and 99th percentiles of wall time per frame (``cpu``: the thread's CPU
-time, which leaves out time the scheduler gave to other processes); the rows are timed in
+Times are medians and 99th percentiles of wall time per frame (``cpu``: the calling thread's
+CPU time, which leaves out time the scheduler gave to other processes; with the raster pass on
+two threads it is about the wall time: the calling thread draws half the rows and waits for the
+other half); the rows are timed in
 interleaved slices so that each samples the whole run's load; the machine is shared, so
 compare ratios within one run. The kernels' start-up (compiled or loaded from numba's cache)
 is reported first.
@@ -201,6 +205,7 @@ def main(argv=None) -> int:
           f"first renderer built {t_first:.2f} s after start")
     states = _trajectory(args.frames)
     still = [type(s)(s.t_s, s.position_m, s.beam_angle_rad) for s in states]
+    one = Renderer(rig, rng=np.random.default_rng(args.seed), threads=1)
     bank = Renderer(rig, rng=np.random.default_rng(args.seed), noise_source="bank")
     ref = Renderer(rig, rng=np.random.default_rng(args.seed), kernels="numpy")
     bg = ours.render(states[0])[0]
@@ -210,6 +215,7 @@ def main(argv=None) -> int:
     rows = _time_rows([
         ("compiled, moving (blur on)", ours.render, states),
         ("compiled, at rest", ours.render, still),
+        ("compiled, 1 thread, moving", one.render, states),
         ("compiled, noise bank, moving", bank.render, states),
         ("numpy reference, moving", ref.render, ref_states),
         ("numpy reference, at rest", ref.render, still[:len(ref_states)]),
@@ -226,8 +232,10 @@ def main(argv=None) -> int:
         med = np.median(wall)
         print(f"{name:36s} {med:10.3f} {np.percentile(wall, 99):8.3f} {np.median(cpu):8.3f} "
               f"{med / ref_ms:15.3f} {med / comp_ms:12.2f}")
+    one_ms = np.median(rows[2][1][0])
     print(f"goal: <= 0.4 ms per frame (compiled, moving): {'met' if comp_ms <= 0.4 else 'NOT met'} "
-          f"({comp_ms:.3f} ms)")
+          f"({comp_ms:.3f} ms on {ours._bands} threads; {one_ms:.3f} ms on 1: "
+          f"{'met' if one_ms <= 0.4 else 'NOT met'})")
 
     nd, dm, nf, nt = _agreement(rig, states, args.seed + 1)
     print(f"\ncompiled vs numpy reference, {nf} frames: {nd} of {nf * bg.size} pixels differ "
@@ -242,7 +250,8 @@ def main(argv=None) -> int:
           "shifts along the raster;\n 307 200 samples: ~0.01 by chance; a bank's frames are shifted "
           "copies: ~1)")
 
-    print("\nwhere a compiled frame's time goes (medians, ms; each part timed on every frame, interleaved)")
+    print(f"\nwhere a compiled frame's time goes (medians, ms; each part timed on every frame, interleaved; "
+          f"the raster pass on {ours._bands} threads)")
     for name, ms in _profile(ours, states):
         print(f"{name:56s} {ms:7.3f}")
     return 0

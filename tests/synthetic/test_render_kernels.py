@@ -75,6 +75,28 @@ def test_compiled_frames_match_the_numpy_reference(name):
     assert differing <= 1e-5 * total
 
 
+@pytest.mark.parametrize("name", ["default", "bank", "blur", "bare"])
+def test_the_frame_is_the_same_on_any_number_of_threads(name):
+    """The raster pass in bands of rows on numba's threads (``threads``) draws exactly the
+    frame the calling thread alone draws: each row depends on its own inputs only (its
+    pixels' normals are their own hashes), so any difference is a bug (shared scratch, a row
+    skipped or drawn twice). Three threads: more than this machine's cores, rows split
+    unevenly (480 = 3 x 160, with the beam's and the ball's rows among them); faults too (the
+    rectangle's radiance comes back to draw them)."""
+    ph, sc, ns = CONFIGS[name]
+    rig = default_rig()
+    r = {n: Renderer(rig, ph, rng=np.random.default_rng(7), scene=sc, noise_source=ns, threads=n)
+         for n in (1, 2, 3)}
+    assert [r[n]._bands for n in (1, 2, 3)] == [1, 2, 3]
+    rng = np.random.default_rng(2)
+    for k in range(8):
+        st = SceneState(0.05 * k, float(rng.uniform(-0.05, 1.03)), float(rng.uniform(-0.3, 0.3)),
+                        float(rng.normal(0, 0.8)), float(rng.normal(0, 1.5)))
+        fl = FAULTS[k % len(FAULTS)]
+        frames = [r[n].render(st, fl)[0] for n in (1, 2, 3)]
+        assert np.array_equal(frames[0], frames[1]) and np.array_equal(frames[0], frames[2]), (name, k)
+
+
 def test_photometry_change_keeps_the_paths_together():
     """with_photometry repacks the kernels' constants (tone table, ramp width, shading)."""
     rig = default_rig()
@@ -144,6 +166,9 @@ def test_bad_options_are_refused():
         Renderer(default_rig(), kernels="fortran")
     with pytest.raises(ValueError, match="noise_source"):
         Renderer(default_rig(), noise_source="pink")
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(ValueError, match="threads"):
+            Renderer(default_rig(), threads=bad)
 
 
 def test_loaded_kernels_refuse_other_types():

@@ -29,6 +29,7 @@ class CompiledDrawing:
         ``frame_entry``: the frame kernel's compiled entry (``KernelSet.entry``)."""
         k = kernels
         self._k_frame = frame_entry
+        self._bands = self.threads if self.threads is not None else k.default_bands()
         cam = self.rig.camera
         d = np.zeros(14)
         dist = np.asarray(cam.dist_coeffs, dtype=np.float64).ravel()
@@ -77,13 +78,21 @@ class CompiledDrawing:
         args = ((img, st.level_q, st.sigma_q, st.E) + self._k_arrays + self._k_noise(noise)
                 + (draw_beam, angles if draw_beam else _ONE_ANGLE) + self._k_beam
                 + (float(lamp), ctr, self.eye, rect_in))
-        if occ is None and fl.distractor is None:
-            self._k_frame(*args, _NO_E, 0)
+        one = self._bands == 1 and self._k.get_num_threads() > 1
+        if one:
+            n0 = self._k.get_num_threads()
+            self._k.set_num_threads(1)      # one band: numba's pool left asleep
+        try:
+            if occ is None and fl.distractor is None:
+                self._k_frame(*args, _NO_E, 0, self._bands)
+                return img
+            rect_out, E = self._k_frame(*args, _NO_E, 1, 1)
+            if rect_out[0] >= 0:
+                x0, y0, x1, y1 = (int(v) for v in rect_out)
+                E = np.ascontiguousarray(self._rect_faults(E, (x0, y0, x1, y1), occ, fl.distractor, lamp),
+                                         dtype=np.float32)
+            self._k_frame(*args, E, 2, self._bands)
             return img
-        rect_out, E = self._k_frame(*args, _NO_E, 1)
-        if rect_out[0] >= 0:
-            x0, y0, x1, y1 = (int(v) for v in rect_out)
-            E = np.ascontiguousarray(self._rect_faults(E, (x0, y0, x1, y1), occ, fl.distractor, lamp),
-                                     dtype=np.float32)
-        self._k_frame(*args, E, 2)
-        return img
+        finally:
+            if one:
+                self._k.set_num_threads(n0)

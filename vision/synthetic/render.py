@@ -198,12 +198,18 @@ class Renderer(NumpyDrawing, CompiledDrawing):
         "fresh": new normals every frame (:mod:`vision.synthetic.noise`); "bank": windows of
         one pre-drawn field (:class:`vision.synthetic.noise.NoiseBank`: frames are translates
         of each other's noise; for comparison).
+    threads : int or None
+        Compiled kernels only: threads for the frame's raster pass (the noise and the 8-bit
+        output, in bands of rows; the same frame whatever the count). None: numba's thread count
+        (the machine's cores unless ``NUMBA_NUM_THREADS`` or ``numba.set_num_threads`` says
+        otherwise), at most 4. 1: the frame in the calling thread (for processes that already
+        share the cores, e.g. a sweep's workers).
     """
 
     def __init__(self, rig: Rig | None = None, photometry: Photometry = Photometry(),
                  rng: np.random.Generator | None = None, scene: SceneParams = SceneParams(),
                  silhouette_truth: bool = False, kernels: str = "compiled",
-                 noise_source: str = "fresh"):
+                 noise_source: str = "fresh", threads: int | None = None):
         if kernels not in KERNEL_CHOICES:
             raise ValueError(f"Renderer: kernels must be one of {KERNEL_CHOICES}, got {kernels!r}")
         if noise_source not in NOISE_SOURCES:
@@ -214,6 +220,9 @@ class Renderer(NumpyDrawing, CompiledDrawing):
         self.scene = scene
         self.kernels = kernels
         self.noise_source = noise_source
+        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+            raise ValueError(f"Renderer: threads must be a positive integer or None, got {threads!r}")
+        self.threads = threads
         self.rng = rng if rng is not None else np.random.default_rng(0)
         cam = self.rig.camera
         self.H, self.W = cam.height_px, cam.width_px
@@ -303,6 +312,8 @@ class Renderer(NumpyDrawing, CompiledDrawing):
         self._static_last: _Static | None = None
         if self.kernels == "compiled":
             self._setup_compiled(KERNELS.load(), KERNELS.entry("frame"))
+        # the static maps at the lamp's nominal level made now (~10 ms), not in the first frame
+        self._static(1.0)
 
     def with_photometry(self, photometry: Photometry) -> "Renderer":
         """A renderer of the same scene (same background, fixed pattern, noise bank, random

@@ -11,9 +11,11 @@ depends on: that stays in ``render`` (shared by both paths, so the truth is iden
 
 How a frame is composed here: the beam's projection and per-column edges, radiance and extent
 are computed first (``beam_geometry``), the ball's rectangle as radiance (``_rect_radiance``);
-then one raster pass (``frame``) makes each row: the row's normals (hashed in groups of 4,
+then one raster pass (``_raster``) makes each row: the row's normals (hashed in groups of 4,
 looked up), the static level/sigma of the row, replaced by the tone of the beam's or the
-rectangle's radiance where those are drawn, then level + sigma * z rounded, vectorised. The
+rectangle's radiance where those are drawn, then level + sigma * z rounded, vectorised. With
+``bands`` > 1 the raster pass runs on that many of numba's threads (``_raster_bands``, rows
+interleaved); the frame is the same: a pixel's value depends on its row's inputs only. The
 reference (``draw_numpy``) draws the base frame first and overwrites the dynamic pixels; since
 a pixel's normal depends only on the frame's key and the pixel, the results are the same.
 
@@ -26,7 +28,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+import numba
+from numba import njit, prange
 from numba import types as nt
 
 from calibration.lens_kernels import distort_normalised
@@ -46,6 +49,20 @@ G_BALL_ALB, G_SHADING, G_SPECULAR, G_SPEC_EXP, G_HIGHLIGHT, G_TONE_SCALE = 12, 1
 G_SIZE = 18
 
 NOISE_OFF, NOISE_FRESH, NOISE_BANK = 0, 1, 2
+MAX_BANDS = 4       # threads for a frame's raster pass, at most (480 rows: more gain little)
+
+
+def default_bands() -> int:
+    """Threads a frame's raster pass runs on by default: numba's thread count
+    (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``; the machine's cores unless set), at most
+    ``MAX_BANDS``."""
+    return max(1, min(MAX_BANDS, numba.get_num_threads()))
+
+
+#: numba's thread count for the calling thread, and its setter (a renderer on one thread lowers
+#: it around its call, so that numba's pool is not woken for one band; numba.set_num_threads
+#: inside a kernel would keep it out of the cache)
+get_num_threads, set_num_threads = numba.get_num_threads, numba.set_num_threads
 
 
 # --- noise and output -----------------------------------------------------------------------
@@ -594,9 +611,101 @@ def _rect_radiance(Es, V, Dx, Dy, Dz, rect, draw_beam, yw, corners, slopes, Ef, 
 
 # --- one frame ------------------------------------------------------------------------------
 @njit(**_JIT)
+def _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
+            bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, lmax, rmin, iw, s32,
+            has_rect, x0, y0, x1, y1, E, r0, step):
+    """Rows r0, r0 + step, r0 + 2 step, ... of the frame (``frame``'s raster pass): per row its
+    normals, its level and sigma (static, the beam strip's or the ball rectangle's), the 8-bit
+    output. Its scratch rows are its own, so several can run at once on other rows."""
+    H, W = out.shape
+    u = np.uint64
+    uW = u(W)
+    acf = np.empty(W, np.float32)
+    act = np.empty(W, np.float32)
+    erow = np.empty(W, np.float32)
+    tix = np.empty(W, np.int32)
+    # --- one raster pass: row normals, row level/sigma (static, strip or rectangle), output
+    zb = np.zeros(W + 8, np.int16)
+    bits = np.empty(W // 4 + 3, np.uint64)
+    lq = np.empty(W, np.uint16)
+    sq = np.empty(W, np.uint16)
+    nt_ = tone_level.size
+    zs, half, sh = np.int32(Z_SCALE), np.int32(HALF), np.int32(SHIFT)
+    i0, i255 = np.int32(0), np.int32(255)
+    off = u(0)
+    for r in range(r0, H, step):
+        ur = u(r)
+        base = r * W
+        if mode == NOISE_FRESH:
+            g0 = base >> 2
+            ng = u(((base + W - 1) >> 2) - g0 + 1)
+            gk = key + (u(g0) + u(1)) * _GAMMA
+            # the Weyl sequence by addition (the same uint64 values as gk + k * GAMMA): the
+            # vectorised loop then multiplies twice per hash, not three times (~12 us a frame)
+            for k in range(ng):
+                bits[k] = _mix(gk)
+                gk += _GAMMA
+            for k in range(ng):
+                x = bits[k]
+                j = u(4) * k
+                zb[j] = ztab[x & u(0xFFFF)]
+                zb[j + u(1)] = ztab[(x >> u(16)) & u(0xFFFF)]
+                zb[j + u(2)] = ztab[(x >> u(32)) & u(0xFFFF)]
+                zb[j + u(3)] = ztab[x >> u(48)]
+            off = u(base - 4 * g0)
+        elif mode == NOISE_BANK:
+            b0 = u(bank_off + base)
+            if bank_sign > 0:
+                for i in range(uW):
+                    zb[i] = bank[b0 + i]
+            else:
+                for i in range(uW):
+                    zb[i] = -bank[b0 + i]
+        strip_row = sr0 <= r <= sr1
+        rect_row = has_rect and y0 <= r <= y1
+        if strip_row or rect_row:
+            for i in range(uW):
+                lq[i] = level_q[ur, i]
+                sq[i] = sigma_q[ur, i]
+            if strip_row:
+                rq = r - sr0
+                for q in range(2):
+                    _strip_row(lq, sq, r, cmin[q, rq], cmax[q, rq] + 1, Es, V, tone_level, tone_sigma, s32, yw,
+                               corners, slopes, Ef, Et, lmax, rmin, iw, acf, act, erow, tix, wr0, wr1)
+            if rect_row:
+                ua = u(r - y0)
+                for b in range(u(x1 - x0 + 1)):
+                    idx = u(_tone_index(E[ua, b], s32, nt_))
+                    lq[u(x0) + b] = tone_level[idx]
+                    sq[u(x0) + b] = tone_sigma[idx]
+            for i in range(uW):
+                v = np.int32(np.int32(lq[i]) * zs + np.int32(sq[i]) * np.int32(zb[off + i]) + half) >> sh
+                out[ur, i] = np.uint8(min(max(np.int32(v), i0), i255))
+        else:
+            # int32 throughout: numba's default int64 arithmetic halves the vector width here
+            for i in range(uW):
+                v = np.int32(np.int32(level_q[ur, i]) * zs + np.int32(sigma_q[ur, i]) * np.int32(zb[off + i])
+                             + half) >> sh
+                out[ur, i] = np.uint8(min(max(np.int32(v), i0), i255))
+
+
+@njit(cache=True, nogil=True, boundscheck=False, error_model="numpy", parallel=True)
+def _raster_bands(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
+                  bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, lmax, rmin, iw,
+                  s32, has_rect, x0, y0, x1, y1, E, bands):
+    """``_raster`` over the whole frame on ``bands`` of numba's threads, thread b taking rows b,
+    b + bands, ... (interleaved: the beam's and the ball's costlier rows are shared out; in two
+    halves one thread got most of them, ~10 % slower here)."""
+    for b in prange(bands):
+        _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
+                bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, lmax, rmin, iw,
+                s32, has_rect, x0, y0, x1, y1, E, b, bands)
+
+
+@njit(**_JIT)
 def frame(out, level_q, sigma_q, Es, V, Dx, Dy, Dz, tone_level, tone_sigma, mode, key, ztab, bank,
           bank_off, bank_sign, draw_beam, angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_front,
-          rad_top, u_rad, lamps, lamp_w, lamp, centres, eye, rect_in, E_in, stage):
+          rad_top, u_rad, lamps, lamp_w, lamp, centres, eye, rect_in, E_in, stage, bands):
     """One frame into ``out`` (Renderer._base_frame_numpy + _draw_dynamic_numpy).
 
     ``rect_in``: [x0, y0, x1, y1] of the ball's (and faults') rectangle, x0 < 0 for none;
@@ -670,83 +779,19 @@ def frame(out, level_q, sigma_q, Es, V, Dx, Dy, Dz, tone_level, tone_sigma, mode
         E = np.zeros((0, 0), np.float32)
     # --- the strip's rows and columns (its rows are drawn in the raster pass, into the row's
     # level/sigma buffers: no copy of the strip's static rows)
-    u = np.uint64
-    uW = u(W)
     nsr = max(sr1 - sr0 + 1, 0)
     cmin = np.empty((2, nsr), np.int64)
     cmax = np.empty((2, nsr), np.int64)
-    acf = np.empty(W, np.float32)
-    act = np.empty(W, np.float32)
-    erow = np.empty(W, np.float32)
-    tix = np.empty(W, np.int32)
     wr0 = np.empty(W, np.int64)
     wr1 = np.empty(W, np.int64)
     if nsr > 0:
         for q in range(2):
             _strip_rows(sr0, sr1, lo, K, H, ranges[2 * q], ranges[2 * q + 1], cmin[q], cmax[q], wr0, wr1)
-    # --- one raster pass: row normals, row level/sigma (static, strip or rectangle), output
-    zb = np.zeros(W + 8, np.int16)
-    bits = np.empty(W // 4 + 3, np.uint64)
-    lq = np.empty(W, np.uint16)
-    sq = np.empty(W, np.uint16)
-    nt_ = tone_level.size
-    zs, half, sh = np.int32(Z_SCALE), np.int32(HALF), np.int32(SHIFT)
-    i0, i255 = np.int32(0), np.int32(255)
-    off = u(0)
-    for r in range(H):
-        ur = u(r)
-        base = r * W
-        if mode == NOISE_FRESH:
-            g0 = base >> 2
-            ng = u(((base + W - 1) >> 2) - g0 + 1)
-            gk = key + (u(g0) + u(1)) * _GAMMA
-            # the Weyl sequence by addition (the same uint64 values as gk + k * GAMMA): the
-            # vectorised loop then multiplies twice per hash, not three times (~12 us a frame)
-            for k in range(ng):
-                bits[k] = _mix(gk)
-                gk += _GAMMA
-            for k in range(ng):
-                x = bits[k]
-                j = u(4) * k
-                zb[j] = ztab[x & u(0xFFFF)]
-                zb[j + u(1)] = ztab[(x >> u(16)) & u(0xFFFF)]
-                zb[j + u(2)] = ztab[(x >> u(32)) & u(0xFFFF)]
-                zb[j + u(3)] = ztab[x >> u(48)]
-            off = u(base - 4 * g0)
-        elif mode == NOISE_BANK:
-            b0 = u(bank_off + base)
-            if bank_sign > 0:
-                for i in range(uW):
-                    zb[i] = bank[b0 + i]
-            else:
-                for i in range(uW):
-                    zb[i] = -bank[b0 + i]
-        strip_row = sr0 <= r <= sr1
-        rect_row = has_rect and y0 <= r <= y1
-        if strip_row or rect_row:
-            for i in range(uW):
-                lq[i] = level_q[ur, i]
-                sq[i] = sigma_q[ur, i]
-            if strip_row:
-                rq = r - sr0
-                for q in range(2):
-                    _strip_row(lq, sq, r, cmin[q, rq], cmax[q, rq] + 1, Es, V, tone_level, tone_sigma, s32, yw,
-                               corners, slopes, Ef, Et, lmax, rmin, iw, acf, act, erow, tix, wr0, wr1)
-            if rect_row:
-                ua = u(r - y0)
-                for b in range(u(x1 - x0 + 1)):
-                    idx = u(_tone_index(E[ua, b], s32, nt_))
-                    lq[u(x0) + b] = tone_level[idx]
-                    sq[u(x0) + b] = tone_sigma[idx]
-            for i in range(uW):
-                v = np.int32(np.int32(lq[i]) * zs + np.int32(sq[i]) * np.int32(zb[off + i]) + half) >> sh
-                out[ur, i] = np.uint8(min(max(np.int32(v), i0), i255))
-        else:
-            # int32 throughout: numba's default int64 arithmetic halves the vector width here
-            for i in range(uW):
-                v = np.int32(np.int32(level_q[ur, i]) * zs + np.int32(sigma_q[ur, i]) * np.int32(zb[off + i])
-                             + half) >> sh
-                out[ur, i] = np.uint8(min(max(np.int32(v), i0), i255))
+    # --- the raster pass, on ``bands`` of numba's threads (1: this thread; always through the
+    # parallel kernel: calling _raster here too would compile it once more, ~1.8 s)
+    _raster_bands(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank,
+                  bank_off, bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et,
+                  lmax, rmin, iw, s32, has_rect, x0, y0, x1, y1, E, bands)
     return rect, np.zeros((0, 0), np.float32)
 
 
@@ -764,11 +809,12 @@ SIGNATURES = [
         _u8_2, _u16_2, _u16_2, _f32_2, _f32_2, _f32_2, _f32_2, _f32_2, _u16_1, _u16_1,
         nt.int64, nt.uint64, _i16_1, _i16_1, nt.int64, nt.int64,
         nt.boolean, _f64_1, _f64_1, _f64_1, _f64_1, nt.int64, _f64_1, _f64_2, _f64_1, _f64_1, _f64_1,
-        _f64_2, _f64_2, _f64_1, _f64_2, _f64_1, nt.float64, _f64_2, _f64_1, _i64_1, _f32_2, nt.int64)]),
+        _f64_2, _f64_2, _f64_1, _f64_2, _f64_1, nt.float64, _f64_2, _f64_1, _i64_1, _f32_2, nt.int64,
+        nt.int64)]),
 ]
 
 
 #: each listed kernel's compile time, s (one after the other from an empty cache, this project's
 #: 2-core machine, `benchmarks/bench_startup.py --per-kernel`): only their order matters, for the first run's pool
 #: (``calibration.compiled._schedule``: the longest first; under 0.3 s compiled by every process)
-COMPILE_SECONDS = {"frame": 12.4}
+COMPILE_SECONDS = {"frame": 14.7}
