@@ -695,7 +695,8 @@ def _raster_bands(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, ke
                   s32, has_rect, x0, y0, x1, y1, E, bands):
     """``_raster`` over the whole frame on ``bands`` of numba's threads, thread b taking rows b,
     b + bands, ... (interleaved: the beam's and the ball's costlier rows are shared out; in two
-    halves one thread got most of them, ~10 % slower here)."""
+    halves of the frame the half with most of them set the pace: the frame ~8 % slower on this
+    project's 2-core machine, 0.22 against 0.204-0.207 ms)."""
     for b in prange(bands):
         _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
                 bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, lmax, rmin, iw,
