@@ -97,6 +97,21 @@ def test_the_frame_is_the_same_on_any_number_of_threads(name):
         assert np.array_equal(frames[0], frames[1]) and np.array_equal(frames[0], frames[2]), (name, k)
 
 
+def test_default_threads_only_on_a_fast_threading_layer():
+    """On numba's workqueue layer (where neither OpenMP nor TBB is installed) a frame's bands
+    would cost more than they save (0.81 against 0.40 ms a frame on this machine): the default
+    is the calling thread there; an explicit count is honoured. In a fresh process, since numba
+    chooses its layer once."""
+    code = ("from vision.synthetic.render import Renderer, default_rig; "
+            "print(Renderer(default_rig())._bands, Renderer(default_rig(), threads=2)._bands)")
+    env = dict(os.environ, NUMBA_THREADING_LAYER="workqueue", NUMBA_NUM_THREADS="2",
+               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["1", "2"]
+
+
 def test_photometry_change_keeps_the_paths_together():
     """with_photometry repacks the kernels' constants (tone table, ramp width, shading)."""
     rig = default_rig()

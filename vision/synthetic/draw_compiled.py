@@ -78,21 +78,13 @@ class CompiledDrawing:
         args = ((img, st.level_q, st.sigma_q, st.E) + self._k_arrays + self._k_noise(noise)
                 + (draw_beam, angles if draw_beam else _ONE_ANGLE) + self._k_beam
                 + (float(lamp), ctr, self.eye, rect_in))
-        one = self._bands == 1 and self._k.get_num_threads() > 1
-        if one:
-            n0 = self._k.get_num_threads()
-            self._k.set_num_threads(1)      # one band: numba's pool left asleep
-        try:
-            if occ is None and fl.distractor is None:
-                self._k_frame(*args, _NO_E, 0, self._bands)
-                return img
-            rect_out, E = self._k_frame(*args, _NO_E, 1, 1)
-            if rect_out[0] >= 0:
-                x0, y0, x1, y1 = (int(v) for v in rect_out)
-                E = np.ascontiguousarray(self._rect_faults(E, (x0, y0, x1, y1), occ, fl.distractor, lamp),
-                                         dtype=np.float32)
-            self._k_frame(*args, E, 2, self._bands)
+        if occ is None and fl.distractor is None:
+            self._k_frame(*args, _NO_E, 0, self._bands)
             return img
-        finally:
-            if one:
-                self._k.set_num_threads(n0)
+        rect_out, E = self._k_frame(*args, _NO_E, 1, 1)
+        if rect_out[0] >= 0:
+            x0, y0, x1, y1 = (int(v) for v in rect_out)
+            E = np.ascontiguousarray(self._rect_faults(E, (x0, y0, x1, y1), occ, fl.distractor, lamp),
+                                     dtype=np.float32)
+        self._k_frame(*args, E, 2, self._bands)
+        return img

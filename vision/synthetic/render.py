@@ -202,8 +202,9 @@ class Renderer(NumpyDrawing, CompiledDrawing):
         Compiled kernels only: threads for the frame's raster pass (the noise and the 8-bit
         output, in bands of rows; the same frame whatever the count). None: numba's thread count
         (the machine's cores unless ``NUMBA_NUM_THREADS`` or ``numba.set_num_threads`` says
-        otherwise), at most 4. 1: the frame in the calling thread (for processes that already
-        share the cores, e.g. a sweep's workers).
+        otherwise), at most 4, when numba runs on OpenMP or TBB, else 1
+        (``render_kernels.default_bands``). 1: the frame in the calling thread (for processes
+        that already share the cores, e.g. a sweep's workers).
     """
 
     def __init__(self, rig: Rig | None = None, photometry: Photometry = Photometry(),

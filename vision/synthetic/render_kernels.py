@@ -52,17 +52,30 @@ NOISE_OFF, NOISE_FRESH, NOISE_BANK = 0, 1, 2
 MAX_BANDS = 4       # threads for a frame's raster pass, at most (480 rows: more gain little)
 
 
+#: numba threading layers a frame's bands may run on by default: OpenMP and TBB hand work to
+#: their threads in microseconds; numba's own workqueue (the fallback where neither library is
+#: installed, e.g. a container without libgomp) took 0.81 ms a frame on two threads against
+#: 0.40 on one here (``NUMBA_THREADING_LAYER=workqueue python benchmarks/bench_loop.py``)
+FAST_LAYERS = ("omp", "tbb")
+
+
+def threading_layer() -> str:
+    """The threading layer numba runs parallel kernels on (its pool started if need be)."""
+    try:
+        from numba.np.ufunc.parallel import _launch_threads
+
+        _launch_threads()
+        return str(numba.threading_layer())
+    except Exception:      # no layer could be started: numba runs parallel kernels serially
+        return "none"
+
+
 def default_bands() -> int:
     """Threads a frame's raster pass runs on by default: numba's thread count
     (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``; the machine's cores unless set), at most
-    ``MAX_BANDS``."""
-    return max(1, min(MAX_BANDS, numba.get_num_threads()))
-
-
-#: numba's thread count for the calling thread, and its setter (a renderer on one thread lowers
-#: it around its call, so that numba's pool is not woken for one band; numba.set_num_threads
-#: inside a kernel would keep it out of the cache)
-get_num_threads, set_num_threads = numba.get_num_threads, numba.set_num_threads
+    ``MAX_BANDS``, on a layer of ``FAST_LAYERS``; else 1 (the calling thread)."""
+    n = max(1, min(MAX_BANDS, numba.get_num_threads()))
+    return n if n > 1 and threading_layer() in FAST_LAYERS else 1
 
 
 # --- noise and output -----------------------------------------------------------------------
@@ -788,11 +801,18 @@ def frame(out, level_q, sigma_q, Es, V, Dx, Dy, Dz, tone_level, tone_sigma, mode
     if nsr > 0:
         for q in range(2):
             _strip_rows(sr0, sr1, lo, K, H, ranges[2 * q], ranges[2 * q + 1], cmin[q], cmax[q], wr0, wr1)
-    # --- the raster pass, on ``bands`` of numba's threads (1: this thread; always through the
-    # parallel kernel: calling _raster here too would compile it once more, ~1.8 s)
-    _raster_bands(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank,
-                  bank_off, bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et,
-                  lmax, rmin, iw, s32, has_rect, x0, y0, x1, y1, E, bands)
+    # --- the raster pass, on ``bands`` of numba's threads, or in this thread (bands = 1: not
+    # through the parallel kernel, whose every call goes through numba's pool; with the
+    # workqueue layer that is a hand-off to a worker even for one band, 0.66 against 0.40 ms a
+    # frame here; the second call site costs ~1.8 s of compiling)
+    if bands > 1:
+        _raster_bands(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank,
+                      bank_off, bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et,
+                      lmax, rmin, iw, s32, has_rect, x0, y0, x1, y1, E, bands)
+    else:
+        _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
+                bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, lmax, rmin, iw,
+                s32, has_rect, x0, y0, x1, y1, E, 0, 1)
     return rect, np.zeros((0, 0), np.float32)
 
 
@@ -818,4 +838,4 @@ SIGNATURES = [
 #: each listed kernel's compile time, s (one after the other from an empty cache, this project's
 #: 2-core machine, `benchmarks/bench_startup.py --per-kernel`): only their order matters, for the first run's pool
 #: (``calibration.compiled._schedule``: the longest first; under 0.3 s compiled by every process)
-COMPILE_SECONDS = {"frame": 14.7}
+COMPILE_SECONDS = {"frame": 15.9}
