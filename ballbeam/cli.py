@@ -33,8 +33,10 @@ def _one_blas_thread() -> None:
     few large products (a ray per pixel, once) gain nothing from threads, and after each
     threaded call OpenBLAS's workers spin for ~0.1 s: in ``demo`` they took the core the
     renderer's second thread needs, ~4 ms lost on one frame in eight for the loop's first
-    ~50 frames (measured on this project's 2-core machine). Must run before numpy is
-    imported (``ballbeam`` itself imports none)."""
+    ~50 frames (this project's 2-core machine, a scratch run timing each render of the demo's
+    loop; the whole: ``OPENBLAS_NUM_THREADS=2 python benchmarks/bench_loop.py`` 75x real time,
+    96x with the bench's own default of one). Must run before numpy is imported (``ballbeam``
+    itself imports none)."""
     import os
 
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

@@ -708,8 +708,9 @@ def _raster_bands(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, ke
                   s32, has_rect, x0, y0, x1, y1, E, bands):
     """``_raster`` over the whole frame on ``bands`` of numba's threads, thread b taking rows b,
     b + bands, ... (interleaved: the beam's and the ball's costlier rows are shared out; in two
-    halves of the frame the half with most of them set the pace: the frame ~8 % slower on this
-    project's 2-core machine, 0.22 against 0.204-0.207 ms)."""
+    halves of the frame the half with most of them set the pace: the frame kernel ~8 % slower on
+    this project's 2-core machine, 0.22 against 0.204-0.207 ms, by a scratch run timing the
+    kernel alone on 1000 states of a loop; not a bench of the repo)."""
     for b in prange(bands):
         _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
                 bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, lmax, rmin, iw,
@@ -803,8 +804,9 @@ def frame(out, level_q, sigma_q, Es, V, Dx, Dy, Dz, tone_level, tone_sigma, mode
             _strip_rows(sr0, sr1, lo, K, H, ranges[2 * q], ranges[2 * q + 1], cmin[q], cmax[q], wr0, wr1)
     # --- the raster pass, on ``bands`` of numba's threads, or in this thread (bands = 1: not
     # through the parallel kernel, whose every call goes through numba's pool; with the
-    # workqueue layer that is a hand-off to a worker even for one band, 0.66 against 0.40 ms a
-    # frame here; the second call site costs ~1.8 s of compiling)
+    # workqueue layer that is a hand-off to a worker even for one band: bench_loop's one-thread
+    # row rendered 0.66 ms a frame against 0.40 when one band went through it; the second call
+    # site costs ~1.8 s of compiling)
     if bands > 1:
         _raster_bands(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank,
                       bank_off, bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et,
