@@ -32,8 +32,9 @@ How a frame is made (and why it is fast)
   noise std or those of its computed radiance, and ``z`` a fresh normal of this frame (or, as
   an option, a window of a noise bank; see :mod:`vision.synthetic.noise`).
 * Two implementations of the same arithmetic (``kernels=``): the compiled kernels
-  (:mod:`vision.synthetic.render_kernels`, numba; the default, ~0.4-0.5 ms a VGA frame on this
-  2-core machine, ``benchmarks/bench_render.py``) and the numpy reference
+  (:mod:`vision.synthetic.render_kernels`, numba; the default, 0.24-0.27 ms a VGA frame on this
+  project's 2-core machine with the raster pass on both cores, 0.37-0.40 ms on one,
+  ``benchmarks/bench_render.py``) and the numpy reference
   (:mod:`vision.synthetic.draw_numpy`, ~8 ms). They give the same frames (tested: identical
   over faults, blur and photometry variants) and the same ground truth, which is computed once,
   here, for both.
