@@ -112,6 +112,37 @@ def test_default_threads_only_on_a_fast_threading_layer():
     assert out.stdout.split() == ["1", "2"]
 
 
+_FORK_CHILD = """
+import multiprocessing as mp, sys
+import numpy as np
+from vision.synthetic.render import Renderer, SceneState, default_rig
+ST = SceneState(0.0, 0.31, 0.04, 0.2, 0.1)
+def child(_):
+    r = Renderer(default_rig(), rng=np.random.default_rng(1))
+    img = r.render(ST)[0]
+    return r._bands, img.tobytes(), PARENT.render(ST)[0].shape
+if __name__ == "__main__":
+    PARENT = Renderer(default_rig(), rng=np.random.default_rng(1), threads=2)
+    ref = PARENT.render(ST)[0]                      # numba's pool started in this process
+    with mp.get_context("fork").Pool(1) as pool:
+        bands, img, shape = pool.map(child, [0])[0]
+    print(bands, img == ref.tobytes(), shape == ref.shape)
+"""
+
+
+def test_a_child_forked_after_the_pool_started_draws_in_one_band(tmp_path):
+    """GNU OpenMP terminates a forked child at its first parallel region once the parent has
+    used it ("fork() called from a process already using GNU OpenMP"): a renderer in such a
+    child, made there or inherited, draws its frames in one band, and the same frames."""
+    script = tmp_path / "fork_child.py"
+    script.write_text(_FORK_CHILD)
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, cwd=tmp_path,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split()[-3:] == ["1", "True", "True"], out.stdout + out.stderr[-2000:]
+
+
 def test_photometry_change_keeps_the_paths_together():
     """with_photometry repacks the kernels' constants (tone table, ramp width, shading)."""
     rig = default_rig()

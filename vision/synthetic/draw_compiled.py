@@ -30,6 +30,8 @@ class CompiledDrawing:
         k = kernels
         self._k_frame = frame_entry
         self._bands = self.threads if self.threads is not None else k.default_bands()
+        if self._bands > 1:
+            k.threading_layer()          # the pool started here, in this process (pool_usable)
         cam = self.rig.camera
         d = np.zeros(14)
         dist = np.asarray(cam.dist_coeffs, dtype=np.float64).ravel()
@@ -78,13 +80,15 @@ class CompiledDrawing:
         args = ((img, st.level_q, st.sigma_q, st.E) + self._k_arrays + self._k_noise(noise)
                 + (draw_beam, angles if draw_beam else _ONE_ANGLE) + self._k_beam
                 + (float(lamp), ctr, self.eye, rect_in))
+        # one band in a child forked after this renderer's process started numba's pool
+        bands = self._bands if self._bands == 1 or self._k.pool_usable() else 1
         if occ is None and fl.distractor is None:
-            self._k_frame(*args, _NO_E, 0, self._bands)
+            self._k_frame(*args, _NO_E, 0, bands)
             return img
         rect_out, E = self._k_frame(*args, _NO_E, 1, 1)
         if rect_out[0] >= 0:
             x0, y0, x1, y1 = (int(v) for v in rect_out)
             E = np.ascontiguousarray(self._rect_faults(E, (x0, y0, x1, y1), occ, fl.distractor, lamp),
                                      dtype=np.float32)
-        self._k_frame(*args, E, 2, self._bands)
+        self._k_frame(*args, E, 2, bands)
         return img

@@ -26,6 +26,7 @@ Packed constants: ``geo`` (float64) holds the renderer's fixed scalars at the ``
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import numba
@@ -59,23 +60,39 @@ MAX_BANDS = 4       # threads for a frame's raster pass, at most (480 rows: more
 FAST_LAYERS = ("omp", "tbb")
 
 
+#: the process that started numba's pool through :func:`threading_layer` (a child forked after
+#: that inherits the pool's state but not its threads: GNU OpenMP terminates it at its first
+#: parallel region, "fork() called from a process already using GNU OpenMP")
+_POOL_PID: list = []
+
+
 def threading_layer() -> str:
     """The threading layer numba runs parallel kernels on (its pool started if need be)."""
     try:
         from numba.np.ufunc.parallel import _launch_threads
 
-        _launch_threads()
+        if pool_usable():
+            _launch_threads()
+            if not _POOL_PID:
+                _POOL_PID.append(os.getpid())
         return str(numba.threading_layer())
     except Exception:      # no layer could be started: numba runs parallel kernels serially
         return "none"
 
 
+def pool_usable() -> bool:
+    """Whether this process may run parallel kernels: not a child forked after its parent
+    started numba's pool (such a child draws its frames in one band)."""
+    return not _POOL_PID or _POOL_PID[0] == os.getpid()
+
+
 def default_bands() -> int:
     """Threads a frame's raster pass runs on by default: numba's thread count
     (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``; the machine's cores unless set), at most
-    ``MAX_BANDS``, on a layer of ``FAST_LAYERS``; else 1 (the calling thread)."""
+    ``MAX_BANDS``, on a layer of ``FAST_LAYERS`` in a process that may use it; else 1 (the
+    calling thread)."""
     n = max(1, min(MAX_BANDS, numba.get_num_threads()))
-    return n if n > 1 and threading_layer() in FAST_LAYERS else 1
+    return n if n > 1 and pool_usable() and threading_layer() in FAST_LAYERS else 1
 
 
 # --- noise and output -----------------------------------------------------------------------
