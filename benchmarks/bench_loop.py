@@ -1,7 +1,7 @@
 """Vision-in-the-loop speed: simulated seconds per second, with the split per stage, compiled
 kernels beside the reference in the same run.
 
-Run: python benchmarks/bench_loop.py [--duration 20] [--controller camera-lqg]
+Run: python benchmarks/bench_loop.py [--duration 20] [--controller camera-lqg] [--render-threads N]
 
 The loop runs in one Python thread; the renderer's raster pass (noise and 8-bit output) runs in
 bands of rows on numba's threads (``Renderer(threads=...)``: the machine's cores by default, here
@@ -58,6 +58,9 @@ def main(argv=None) -> int:
     ap.add_argument("--controller", default="camera-lqg",
                     choices=("camera-lqg", "lqg-ltr", "pole-placement"))
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--render-threads", type=int, default=None, metavar="N",
+                    help="the renderer's threads in the [compiled] and [reference] rows (default: its "
+                         "default, Renderer(threads=None))")
     args = ap.parse_args(argv)
 
     import cv2
@@ -81,7 +84,9 @@ def main(argv=None) -> int:
     load0 = os.getloadavg()[0]
     from vision.synthetic.render import KERNELS as RENDER_KERNELS
 
-    bands = RENDER_KERNELS.load().default_bands()
+    if args.render_threads is not None and args.render_threads < 1:
+        ap.error("--render-threads must be >= 1")
+    bands = args.render_threads or RENDER_KERNELS.load().default_bands()
     PLANT_KERNELS.load()
     TRACK_KERNELS.load()
     sc = square_wave(duration_s=args.duration)
@@ -98,7 +103,7 @@ def main(argv=None) -> int:
                 sensor.measure = _Clock(acc, "sensor", sensor.measure)
             else:
                 sensor = CameraSensor(rng=np.random.default_rng(args.seed),
-                                      renderer_kwargs={"threads": 1} if kind == "compiled, 1 thread" else None)
+                                      renderer_kwargs={"threads": 1 if kind == "compiled, 1 thread" else bands})
                 if kind == "reference":
                     sensor.sensor = BallSensor(sensor.rig, SensorParams(kernels="numpy"))
                 if kind == "compiled":

@@ -56,7 +56,8 @@ MAX_BANDS = 4       # threads for a frame's raster pass, at most (480 rows: more
 #: numba threading layers a frame's bands may run on by default: OpenMP and TBB hand work to
 #: their threads in microseconds; numba's own workqueue (the fallback where neither library is
 #: installed, e.g. a container without libgomp) took 0.81 ms a frame on two threads against
-#: 0.40 on one here (``NUMBA_THREADING_LAYER=workqueue python benchmarks/bench_loop.py``)
+#: 0.40 on one here (``NUMBA_THREADING_LAYER=workqueue python benchmarks/bench_loop.py
+#: --render-threads 2``, its render column)
 FAST_LAYERS = ("omp", "tbb")
 
 
