@@ -37,6 +37,7 @@ from calibration.rig_pose import (
     fit_pivot_height_on_plane,
     fit_rig_pose,
     measured_or_typed,
+    tilt_position_error_m,
 )
 from calibration.teach_in import TeachInResult, TeachPoint, build_rig, fit_teach_in, nominal_camera
 from calibration.validate import CalibrationError, CalibrationUsageError
@@ -736,10 +737,12 @@ def _pivot_height_on_plane(points, dets, greys, angles, level, tilted, axis, cam
     return res, b, p, h, sp, sh, r
 
 
-def _tilt_note(fit) -> str:
+def _tilt_note(fit, camera, beam) -> str:
     """The report's line on where the fitted pose puts the camera: its distance from the pivot
-    axis, how far above or below the beam's level and to the side it looks from, and how well
-    the images measured the plane's tilt about the beam's axis (calibration.rig_pose)."""
+    axis, how far above or below the beam's level and to the side it looks from, how well the
+    images measured the plane's tilt about the beam's axis (calibration.rig_pose) and what a tilt
+    of that sigma does to positions (``rig_pose.tilt_position_error_m``: at the beam's ends, at
+    +/-0.1 rad)."""
     R = cv2.Rodrigues(np.asarray(fit.rvec_cam_rig, float))[0]
     C = -R.T @ np.asarray(fit.t_cam_rig_m, float)          # the camera centre in the rig frame
     elev = math.degrees(math.atan2(C[1], C[2]))
@@ -747,9 +750,12 @@ def _tilt_note(fit) -> str:
     s = math.degrees(fit.sigma_tilt_rad)
     how = ("measured" if fit.sigma_tilt_rad < 0.5 * PITCH_PRIOR_SIGMA_RAD
            else "hardly measured: the prior's sigma; a pattern flat on the beam's face (--plane) measures it")
+    e = tilt_position_error_m(camera, fit.rvec_cam_rig, fit.t_cam_rig_m, beam, fit.sigma_tilt_rad)
+    effect = (f"; a tilt of that sigma moves positions at the beam's ends by up to {e * 1e3:.2f} mm at "
+              "+/-0.1 rad" if math.isfinite(e) else "")
     return (f"camera {float(np.linalg.norm(C)):.2f} m from the pivot axis, {abs(elev):.1f} deg "
             f"{'above' if elev >= 0 else 'below'} the beam's level (+/- {s:.1f} deg, {how}), "
-            f"{abs(side):.1f} deg to its {'right' if side >= 0 else 'left'}")
+            f"{abs(side):.1f} deg to its {'right' if side >= 0 else 'left'}{effect}")
 
 
 def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings, res0, typed):
@@ -843,7 +849,7 @@ def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings
         assumptions=("the calibrated camera's intrinsics", "the beam straight and rigid, turning about a fixed axis",
                      "the beam's angle in each image from its edges (vision.beam_angle)"),
         warnings=tuple(warnings), notes=(f"pose fit: RMS {fit.rms_px:.3f} px over {len(use)} ball centres",
-                                         _tilt_note(fit)))
+                                         _tilt_note(fit, camera, b)))
     return res, b, notes, geometry
 
 

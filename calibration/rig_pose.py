@@ -348,6 +348,51 @@ def fit_rig_pose(points: Sequence[PosePoint], camera: CameraModel, beam: BeamGeo
                       tuple(n for n, on in (("pivot", fit_pivot), ("height", fit_height)) if on), sig_w)
 
 
+def tilt_position_error_m(camera: CameraModel, rvec_cam_rig, t_cam_rig_m, beam: BeamGeometry,
+                          tilt_rad: float, angle_rad: float = 0.1) -> float:
+    """How far a tilt of the ball-centre plane about the ball-centre line moves a position: the
+    largest change of the position read through the fitted pose, the ball at either end of the
+    beam and the beam at +-``angle_rad``, when the true plane is the fitted one turned by
+    +-``tilt_rad`` about the level line of the ball's centre (the line the level images fix, so
+    they cannot tell the two apart; the tilted images only through perspective).
+
+    Parameters
+    ----------
+    camera : CameraModel
+        Its matrix (the map works in ideal pixels: the lens cancels out).
+    rvec_cam_rig, t_cam_rig_m : array_like
+        The fitted pose.
+    beam : BeamGeometry
+    tilt_rad : float
+        The tilt, e.g. the fit's one sigma (``RigPoseFit.sigma_tilt_rad``).
+    angle_rad : float
+
+    Returns
+    -------
+    float
+        Metres (NaN when ``tilt_rad`` is not finite).
+    """
+    if not math.isfinite(tilt_rad):
+        return math.nan
+    R, _ = cv2.Rodrigues(np.asarray(rvec_cam_rig, float).reshape(3, 1))
+    t = np.asarray(t_cam_rig_m, float).reshape(3)
+    K = camera.matrix
+    plane_from_image = np.linalg.inv(K @ np.column_stack([R[:, 0], R[:, 1], t]))
+    p, h, L, rb = beam.pivot_from_left_m, beam.ball_centre_height_m, beam.length_m, beam.ball_radius_m
+    worst = 0.0
+    for s in (rb, L - rb):
+        x = s - p
+        for a in (-angle_rad, angle_rad):
+            X, Y = x * math.cos(a) + h * math.sin(a), -x * math.sin(a) + h * math.cos(a)
+            for d in (-tilt_rad, tilt_rad):
+                P = np.array([X, h + (Y - h) * math.cos(d), (Y - h) * math.sin(d)])
+                q = K @ (R @ P + t)
+                m = plane_from_image @ q
+                Xr, Yr = m[0] / m[2], m[1] / m[2]
+                worst = max(worst, abs((Xr * math.cos(a) - Yr * math.sin(a)) - x))
+    return worst
+
+
 def ball_radius_from_images(camera: CameraModel, fit: RigPoseFit, points: Sequence[PosePoint],
                             beam: BeamGeometry) -> tuple[float, float]:
     """The ball's radius (m) and its spread (one sigma of the mean) from the apparent radii of
