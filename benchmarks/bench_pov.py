@@ -17,7 +17,9 @@ Columns: found (ok) of the frames with a visible ball; position error RMS / max 
 truth, all angles up to +/-0.15 rad; the beam angle's RMS error (mrad); false: ``ok`` on a frame
 without a ball; true rig: the same frames through the rig as rendered (``rig_truth.yaml``'s
 camera, pose and beam, the calibrated appearance), found and RMS: the detector's share of the
-error, the rest is the calibration's; the measured geometry beside the truth. Baselines (same frames): their circle or
+error, the rest is the calibration's; tilt: the fitted pose's rotation from the rendered one
+about the beam's axis, degrees (what the images see only through perspective; the board on the
+beam measures it); the measured geometry beside the truth. Baselines (same frames): their circle or
 blob centre within 3 px of the true silhouette centre counts as found; their positions are their
 centres mapped through our calibrated rig at the true angle (the best a centre finder alone can
 do with this map), so the columns compare finding and centring.
@@ -137,6 +139,11 @@ def evaluate(d: Path, plane: bool = False) -> dict:
     out = {"rig": d.name, "calibration_s": t_cal, "geometry": geometry, "truth_beam": truth["beam"],
            "polarity": rig.detection.polarity, "colour": rig.detection.ball_colour_bgr}
     rig_true = true_rig(truth, rig)
+    # the fitted pose against the rendered one: the rotation between them in the rig frame, its
+    # part about the beam's axis (the tilt the images see only through perspective), degrees
+    dR = (cv2.Rodrigues(np.asarray(rig_true.plane.rvec_cam_rig, float))[0].T
+          @ cv2.Rodrigues(np.asarray(rig.plane.rvec_cam_rig, float))[0])
+    out["tilt_err_deg"] = math.degrees(float(cv2.Rodrigues(dR)[0].ravel()[0]))
     with_true = []          # ours again, through the true rig: the detector's share of the error
     methods = {"ours": [], "Hough": [], "SBD": []}
     found = {k: 0 for k in methods}
@@ -239,7 +246,7 @@ def table(data: Path, names: list, plane: bool) -> None:
     t0 = time.perf_counter()
     res = [evaluate(data / n, plane) for n in names]
     head = (f"{'rig':20s} {'found':>7s} {'rms mm':>7s} {'max mm':>7s} {'ang mrad':>8s} {'false':>6s} "
-            f"{'true rig':>14s} | "
+            f"{'true rig':>14s} {'tilt':>6s} | "
             f"{'h mm (true)':>23s} {'pivot mm (true)':>23s} {'R mm (true)':>21s} | "
             f"{'Hough found rms/max':>20s} {'false':>5s} | {'SBD found rms/max':>18s} {'false':>5s}")
     print(head)
@@ -262,13 +269,14 @@ def table(data: Path, names: list, plane: bool) -> None:
 
         print(f"{r['rig']:20s} {r['found']['ours']:>3d}/{r['visible']:<3d} {r['rms_mm']['ours']:7.3f} "
               f"{r['max_mm']['ours']:7.3f} {r['angle_rms_mrad']:8.2f} {r['false']['ours']:>2d}/{r['noball']:<3d}  "
-              f"{r['true_rig_found']:>3d} {r['true_rig_rms_mm']:7.3f} mm | "
+              f"{r['true_rig_found']:>3d} {r['true_rig_rms_mm']:7.3f} mm {r['tilt_err_deg']:+6.1f} | "
               f"{geo('ball_centre_height_m', 'ball_centre_height_m'):>23s} {geo('pivot_from_left_m', 'pivot_from_left_m'):>23s} "
               f"{geo('ball_radius_m', 'ball_radius_m'):>21s} | {base('Hough'):>20s} {r['false']['Hough']:>5d} | "
               f"{base('SBD'):>18s} {r['false']['SBD']:>5d}")
     print(f"\nfound: status ok (ours) / centre within 3 px of the true silhouette's (baselines); errors over the "
           f"found frames, beam at up to +/-0.15 rad; false: an answer on a frame without a ball; true rig: "
-          f"our detections mapped through the rig as rendered (found, rms): the detector's share of the error "
+          f"our detections mapped through the rig as rendered (found, rms): the detector's share of the error; "
+          f"tilt: the fitted pose's rotation from the rendered one about the beam's axis, deg "
           f"({time.perf_counter() - t0:.0f} s)")
 
 
