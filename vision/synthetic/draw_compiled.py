@@ -30,8 +30,8 @@ class CompiledDrawing:
         k = kernels
         self._k_frame = frame_entry
         self._bands = self.threads if self.threads is not None else k.default_bands()
-        if self._bands > 1:
-            k.threading_layer()          # the pool started here, in this process (pool_usable)
+        if self.threads is not None and self._bands > 1:
+            k.threading_layer()          # the pool started here (default_bands does it otherwise)
         cam = self.rig.camera
         d = np.zeros(14)
         dist = np.asarray(cam.dist_coeffs, dtype=np.float64).ravel()
