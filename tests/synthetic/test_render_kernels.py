@@ -97,6 +97,30 @@ def test_the_frame_is_the_same_on_any_number_of_threads(name):
         assert np.array_equal(frames[0], frames[1]) and np.array_equal(frames[0], frames[2]), (name, k)
 
 
+@pytest.mark.parametrize("name", ["default", "blur"])
+def test_rows_guessed_wrong_are_drawn_again(name):
+    """On several threads the rows that show neither beam nor ball are drawn while one thread
+    works out the beam and the ball (``render_kernels._bands``), from a guess made before
+    (``_static_guess``); a row guessed wrong is drawn again. Told to guess every row static
+    (a pad < 0), the frame must still be the one the calling thread alone draws, faults
+    included (at the loop's angles the default guess is right; the test above sees it wrong
+    only at its larger random angles)."""
+    from vision.synthetic.render import KERNELS
+
+    ph, sc, ns = CONFIGS[name]
+    rig = default_rig()
+    one = Renderer(rig, ph, rng=np.random.default_rng(7), scene=sc, noise_source=ns, threads=1)
+    two = Renderer(rig, ph, rng=np.random.default_rng(7), scene=sc, noise_source=ns, threads=2)
+    k = KERNELS.load()
+    two._k_geo[k.G_GUESS_PAD] = -1.0
+    rng = np.random.default_rng(3)
+    for j in range(6):
+        st = SceneState(0.05 * j, float(rng.uniform(0.0, 1.0)), float(rng.uniform(-0.3, 0.3)),
+                        float(rng.normal(0, 0.2)), float(rng.normal(0, 1.5)))
+        fl = FAULTS[j % len(FAULTS)]
+        assert np.array_equal(one.render(st, fl)[0], two.render(st, fl)[0]), (name, j)
+
+
 def test_default_threads_only_on_a_fast_threading_layer():
     """On numba's workqueue layer (where neither OpenMP nor TBB is installed) a frame's bands
     would cost more than they save (0.81 against 0.40 ms a frame on this machine): the default

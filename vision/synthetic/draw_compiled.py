@@ -51,6 +51,7 @@ class CompiledDrawing:
         geo[k.G_BALL_ALB], geo[k.G_SHADING], geo[k.G_SPECULAR] = sp.ball_albedo, p.ball_shading, sp.specular
         geo[k.G_SPEC_EXP], geo[k.G_HIGHLIGHT] = sp.specular_exponent, float(bool(p.highlight))
         geo[k.G_TONE_SCALE] = self._tone.scale
+        geo[k.G_GUESS_PAD] = k.GUESS_PAD_ROWS
         self._k_geo = geo
         U, Wc, Z = self._beam_pts
         self._k_beam = (np.ascontiguousarray(U), np.ascontiguousarray(Wc), np.ascontiguousarray(Z),

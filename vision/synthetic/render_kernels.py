@@ -9,14 +9,15 @@ it only through :data:`vision.synthetic.render.KERNELS` (it imports numba, and i
 compiled by :class:`calibration.compiled.KernelSet`). Not for geometry the ground truth
 depends on: that stays in ``render`` (shared by both paths, so the truth is identical).
 
-How a frame is composed here: the beam's projection and per-column edges, radiance and extent
-are computed first (``beam_geometry``), the ball's rectangle as radiance (``_rect_radiance``);
-then one raster pass (``_raster``) makes each row: the row's normals (hashed in groups of 4,
-looked up), the static level/sigma of the row, replaced by the tone of the beam's or the
-rectangle's radiance where those are drawn, then level + sigma * z rounded, vectorised. With
-``bands`` > 1 the raster pass runs on that many of numba's threads (``_raster_bands``, rows
-interleaved); the frame is the same: a pixel's value depends on its row's inputs only. The
-reference (``draw_numpy``) draws the base frame first and overwrites the dynamic pixels; since
+How a frame is composed here: a prelude (``_prelude``) works out the beam's projection and
+per-column edges, radiance and extent (``beam_geometry``) and the ball's rectangle as radiance
+(``_rect_radiance``); the raster pass (``_raster``) makes each row: the row's normals (hashed in
+groups of 4, looked up), the static level/sigma of the row, replaced by the tone of the beam's
+or the rectangle's radiance where those are drawn, then level + sigma * z rounded, vectorised.
+With ``bands`` > 1 the frame is drawn on that many of numba's threads (``_bands``): one runs
+the prelude and then the rows it touched, while the others draw the rows it does not touch
+(guessed from the beam's end corners, ``_static_guess``), all of them meeting on those; the
+frame is the same: a pixel's value depends on its row's inputs only. The reference (``draw_numpy``) draws the base frame first and overwrites the dynamic pixels; since
 a pixel's normal depends only on the frame's key and the pixel, the results are the same.
 
 Packed constants: ``geo`` (float64) holds the renderer's fixed scalars at the ``G_*`` indices,
@@ -47,7 +48,11 @@ _BLOCK = 1024       # pixels per block of the base pass (its normals stay in L1)
 G_RAMP_W, G_IW, G_F_PX, G_BALL_R, G_RAD_A0, G_RAD_DA, G_LAMP_NORM = 0, 1, 2, 3, 4, 5, 6
 G_BEAM_H, G_BEAM_D, G_FRONT_ALB, G_TOP_ALB, G_AMBIENT = 7, 8, 9, 10, 11
 G_BALL_ALB, G_SHADING, G_SPECULAR, G_SPEC_EXP, G_HIGHLIGHT, G_TONE_SCALE = 12, 13, 14, 15, 16, 17
-G_SIZE = 18
+G_GUESS_PAD = 18    # rows added to _static_guess's band (GUESS_PAD_ROWS; < 0: every row guessed static)
+G_SIZE = 19
+
+#: ``_static_guess``'s margin for an edge bowed by the lens, rows
+GUESS_PAD_ROWS = 8.0
 
 NOISE_OFF, NOISE_FRESH, NOISE_BANK = 0, 1, 2
 MAX_BANDS = 4       # threads for a frame's raster pass, at most (480 rows: more gain little)
@@ -644,10 +649,13 @@ def _rect_radiance(Es, V, Dx, Dy, Dz, rect, draw_beam, yw, corners, slopes, Ef, 
 @njit(**_JIT)
 def _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
             bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, lmax, rmin, iw, s32,
-            has_rect, x0, y0, x1, y1, E, r0, step):
-    """Rows r0, r0 + step, r0 + 2 step, ... of the frame (``frame``'s raster pass): per row its
-    normals, its level and sigma (static, the beam strip's or the ball rectangle's), the 8-bit
-    output. Its scratch rows are its own, so several can run at once on other rows."""
+            has_rect, x0, y0, x1, y1, E, rows, start, step, done, walk_from):
+    """Rows rows[start], rows[start + step], ... of the frame (``frame``'s raster pass; step may be
+    negative): per row its normals, its level and sigma (static, the beam strip's or the ball
+    rectangle's), the 8-bit output. Its scratch rows are its own, so several can run at once on
+    other rows. From the list's index ``walk_from`` on, stop at the first row whose ``done`` flag
+    is set, and set each row's flag before drawing it (walkers meeting on a list: each row drawn,
+    at worst twice, the same way; see ``_bands``)."""
     H, W = out.shape
     u = np.uint64
     uW = u(W)
@@ -664,7 +672,14 @@ def _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, zta
     zs, half, sh = np.int32(Z_SCALE), np.int32(HALF), np.int32(SHIFT)
     i0, i255 = np.int32(0), np.int32(255)
     off = u(0)
-    for r in range(r0, H, step):
+    ri, st = np.int64(start), np.int64(step)
+    while 0 <= ri < rows.size:
+        r = rows[ri]
+        if ri >= walk_from:
+            if done[r] != 0:
+                break
+            done[r] = 1
+        ri += st
         ur = u(r)
         base = r * W
         if mode == NOISE_FRESH:
@@ -720,19 +735,159 @@ def _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, zta
                 out[ur, i] = np.uint8(min(max(np.int32(v), i0), i255))
 
 
+@njit(**_JIT)
+def _prelude(H, W, draw_beam, angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_front, rad_top, u_rad,
+             lamps, lamp_w, lamp, Es, V, Dx, Dy, Dz, centres, eye, rect_in, stage,
+             yw_o, corners_o, slopes_o, Ef_o, Et_o, iv, fv, E_o, cmin, cmax, wr0, wr1):
+    """What the raster pass needs before its beam and ball rows, into the given arrays: the
+    beam's geometry (edges, end corners and slopes, faces' radiance), the rectangle grown over
+    the beam's rows, its radiance (not in stage 2: the caller's), the strip's rows and columns.
+
+    ``iv`` (int64): x0, y0, x1, y1 of the grown rectangle (x0 < 0: none), the strip's first and
+    last row (last < first: none); ``fv``: the end limits lmax, rmin; ``E_o``: the rectangle's
+    radiance in its first h rows. Returns the strip's first and last row, the grown rectangle,
+    lmax and rmin."""
+    iw = geo[G_IW]
+    for q in range(4):
+        iv[q] = rect_in[q]
+    has_rect = rect_in[0] >= 0
+    lo = np.zeros(1, np.float32)
+    ranges = np.zeros(4, np.int64)          # [ca, cb) twice
+    K = np.int64(0)        # not a literal: a literal 0 here makes numba compile _strip twice
+    sr0, sr1 = np.int64(1), np.int64(0)
+    fv[0], fv[1] = 0.0, 0.0
+    if draw_beam:
+        yw, corners, Ef, Et, lo, hi, c0c1 = beam_geometry(angles, U, Wc, Zc, m, u_line, R, t, cam, geo,
+                                                          rad_front, rad_top, u_rad, lamps, lamp_w,
+                                                          lamp, W, H)
+        yw_o[:] = yw
+        corners_o[:] = corners
+        Ef_o[:] = Ef
+        Et_o[:] = Et
+        fv[0], fv[1] = _end_limits(corners)
+        slopes_o[:] = _end_slopes(corners)
+        c0, c1 = c0c1[0], c0c1[1]
+        if c1 >= c0:
+            if has_rect:
+                # the rectangle takes over the beam's rows in its columns
+                lmin = lo[iv[0]]
+                hmax = hi[iv[0]]
+                for c in range(iv[0], iv[2] + 1):
+                    lmin = min(lmin, lo[c])
+                    hmax = max(hmax, hi[c])
+                iv[1] = int(max(0.0, min(float(iv[1]), float(lmin))))
+                iv[3] = int(min(float(H - 1), max(float(iv[3]), float(hmax))))
+                ranges[0], ranges[1] = c0, max(c0, min(c1 + 1, iv[0]))
+                ranges[2], ranges[3] = max(c0, iv[2] + 1), c1 + 1
+            else:
+                ranges[0], ranges[1] = c0, c1 + 1
+            for q in range(2):
+                for c in range(ranges[2 * q], ranges[2 * q + 1]):
+                    K = max(K, int(hi[c] - lo[c]) + 1)
+            sr0, sr1 = H, -1
+            for q in range(2):
+                for c in range(ranges[2 * q], ranges[2 * q + 1]):
+                    l0 = int(lo[c])
+                    sr0 = min(sr0, max(l0, 0))
+                    sr1 = max(sr1, min(l0 + K - 1, H - 1))
+    iv[4], iv[5] = sr0, sr1
+    # --- the rectangle's radiance
+    if has_rect and stage != 2:
+        E = _rect_radiance(Es, V, Dx, Dy, Dz, iv[:4], draw_beam, yw_o, corners_o, slopes_o, Ef_o, Et_o, iw,
+                           centres, eye, geo, lamps, lamp_w, lamp)
+        E_o[:E.shape[0]] = E
+    # --- the strip's rows and columns (its rows are drawn in the raster pass, into the row's
+    # level/sigma buffers: no copy of the strip's static rows)
+    if sr1 >= sr0:
+        for q in range(2):
+            _strip_rows(sr0, sr1, lo, K, H, ranges[2 * q], ranges[2 * q + 1], cmin[q], cmax[q], wr0, wr1)
+    return sr0, sr1, iv[0], iv[1], iv[2], iv[3], fv[0], fv[1]
+
+
+@njit(**_JIT)
+def _static_guess(H, draw_beam, angles, U, Wc, Zc, m, R, t, cam, geo, rect_in):
+    """Rows that will most likely show neither the beam nor the ball, from the beam's end
+    corners alone (before its geometry is worked out): outside the rows the corners span, widened
+    by twice the beam's apparent height at its ends (its top face, the strip's rows), the ramp
+    and ``geo[G_GUESS_PAD]`` rows (an edge bowed by the lens), and outside the ball's rectangle.
+    A guess: rows it gets wrong are drawn again (``frame``), so it sets the speed, never the
+    frame (a pad < 0: every row guessed static, all of them wrong where beam or ball is, a
+    test's way to see those drawn again). How often it is wrong: at beam angles to 0.3 rad, on
+    lenses with k1 from -0.35 to 0.4, never (a scratch check of 28 frames); at the tests' random
+    states (angles ~N(0, 0.8) rad, rates ~N(0, 1.5) rad/s) in some frames."""
+    dyn = np.zeros(H, np.bool_)
+    if geo[G_GUESS_PAD] < 0:
+        pass
+    elif draw_beam:
+        ymin, ymax, tall = np.inf, -np.inf, 0.0
+        for k in range(angles.size):
+            c, s_ = math.cos(angles[k]), math.sin(angles[k])
+            ys = np.empty(4)
+            for q in range(4):
+                i = 4 * m + q
+                ys[q] = _project(U[i] * c + Wc[i] * s_, -U[i] * s_ + Wc[i] * c, Zc[i], R, t, cam)[1]
+                ymin = min(ymin, ys[q])
+                ymax = max(ymax, ys[q])
+            tall = max(tall, max(abs(ys[1] - ys[0]), abs(ys[3] - ys[2])))
+        if ymin <= ymax:                          # NaN (a corner behind the camera): no guess
+            pad = 2.0 * tall + geo[G_RAMP_W] + geo[G_GUESS_PAD]
+            a = max(0.0, math.floor(ymin - pad))
+            b = min(float(H - 1), math.ceil(ymax + pad))
+            for r in range(int(a), int(b) + 1):
+                dyn[r] = True
+        else:
+            dyn[:] = True
+    if rect_in[0] >= 0 and geo[G_GUESS_PAD] >= 0:
+        for r in range(max(rect_in[1], 0), min(rect_in[3], H - 1) + 1):
+            dyn[r] = True
+    n = 0
+    for r in range(H):
+        n += not dyn[r]
+    static = np.empty(n, np.int64)
+    near = np.empty(H - n, np.int64)
+    i_s, i_n = 0, 0
+    for r in range(H):
+        if dyn[r]:
+            near[i_n] = r
+            i_n += 1
+        else:
+            static[i_s] = r
+            i_s += 1
+    return static, near
+
+
 @njit(cache=True, nogil=True, boundscheck=False, error_model="numpy", parallel=True)
-def _raster_bands(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
-                  bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, lmax, rmin, iw,
-                  s32, has_rect, x0, y0, x1, y1, E, bands):
-    """``_raster`` over the whole frame on ``bands`` of numba's threads, thread b taking rows b,
-    b + bands, ... (interleaved: the beam's and the ball's costlier rows are shared out; in two
-    halves of the frame the half with most of them set the pace: the frame kernel ~8 % slower on
-    this project's 2-core machine, 0.22 against 0.204-0.207 ms, by a scratch run timing the
-    kernel alone on 1000 states of a loop; not a bench of the repo)."""
+def _bands(bands, H, W, draw_beam, angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_front, rad_top,
+           u_rad, lamps, lamp_w, lamp, Es, V, Dx, Dy, Dz, centres, eye, rect_in, stage, yw, corners,
+           slopes, Ef, Et, iv, fv, E_o, cmin, cmax, wr0, wr1, out, level_q, sigma_q, tone_level,
+           tone_sigma, mode, key, ztab, bank, bank_off, bank_sign, s32, E, static, lead_rows, n_near,
+           done):
+    """The frame on ``bands`` of numba's threads in one parallel region: thread 0 runs the
+    prelude, then draws ``lead_rows``: first the rows the prelude may touch (its first
+    ``n_near``: the beam's and the ball's, see ``_static_guess``), then the others bottom up
+    until it meets a drawn one; the other threads draw the rows of ``static`` (their static
+    level and sigma, the noise) top down, interleaved, until they meet one. A row of ``static``
+    that turns out to show the beam or the ball is drawn again by ``frame``. The prelude is
+    ~70 us of a ~0.2 ms frame on two threads: run before the raster pass, as it was, the other
+    threads waited that long. (The prelude's scalars come back as values: reads of the arrays
+    it fills, in this loop's body, came out as if made before it.)"""
     for b in prange(bands):
+        none, z, one = np.int64(-1), np.int64(0), np.int64(1)
+        if b == 0:
+            sr0, sr1, x0, y0, x1, y1, lmax, rmin = _prelude(
+                H, W, draw_beam, angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_front, rad_top, u_rad,
+                lamps, lamp_w, lamp, Es, V, Dx, Dy, Dz, centres, eye, rect_in, stage, yw, corners, slopes,
+                Ef, Et, iv, fv, E_o, cmin, cmax, wr0, wr1)
+            rows, start, step, walk_from = lead_rows, z, one, n_near
+        else:
+            # no strip, no rectangle: every listed row static
+            sr0, sr1, x0, y0, x1, y1, lmax, rmin = z, none, none, z, z, z, float(z), float(z)
+            rows, start, step, walk_from = static, np.int64(b) - one, np.int64(bands) - one, z
+        # one call site (typed values, not literals: each site or literal argument would compile
+        # _raster once more)
         _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
-                bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, lmax, rmin, iw,
-                s32, has_rect, x0, y0, x1, y1, E, b, bands)
+                bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, lmax, rmin,
+                geo[G_IW], s32, x0 >= 0, x0, y0, x1, y1, E, rows, start, step, done, walk_from)
 
 
 @njit(**_JIT)
@@ -746,6 +901,17 @@ def frame(out, level_q, sigma_q, Es, V, Dx, Dy, Dz, tone_level, tone_sigma, mode
     0: everything; 1: only the rectangle's radiance is computed and returned (the faults are
     added to it outside); 2: the frame with ``E_in`` as the rectangle's radiance.
 
+    On ``bands`` > 1 threads (stage 0 or 2) the prelude (``_prelude``: the beam's geometry, the
+    rectangle's radiance) runs beside the drawing of the rows it does not touch (``_bands``),
+    and the rows guessed wrong are drawn again here; on one, the prelude then every row in this
+    thread (not through the parallel kernel, whose every call goes through numba's pool: with
+    its workqueue layer a hand-off to a worker even for one band, bench_loop's one-thread row
+    0.66 ms a frame against 0.40; nor, in a child forked after its parent started the pool,
+    into a pool that is not there). Prelude and raster pass in the parallel region cost ~13 s
+    more compiling than a raster pass alone there (29-30 s against 16 s for this kernel, from
+    an empty cache in one process here) for ~30 us a frame (a scratch timing: 186 against
+    215 us a frame on two threads).
+
     Returns
     -------
     rect : (4,) int64
@@ -756,84 +922,58 @@ def frame(out, level_q, sigma_q, Es, V, Dx, Dy, Dz, tone_level, tone_sigma, mode
     H, W = out.shape
     iw = geo[G_IW]
     s32 = np.float32(geo[G_TONE_SCALE])
-    rect = rect_in.copy()
-    has_rect = rect[0] >= 0
-    # --- the beam: geometry, and the strip's columns (outside the rectangle) and rows
-    yw = np.zeros((4, 1, 1), np.float32)
-    corners = np.zeros((1, 4, 2))
-    slopes = np.zeros((1, 2))
-    Ef = np.zeros(1, np.float32)
-    Et = np.zeros(1, np.float32)
-    lo = np.zeros(1, np.float32)
-    ranges = np.zeros(4, np.int64)          # [ca, cb) twice
-    K = np.int64(0)        # not a literal: a literal 0 here makes numba compile _strip twice
-    sr0, sr1 = np.int64(1), np.int64(0)
-    lmax, rmin = 0.0, 0.0
-    if draw_beam:
-        yw, corners, Ef, Et, lo, hi, c0c1 = beam_geometry(angles, U, Wc, Zc, m, u_line, R, t, cam, geo,
-                                                          rad_front, rad_top, u_rad, lamps, lamp_w,
-                                                          lamp, W, H)
-        lmax, rmin = _end_limits(corners)
-        slopes = _end_slopes(corners)
-        c0, c1 = c0c1[0], c0c1[1]
-        if c1 >= c0:
-            if has_rect:
-                # the rectangle takes over the beam's rows in its columns
-                lmin = lo[rect[0]]
-                hmax = hi[rect[0]]
-                for c in range(rect[0], rect[2] + 1):
-                    lmin = min(lmin, lo[c])
-                    hmax = max(hmax, hi[c])
-                rect[1] = int(max(0.0, min(float(rect[1]), float(lmin))))
-                rect[3] = int(min(float(H - 1), max(float(rect[3]), float(hmax))))
-                ranges[0], ranges[1] = c0, max(c0, min(c1 + 1, rect[0]))
-                ranges[2], ranges[3] = max(c0, rect[2] + 1), c1 + 1
-            else:
-                ranges[0], ranges[1] = c0, c1 + 1
-            for q in range(2):
-                for c in range(ranges[2 * q], ranges[2 * q + 1]):
-                    K = max(K, int(hi[c] - lo[c]) + 1)
-            sr0, sr1 = H, -1
-            for q in range(2):
-                for c in range(ranges[2 * q], ranges[2 * q + 1]):
-                    l0 = int(lo[c])
-                    sr0 = min(sr0, max(l0, 0))
-                    sr1 = max(sr1, min(l0 + K - 1, H - 1))
-    # --- the rectangle's radiance
-    x0, y0, x1, y1 = rect[0], rect[1], rect[2], rect[3]
-    if has_rect and stage != 2:
-        E = _rect_radiance(Es, V, Dx, Dy, Dz, rect, draw_beam, yw, corners, slopes, Ef, Et, iw, centres,
-                           eye, geo, lamps, lamp_w, lamp)
-        if stage == 1:
-            return rect, E
-    elif has_rect:
-        E = E_in
-    else:
-        E = np.zeros((0, 0), np.float32)
-    # --- the strip's rows and columns (its rows are drawn in the raster pass, into the row's
-    # level/sigma buffers: no copy of the strip's static rows)
-    nsr = max(sr1 - sr0 + 1, 0)
-    cmin = np.empty((2, nsr), np.int64)
-    cmax = np.empty((2, nsr), np.int64)
+    nb = angles.size if draw_beam else 1
+    wb = W if draw_beam else 1
+    yw = np.zeros((4, nb, wb), np.float32)
+    corners = np.zeros((nb, 4, 2))
+    slopes = np.zeros((nb, 2))
+    Ef = np.zeros(wb, np.float32)
+    Et = np.zeros(wb, np.float32)
+    iv = np.zeros(8, np.int64)
+    iv[7] = 1                           # iv[6], iv[7]: a row list's start and step (typed, not literals)
+    fv = np.zeros(2)
+    has_rect = rect_in[0] >= 0
+    E_o = np.empty((H if has_rect else 0, rect_in[2] - rect_in[0] + 1 if has_rect else 0), np.float32)
+    cmin = np.empty((2, H), np.int64)
+    cmax = np.empty((2, H), np.int64)
     wr0 = np.empty(W, np.int64)
     wr1 = np.empty(W, np.int64)
-    if nsr > 0:
-        for q in range(2):
-            _strip_rows(sr0, sr1, lo, K, H, ranges[2 * q], ranges[2 * q + 1], cmin[q], cmax[q], wr0, wr1)
-    # --- the raster pass, on ``bands`` of numba's threads, or in this thread (bands = 1: not
-    # through the parallel kernel, whose every call goes through numba's pool; with the
-    # workqueue layer that is a hand-off to a worker even for one band: bench_loop's one-thread
-    # row rendered 0.66 ms a frame against 0.40 when one band went through it; the second call
-    # site costs ~1.8 s of compiling)
-    if bands > 1:
-        _raster_bands(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank,
-                      bank_off, bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et,
-                      lmax, rmin, iw, s32, has_rect, x0, y0, x1, y1, E, bands)
+    E = E_in if stage == 2 else E_o
+    done = np.zeros(H, np.uint8)
+    if stage == 1 or bands <= 1:
+        _prelude(H, W, draw_beam, angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_front, rad_top, u_rad,
+                 lamps, lamp_w, lamp, Es, V, Dx, Dy, Dz, centres, eye, rect_in, stage, yw, corners, slopes,
+                 Ef, Et, iv, fv, E_o, cmin, cmax, wr0, wr1)
+        if stage == 1:
+            return iv[:4].copy(), E_o[:max(iv[3] - iv[1] + 1, 0)].copy()
+        rows = np.arange(H)
     else:
-        _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
-                bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, lmax, rmin, iw,
-                s32, has_rect, x0, y0, x1, y1, E, 0, 1)
-    return rect, np.zeros((0, 0), np.float32)
+        # the rows the prelude does not touch drawn beside it, the others after it
+        static, near = _static_guess(H, draw_beam, angles, U, Wc, Zc, m, R, t, cam, geo, rect_in)
+        lead_rows = np.empty(H, np.int64)
+        lead_rows[:near.size] = near
+        lead_rows[near.size:] = static[::-1]
+        _bands(bands, H, W, draw_beam, angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_front, rad_top,
+               u_rad, lamps, lamp_w, lamp, Es, V, Dx, Dy, Dz, centres, eye, rect_in, stage, yw, corners,
+               slopes, Ef, Et, iv, fv, E_o, cmin, cmax, wr0, wr1, out, level_q, sigma_q, tone_level,
+               tone_sigma, mode, key, ztab, bank, bank_off, bank_sign, s32, E, static, lead_rows,
+               np.int64(near.size), done)
+        # rows guessed wrong (drawn static, showing the beam or the ball): drawn again here
+        sr0, sr1, y0, y1 = iv[4], iv[5], iv[1], iv[3]
+        n = 0
+        for r in static:
+            n += sr0 <= r <= sr1 or (has_rect and y0 <= r <= y1)
+        rows = np.empty(n, np.int64)
+        n = 0
+        for r in static:
+            if sr0 <= r <= sr1 or (has_rect and y0 <= r <= y1):
+                rows[n] = r
+                n += 1
+    x0, y0, x1, y1, sr0, sr1 = iv[0], iv[1], iv[2], iv[3], iv[4], iv[5]
+    _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
+            bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, fv[0], fv[1], iw,
+            s32, has_rect, x0, y0, x1, y1, E, rows, iv[6], iv[7], done, np.int64(rows.size))
+    return iv[:4].copy(), np.zeros((0, 0), np.float32)
 
 
 # --- signatures compiled by KernelSet.load ----------------------------------------------------
