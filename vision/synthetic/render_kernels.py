@@ -998,4 +998,4 @@ SIGNATURES = [
 #: each listed kernel's compile time, s (one after the other from an empty cache, this project's
 #: 2-core machine, `benchmarks/bench_startup.py --per-kernel`): only their order matters, for the first run's pool
 #: (``calibration.compiled._schedule``: the longest first; under 0.3 s compiled by every process)
-COMPILE_SECONDS = {"frame": 15.9}
+COMPILE_SECONDS = {"frame": 30.4}
