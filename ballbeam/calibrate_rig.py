@@ -277,15 +277,29 @@ def beam_edge_offset(greys: list[np.ndarray], rig: Rig, dets: list, level: list[
     return float(np.median([o for o, _ in best]))
 
 
-def _implied_angle(rig: Rig, det, position_m: float) -> float:
+#: how far the ball centre's height and the pivot may be from the values the calibration starts
+#: from when they are not typed, m (before the tilted images measure them: a ball on a beam
+#: sits 1-5 cm above its pivot axis; the pivot is where the user says, about the middle)
+_HEIGHT_GUESS_SIGMA_M = 0.02
+_PIVOT_GUESS_SIGMA_FRAC = 0.02
+
+
+def _implied_angle(rig: Rig, det, position_m: float, typed: frozenset = frozenset()) -> tuple[float, float]:
     """The beam angle that puts a ball resting ``position_m`` from the left end where ``det`` is
-    (through the rig's plane, its pivot and height: a rough figure before they are measured)."""
+    (through the rig's plane, its pivot and height: a rough figure before they are measured),
+    and its uncertainty from the height's and the pivot's (those typed count as known): near
+    the pivot the ball hardly moves as the beam turns, and the angle says little (teach_05 of
+    the POV green_clutter rigs, 29 mm from the pivot: 0.046 implied for 0.141 measured and true)."""
     X, Y = image_to_plane(rig, np.array([[det.x_px, det.y_px]]))[0]
     x = position_m - rig.beam.pivot_from_left_m
-    if math.hypot(x, rig.beam.ball_centre_height_m) < 0.05 * rig.beam.length_m:
-        return math.nan      # (near the pivot the ball hardly moves as the beam turns)
-    a = math.atan2(rig.beam.ball_centre_height_m, x) - math.atan2(Y, X)
-    return (a + math.pi) % (2 * math.pi) - math.pi
+    h = rig.beam.ball_centre_height_m
+    if math.hypot(x, h) < 0.05 * rig.beam.length_m:
+        return math.nan, math.nan
+    a = math.atan2(h, x) - math.atan2(Y, X)
+    s_h = 0.0 if "ball_centre_height_m" in typed else _HEIGHT_GUESS_SIGMA_M
+    s_p = 0.0 if "pivot_from_left_m" in typed else _PIVOT_GUESS_SIGMA_FRAC * rig.beam.length_m
+    sigma = math.hypot(x * s_h, h * s_p) / (x * x + h * h)
+    return (a + math.pi) % (2 * math.pi) - math.pi, sigma
 
 
 def _pose_residuals(rig: Rig, dets: list, angles: list[float], positions: list[float]) -> list[float]:
@@ -436,13 +450,20 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
     angles = _angles(greys, rig0, dets)
     # a ball at a known position tells roughly how far the beam is tilted: an edge that says
     # otherwise (another straight edge in view: a poster, a shelf) is looked for again near it
-    for i, (a, _) in enumerate(angles):
-        implied = _implied_angle(rig0, dets[i], points[i].position_m)
-        if math.isfinite(implied) and not (math.isfinite(a) and abs(a - implied) <= max(0.03, 0.5 * abs(implied))):
+    for i, (a, sa) in enumerate(angles):
+        implied, s_implied = _implied_angle(rig0, dets[i], points[i].position_m, typed)
+        near = max(0.03, 0.5 * abs(implied))
+        if math.isfinite(implied) and not (math.isfinite(a) and abs(a - implied) <= near):
             m = measure_beam_angle(greys[i], rig0, implied, exclude_xy=(dets[i].x_px, dets[i].y_px),
                                    exclude_radius_px=2.0 * dets[i].radius_px + 4)
-            if m.ok and abs(m.angle_rad - implied) <= max(0.03, 0.5 * abs(implied)):
+            # an edge near the implied angle replaces the one measured if it is a good edge too
+            # (an edge as uncertain as a tilted image may have is not: near the implied angle
+            # a poster's pattern or the stand gives one)
+            good = m.ok and (m.sigma_rad <= MAX_TILT_SIGMA_RAD or not sa <= MAX_TILT_SIGMA_RAD)
+            if good and abs(m.angle_rad - implied) <= near:
                 angles[i] = (m.angle_rad, m.sigma_rad)
+            elif math.isfinite(a) and abs(a - implied) <= max(near, 3.0 * s_implied):
+                pass        # the implied angle too uncertain to overrule the edge measured
             elif math.isfinite(a) and i not in level:
                 # off the level line, and no edge agrees with where the ball is: the one
                 # measured is another straight edge, and an angle taken from it would bend the

@@ -75,6 +75,13 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "pov"
 # with the board 16/16 0.782 / 1.580 mm, 3.04 mrad (one frame 11 mrad: the beam's shadow on the
 # wall beside its edge takes half the rows), h +0.5; from its images alone 1.87 / 5.25 mm, 7.1
 # mrad (one tilted image: the tilt stays the start's), not bounded here.
+#
+# Ninth session: green_clutter_colour (the green ball before green stripes, colour JPEG) with the
+# board 16/16 0.570 / 1.734 mm, 4.72 mrad, h +1.6 +/- 4.3, pivot -1.8 (before: 1.134 / 3.158 mm,
+# h -7.9 +/- 8.9: its tilted teach_05, 29 mm from the pivot, had its well-measured angle, 0.145
+# rad, replaced by a poster's edge near the 0.046 the ball's position implied there, and was then
+# left out as uncertain; the implied angle now carries the height's and the pivot's uncertainty,
+# and only a good edge replaces one).
 BOUNDS = {
     "ivory_groove": (16, 0.3, 0.6, 1.1, 1.0, 1.5),
     "steel_rods": (14, 1.5, 2.5, 6.5, 15.0, 1.5),
@@ -90,6 +97,7 @@ BOUNDS = {
     "blue_backlit_colour": (16, 1.3, 3.4, 1.6, 4.0, 1.5),
     "blue_backlit_colour --plane": (16, 0.2, 0.4, 0.5, 1.0, 1.5),
     "white_sidelit --plane": (16, 1.1, 2.2, 4.5, 1.0, 1.5),
+    "green_clutter_colour --plane": (16, 0.85, 2.6, 7.1, 2.4, 2.7),
 }
 
 
