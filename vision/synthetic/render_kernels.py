@@ -929,8 +929,7 @@ def frame(out, level_q, sigma_q, Es, V, Dx, Dy, Dz, tone_level, tone_sigma, mode
     slopes = np.zeros((nb, 2))
     Ef = np.zeros(wb, np.float32)
     Et = np.zeros(wb, np.float32)
-    iv = np.zeros(8, np.int64)
-    iv[7] = 1                           # iv[6], iv[7]: a row list's start and step (typed, not literals)
+    iv = np.zeros(6, np.int64)
     fv = np.zeros(2)
     has_rect = rect_in[0] >= 0
     E_o = np.empty((H if has_rect else 0, rect_in[2] - rect_in[0] + 1 if has_rect else 0), np.float32)
@@ -972,7 +971,7 @@ def frame(out, level_q, sigma_q, Es, V, Dx, Dy, Dz, tone_level, tone_sigma, mode
     x0, y0, x1, y1, sr0, sr1 = iv[0], iv[1], iv[2], iv[3], iv[4], iv[5]
     _raster(out, level_q, sigma_q, Es, V, tone_level, tone_sigma, mode, key, ztab, bank, bank_off,
             bank_sign, sr0, sr1, cmin, cmax, wr0, wr1, yw, corners, slopes, Ef, Et, fv[0], fv[1], iw,
-            s32, has_rect, x0, y0, x1, y1, E, rows, iv[6], iv[7], done, np.int64(rows.size))
+            s32, has_rect, x0, y0, x1, y1, E, rows, np.int64(0), np.int64(1), done, np.int64(rows.size))
     return iv[:4].copy(), np.zeros((0, 0), np.float32)
 
 
