@@ -456,9 +456,9 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
         if math.isfinite(implied) and not (math.isfinite(a) and abs(a - implied) <= near):
             m = measure_beam_angle(greys[i], rig0, implied, exclude_xy=(dets[i].x_px, dets[i].y_px),
                                    exclude_radius_px=2.0 * dets[i].radius_px + 4)
-            # an edge near the implied angle replaces the one measured if it is a good edge too
-            # (an edge as uncertain as a tilted image may have is not: near the implied angle
-            # a poster's pattern or the stand gives one)
+            # an edge near the implied angle replaces the one measured only if it is a good edge
+            # too (sigma within what a tilted image's angle may have): near any angle a poster's
+            # pattern or the stand offers some edge
             good = m.ok and (m.sigma_rad <= MAX_TILT_SIGMA_RAD or not sa <= MAX_TILT_SIGMA_RAD)
             if good and abs(m.angle_rad - implied) <= near:
                 angles[i] = (m.angle_rad, m.sigma_rad)
