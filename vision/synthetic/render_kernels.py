@@ -17,7 +17,8 @@ or the rectangle's radiance where those are drawn, then level + sigma * z rounde
 With ``bands`` > 1 the frame is drawn on that many of numba's threads (``_bands``): one runs
 the prelude and then the rows it touched, while the others draw the rows it does not touch
 (guessed from the beam's end corners, ``_static_guess``), all of them meeting on those; the
-frame is the same: a pixel's value depends on its row's inputs only. The reference (``draw_numpy``) draws the base frame first and overwrites the dynamic pixels; since
+frame is the same: a pixel's value depends on its row's inputs only. The reference
+(``draw_numpy``) draws the base frame first and overwrites the dynamic pixels; since
 a pixel's normal depends only on the frame's key and the pixel, the results are the same.
 
 Packed constants: ``geo`` (float64) holds the renderer's fixed scalars at the ``G_*`` indices,
@@ -55,7 +56,7 @@ G_SIZE = 19
 GUESS_PAD_ROWS = 8.0
 
 NOISE_OFF, NOISE_FRESH, NOISE_BANK = 0, 1, 2
-MAX_BANDS = 4       # threads for a frame's raster pass, at most (480 rows: more gain little)
+MAX_BANDS = 4       # threads a frame is drawn on, at most (480 rows: more gain little)
 
 
 #: numba threading layers a frame's bands may run on by default: OpenMP and TBB hand work to
@@ -240,20 +241,20 @@ def _beam_irradiance(angle, u_rad, geo, lamps, lamp_w, out_f, out_t):
 
 @njit(**_JIT)
 def beam_geometry(angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_front, rad_top, u_rad, lamps,
-                  lamp_w, lamp, W, H):
+                  lamp_w, lamp, W, H, yw, corners, Ef, Et):
     """The beam at the sub-instants' angles: edge rows per column, end corners, faces' radiance
     per column, and the rows/columns it touches (Renderer._beam_edges, _beam_radiance and
-    _beam_extent of the reference).
+    _beam_extent of the reference), into the caller's arrays:
+
+    * ``yw`` (4, n, W) float32: rows of the back-top, front-top, front-bottom and mid-top edges
+      divided by the ramp width (-1e6 / w where a column misses the beam at that sub-instant);
+    * ``corners`` (n, 4, 2) float64: left top, left bottom, right top, right bottom end
+      corners, pixels;
+    * ``Ef``, ``Et`` (W,) float32: front- and top-face radiance per column (before the lens
+      falloff).
 
     Returns
     -------
-    yw : (4, n, W) float32
-        Rows of the back-top, front-top, front-bottom and mid-top edges divided by the ramp
-        width (-1e6 / w where a column misses the beam at that sub-instant).
-    corners : (n, 4, 2) float64
-        Left top, left bottom, right top, right bottom end corners, pixels.
-    Ef, Et : (W,) float32
-        Front- and top-face radiance per column (before the lens falloff).
     lo, hi : (W,) float32
         First/last row the beam may touch per column (0 where it does not).
     c0c1 : (2,) int64
@@ -283,12 +284,10 @@ def beam_geometry(angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_front, rad_t
                 valid[k, col] = False
                 for e in range(4):
                     ys[e, k, col] = -1e6
-    yw = np.empty((4, n, W), np.float32)
     for e in range(4):
         for k in range(n):
             for col in range(W):
                 yw[e, k, col] = ys[e, k, col] * iw32
-    corners = np.empty((n, 4, 2))
     for k in range(n):
         for q in range(4):
             corners[k, q, 0] = img[k, 4 * m + q, 0]
@@ -317,8 +316,6 @@ def beam_geometry(angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_front, rad_t
     uc = np.empty(W)
     for col in range(W):
         uc[col] = ucol[col]
-    Ef = np.empty(W, np.float32)
-    Et = np.empty(W, np.float32)
     _interp_seq(uc, u_rad, irr_f, irr_f[0], irr_f[nu - 1], Ef)
     _interp_seq(uc, u_rad, irr_t, irr_t[0], irr_t[nu - 1], Et)
     # extent: rows an edge ramp touches, columns between the end corners (+- 2 px)
@@ -355,7 +352,7 @@ def beam_geometry(angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_front, rad_t
         else:
             lo[col] = 0.0
             hi[col] = 0.0
-    return yw, corners, Ef, Et, lo, hi, c0c1
+    return lo, hi, c0c1
 
 
 @njit(**_JIT)
@@ -757,15 +754,10 @@ def _prelude(H, W, draw_beam, angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_
     sr0, sr1 = np.int64(1), np.int64(0)
     fv[0], fv[1] = 0.0, 0.0
     if draw_beam:
-        yw, corners, Ef, Et, lo, hi, c0c1 = beam_geometry(angles, U, Wc, Zc, m, u_line, R, t, cam, geo,
-                                                          rad_front, rad_top, u_rad, lamps, lamp_w,
-                                                          lamp, W, H)
-        yw_o[:] = yw
-        corners_o[:] = corners
-        Ef_o[:] = Ef
-        Et_o[:] = Et
-        fv[0], fv[1] = _end_limits(corners)
-        slopes_o[:] = _end_slopes(corners)
+        lo, hi, c0c1 = beam_geometry(angles, U, Wc, Zc, m, u_line, R, t, cam, geo, rad_front, rad_top, u_rad,
+                                     lamps, lamp_w, lamp, W, H, yw_o, corners_o, Ef_o, Et_o)
+        fv[0], fv[1] = _end_limits(corners_o)
+        slopes_o[:] = _end_slopes(corners_o)
         c0, c1 = c0c1[0], c0c1[1]
         if c1 >= c0:
             if has_rect:
