@@ -72,6 +72,12 @@ MAX_TILT_SIGMA_RAD = 0.003
 #: 8.8 mm)
 SWEEP_OUTLIER_M, SWEEP_OUTLIER_RATIO = 0.003, 3.0
 
+#: rounds of the sweep: the images whose beam edge or ball the first round did not find are
+#: looked at again on the rig fitted with those it found (at most this many rounds in all).
+#: POV rig yellow_far with the board: one tilted teach-in image left the pivot assumed at the
+#: beam's middle, 0.1 m off, and 3 of its 6 sweep images were lost to it
+SWEEP_ROUNDS = 3
+
 #: teach-in images this noisy (grey levels) are searched smoothed (:func:`_noisy`) by
 #: TEACH_IN_BLUR_PX. The ball's size is not known yet, and a blur for a large ball lets a small
 #: one's shadow win. ``python benchmarks/bench_robustness.py --noisy-calibration 8`` (every image
@@ -192,6 +198,22 @@ def _sweep_ball(path, rig: Rig, noise: float = 0.0):
     if d.status is not Status.OK:
         return f"sweep image {name}: ball not found on the beam: not used"
     return img, d, m.angle_rad
+
+
+def _readmitted(notes: list[str], name: str) -> list[str]:
+    """The notes without those that said image ``name``'s angle was not used (it is now)."""
+    out = []
+    for n in notes:
+        if n.startswith(f"{name}: the beam angle measured there"):
+            continue
+        head, sep, tail = n.partition(": the beam's angle could not be measured there: not used")
+        if sep and not tail:
+            names = [x for x in head.split(", ") if x != name]
+            if not names:
+                continue
+            n = ", ".join(names) + sep
+        out.append(n)
+    return out
 
 
 def _noisy(images: list[tuple[str, np.ndarray]]) -> tuple[list[tuple[str, np.ndarray]], float, str | None]:
@@ -540,19 +562,56 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
                                      res, typed, ball_plane, face_plane, plane_rms_px, projective)
             rig_sw = build_rig(on_plane[0], camera, on_plane[1], detection=settings)
         n0, n_level = len(points), 0
-        for path in sweep:
-            found_sw = _sweep_ball(path, rig_sw, noise)
-            if isinstance(found_sw, str):
-                notes.append(found_sw)
-                n_level += _LEVEL_SWEEP in found_sw
-                continue
-            img_sw, d_sw, a_sw = found_sw
-            images.append((str(path), img_sw))
-            greys.append(to_grey(img_sw))
-            dets.append(d_sw)
-            points.append(TeachPoint(math.nan, d_sw.x_px, d_sw.y_px, "ball", str(path)))
-            angles.append((a_sw, math.nan))
-            tilted.append(len(points) - 1)
+        pending, failed = list(sweep), []
+        for _ in range(SWEEP_ROUNDS):
+            failed, added = [], 0
+            for path in pending:
+                found_sw = _sweep_ball(path, rig_sw, noise)
+                if isinstance(found_sw, str):
+                    failed.append((path, found_sw))
+                    continue
+                img_sw, d_sw, a_sw = found_sw
+                images.append((str(path), img_sw))
+                greys.append(to_grey(img_sw))
+                dets.append(d_sw)
+                points.append(TeachPoint(math.nan, d_sw.x_px, d_sw.y_px, "ball", str(path)))
+                angles.append((a_sw, math.nan))
+                tilted.append(len(points) - 1)
+                added += 1
+            pending = [path for path, why in failed if _LEVEL_SWEEP not in why]
+            # (with the pattern's plane only: without it, the plane's tilt about the beam's axis,
+            # which the images hardly measure, moved with such an image: POV yellow_far's teach_06
+            # -5.7 -> -11.9 deg, 0.81 -> 0.85 mm and a ball on a frame without one)
+            lost = [i for i in unmeasured if i not in level and i not in tilted] if ball_plane is not None else []
+            if not ((pending or lost) and added):
+                break
+            # the rig fitted with the sweep images found: the others looked at again on it (a
+            # pivot the teach-in images hardly measured, 0.1 m off, turns the line searched at a
+            # steep angle away from the beam's edge and the ball)
+            if ball_plane is None:
+                again = _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings, res, typed)
+            else:
+                again = _fit_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam, settings,
+                                      res, typed, ball_plane, face_plane, plane_rms_px, projective)
+            rig_sw = build_rig(again[0], camera, again[1], detection=settings)
+            # and the teach-in images whose angle was not believed (measured on another edge
+            # where the rig then put the ball): measured again on this rig, used if the edge
+            # found agrees with the ball's known position
+            for i in lost:
+                m = measure_beam_angle(greys[i], rig_sw, None, exclude_xy=(dets[i].x_px, dets[i].y_px),
+                                       exclude_radius_px=2.0 * dets[i].radius_px + 4)
+                implied, s_implied = _implied_angle(rig_sw, dets[i], points[i].position_m, typed)
+                if (m.ok and m.sigma_rad <= MAX_TILT_SIGMA_RAD and abs(m.angle_rad) >= MIN_TILT_RAD
+                        and abs(m.angle_rad - implied) <= max(0.01, 3.0 * s_implied)):
+                    angles[i] = (m.angle_rad, m.sigma_rad)
+                    tilted.append(i)
+                    notes[:] = _readmitted(notes, Path(points[i].label).name)
+                    notes.append(f"{Path(points[i].label).name}: its beam angle measured again on the rig the "
+                                 f"sweep images refined, {m.angle_rad:+.3f} rad (the ball's position implies "
+                                 f"{implied:+.3f}): used")
+        for path, why in failed:
+            notes.append(why)
+            n_level += _LEVEL_SWEEP in why
         notes.append(f"{len(points) - n0} of {len(sweep)} sweep images used (the ball's position there fitted)")
         if len(sweep) >= 3 and n_level == len(sweep):
             # (POV-Ray steel_rods with noise 8 in every image: a level edge taken for the beam's)

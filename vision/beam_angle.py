@@ -395,20 +395,24 @@ def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_p
     if prior_rad is None or not math.isfinite(prior_rad):
         angles = np.arange(-params.max_angle_rad, params.max_angle_rad + 1e-9, params.scan_step_rad)
         P = _scan_profiles(image, rig, angles, positions, t)
-        D = np.diff(P, axis=-1)
-        # rows are NaN whole (outside the image) or not at all: the mean over the rows inside
-        # (np.nanmean, without its overhead)
-        valid = ~np.isnan(D[..., 0])                         # (A, S)
-        cnt = valid.sum(axis=1)
-        coh = np.abs(np.where(valid[..., None], D, 0.0).sum(axis=1)) / np.maximum(cnt, 1)[:, None]
-        coh[cnt == 0] = 0.0                                  # (A, M-1)
-        if edge_offset_px is not None and math.isfinite(edge_offset_px):
-            tm = 0.5 * (t[1:] + t[:-1])
-            coh = coh * (np.abs(tm - edge_offset_px) < window)
-        ia, _ = np.unravel_index(int(np.argmax(coh)), coh.shape)
-        if coh[ia].max() <= 0:
+        coh = _coherence(np.diff(P, axis=-1), t, edge_offset_px, window)
+        per = coh.max(axis=1)
+        if per.max() <= 0:
             return NO_ANGLE
-        prior_rad = float(angles[ia])
+        # the fit from the scan's best angle, or where it finds no good edge there, from the
+        # best angles refined (:func:`_finer`)
+        res = _fit_from(image, rig, float(angles[int(np.argmax(per))]), positions, t, tm, exclude_xy,
+                        exclude_radius_px, edge_offset_px, params, window)
+        if _good(res, params, rig, exclude_xy, exclude_radius_px):
+            return res
+        prior_rad = _finer(image, rig, angles, per, positions, t, edge_offset_px, window, params)
+    return _fit_from(image, rig, prior_rad, positions, t, tm, exclude_xy, exclude_radius_px, edge_offset_px,
+                     params, window)
+
+
+def _fit_from(image, rig, prior_rad, positions, t, tm, exclude_xy, exclude_radius_px, edge_offset_px, params,
+              window) -> BeamAngle:
+    """:func:`_fit` from ``prior_rad``, again from its result when that moved more than 0.02 rad."""
     res = NO_ANGLE
     for _ in range(2):
         res = _fit(image, rig, prior_rad, positions, t, exclude_xy, exclude_radius_px,
@@ -420,6 +424,44 @@ def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_p
             break
         prior_rad = res.angle_rad
     return res
+
+
+def _coherence(D: np.ndarray, t: np.ndarray, edge_offset_px, window: float) -> np.ndarray:
+    """The rows' mean derivative's magnitude, (A, M-1), from the profiles' derivatives ``D``
+    (A, S, M-1), kept to ``window`` of the edge's offset if given. Rows are NaN whole (outside
+    the image) or not at all: the mean over the rows inside (np.nanmean, without its overhead)."""
+    valid = ~np.isnan(D[..., 0])
+    cnt = valid.sum(axis=1)
+    coh = np.abs(np.where(valid[..., None], D, 0.0).sum(axis=1)) / np.maximum(cnt, 1)[:, None]
+    coh[cnt == 0] = 0.0
+    if edge_offset_px is not None and math.isfinite(edge_offset_px):
+        tm = 0.5 * (t[1:] + t[:-1])
+        coh = coh * (np.abs(tm - edge_offset_px) < window)
+    return coh
+
+
+#: the scan's best angles (local maxima over the angles) refined on the finer grid
+_FINER_PEAKS = 3
+
+
+def _finer(image, rig, angles: np.ndarray, per: np.ndarray, positions, t, edge_offset_px, window: float,
+           params) -> float:
+    """The scan's angle: its ``_FINER_PEAKS`` best (each angle's coherence ``per``, local
+    maxima) refined on a grid a fifth of the scan's step around each, the best there. A long,
+    thin edge is a pixel or two wide, and half a step off the rows at the beam's ends miss it
+    (POV rig yellow_far, 540 px of beam: 0.0125 rad is 3.4 px at its ends): its coarse score is
+    smeared below a shadow's at another angle, and the fit started there finds the rows' mean
+    step below the floor, so a clear edge gave no angle."""
+    A = len(angles)
+    peaks = [i for i in range(A) if per[i] > 0 and (i == 0 or per[i] >= per[i - 1])
+             and (i == A - 1 or per[i] >= per[i + 1])]
+    peaks = sorted(peaks, key=lambda i: -per[i])[:_FINER_PEAKS]
+    step = params.scan_step_rad
+    fine = (angles[peaks][:, None] + step * np.linspace(-0.5, 0.5, 11)[None, :]).ravel()
+    pts, nrm = _geometry_at(rig, fine, positions)
+    coh = _coherence(np.diff(_profiles(image, pts, nrm, t), axis=-1), t, edge_offset_px, window)
+    i = int(np.argmax(coh.max(axis=1)))
+    return float(fine[i])
 
 
 @lru_cache(maxsize=32)

@@ -93,6 +93,11 @@ class SensorParams:
         finds it too (see :meth:`BallSensor._second_look`). The POV rig green_clutter at noise 8:
         its pivot block, a dark square the ball's size, fitted as a circle at scores 0.27-0.35 in
         5 of 16 frames (the ball itself 0.76-1.0 on the smoothed frame, 0.35-0.97 on the raw).
+    line_confirm_score : float
+        With the beam's angle measured, a ball the blob search found with a score below this is
+        checked against the search along the ball-centre line, whose answer (scored 0.7 or
+        more) wins when it is elsewhere (a radius away or more). The POV rig green_clutter through its rendered rig: the pivot's post, where
+        it crosses the beam, fitted at 0.28 while the ball lay on the line at 0.97.
     kernels : {"compiled", "numpy"}
         The per-frame arithmetic: the numba kernels (:mod:`vision.kernels`; compiled on the first
         run of an install, ~20 s on a 2-core machine, loaded from numba's cache after that) or the
@@ -114,6 +119,7 @@ class SensorParams:
     denoise_min_noise: float = 3.0
     noise_every_frames: int = 50
     noisy_confirm_score: float = 0.5
+    line_confirm_score: float = 0.5
 
 
 def _within(det: Detection, segment_px: np.ndarray) -> bool:
@@ -470,15 +476,18 @@ class BallSensor:
         x1, y1 = np.ceil(seg.reshape(-1, 2).max(axis=0) + m).astype(int) + 1
         det = find_ball(img, s, radius_px=r, region=(x0, y0, x1, y1), beam_segment=seg,
                         beam_margin_px=margin, radius_at=self.radius_at, shape_at=self.shape_at, params=d)
+        weak = det.status is Status.OK and det.score < P.line_confirm_score
         if angle is not None and line_search \
-                and (det.status is Status.NO_BALL or not _within(det, beam_segment_px(self.rig, angle))):
-            # no blob of the ball, or only one beyond the beam's ends (a fixture there): along the
-            # ball-centre line at this angle (a ball touching a rod, shaded across the wall's
-            # level, or among clutter)
+                and (det.status is Status.NO_BALL or weak or not _within(det, beam_segment_px(self.rig, angle))):
+            # no blob of the ball, only one beyond the beam's ends (a fixture there) or only a
+            # weak one (a square block fitted as a circle): along the ball-centre line at this
+            # angle (a ball touching a rod, shaded across the wall's level, or among clutter);
+            # the line's answer has a score of at least 0.7: it wins over a weak blob elsewhere
             on_line = find_ball_on_line(img, s, beam_segment_px(self.rig, angle, 0.0), self.radius_at,
                                         shape_at=self.shape_at, params=d)
-            if on_line.status is Status.OK:
-                return on_line
+            if on_line.status is Status.OK and (not weak or math.hypot(on_line.x_px - det.x_px,
+                                                                        on_line.y_px - det.y_px) > r):
+                return on_line  # (a weak blob the line finds too is the ball: its own fit kept)
         return det
 
     def _update(self, det: Detection) -> None:

@@ -82,6 +82,14 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "pov"
 # rad, replaced by a poster's edge near the 0.046 the ball's position implied there, and was then
 # left out as uncertain; the implied angle now carries the height's and the pivot's uncertainty,
 # and only a good edge replaces one).
+#
+# Tenth session: yellow_far with the board 16/16 0.451 / 0.982 mm, 0.64 mrad, h -3.2 +/- 3.7 mm,
+# pivot -1.3 (before: 0.617 / 1.394 mm, h -11.5 +/- 4.5): its one believed tilted teach-in image
+# left the pivot assumed at the beam's middle, 0.1 m off, and on that rig 3 of its 6 sweep images
+# and teach_06 were lost; the sweep now runs again on the rig fitted with the images it found
+# (calibrate_rig.SWEEP_ROUNDS), and the beam angle's scan refines its best angles where the
+# fit from the coarse one found no edge (vision.beam_angle._finer). The height bound fails on
+# the old code.
 BOUNDS = {
     "ivory_groove": (16, 0.3, 0.6, 1.1, 1.0, 1.5),
     "steel_rods": (14, 1.5, 2.5, 6.5, 15.0, 1.5),
@@ -98,6 +106,7 @@ BOUNDS = {
     "blue_backlit_colour --plane": (16, 0.2, 0.4, 0.5, 1.0, 1.5),
     "white_sidelit --plane": (16, 1.1, 2.2, 4.5, 1.0, 1.5),
     "green_clutter_colour --plane": (16, 0.85, 2.6, 7.1, 2.4, 2.7),
+    "yellow_far --plane": (16, 0.7, 1.5, 1.0, 6.0, 3.0),
 }
 
 
@@ -439,3 +448,70 @@ def test_sweep_images_that_all_measure_the_beam_level_are_warned_about(tmp_path,
     rig = load_rig(_calibrate(d, tmp_path, capsys, sweep=level))
     notes = " ".join(rig.provenance["report"].get("notes", []))
     assert f"the beam measured level in all {len(level)} sweep images" in notes
+
+
+def test_a_weak_blob_gives_way_to_the_ball_on_the_beams_line(tmp_path, capsys):
+    """green_clutter's track_03 through the rig as rendered (``rig_truth.yaml``'s lens, pose
+    and beam; the calibrated appearance): no blob is the ball (it sits on the beam, as grey as
+    the beam's face), and the blob search's best, the pivot's post where it crosses the beam,
+    fitted as a circle at score 0.28, used to stand (178 mm off; `bench_pov.py`'s "true rig"
+    column for green_clutter 46 mm rms). A blob weaker than ``line_confirm_score`` is now
+    checked against the search along the ball-centre line, which finds the ball at 0.97. The
+    calibrated rig found it before and after (there the post's fit fell below the gates).
+    Bound: 1 mm (the frame's error through the true rig is 0.1 mm); the old rule (the check
+    off) takes the post."""
+    from calibration.rig import BeamGeometry, PlaneMap
+    d = DATA / "green_clutter"
+    rig = load_rig(_calibrate(d, tmp_path, capsys))
+    t = yaml.safe_load(open(d / "rig_truth.yaml"))
+    c, b = t["camera"], t["beam"]
+    K = c["camera_matrix"]
+    cam = dataclasses.replace(rig.camera, fx_px=K[0][0], fy_px=K[1][1], cx_px=K[0][2], cy_px=K[1][2],
+                              distortion=tuple(float(v) for v in c["dist_coeffs"]))
+    plane = PlaneMap.from_pose(cam, np.asarray(c["rvec_cam_rig"], float), np.asarray(c["t_cam_rig_m"], float))
+    beam = BeamGeometry(length_m=b["length_m"], pivot_from_left_m=b["pivot_from_left_m"],
+                        ball_centre_height_m=b["ball_centre_height_m"], ball_radius_m=b["ball_radius_m"])
+    true_rig = dataclasses.replace(rig, camera=cam, plane=plane, beam=beam)
+    row = next(r for r in csv.DictReader(open(d / "truth.csv")) if r["file"] == "track/track_03.png")
+    img = cv2.imread(str(d / row["file"]), cv2.IMREAD_UNCHANGED)
+
+    def error_mm(params: SensorParams) -> float:
+        m = BallSensor(true_rig, params).measure(Frame(img, 0.0, 0))[1]
+        return abs(m.position_m - float(row["position_m"])) * 1e3 if m.status is Status.OK else math.inf
+
+    assert error_mm(SensorParams()) <= 1.0
+    assert error_mm(SensorParams(line_confirm_score=0.0)) > 50.0
+
+
+def test_sweep_images_lost_to_an_assumed_pivot_are_looked_at_again(tmp_path, capsys):
+    """yellow_far with the board: of its two tilted teach-in images one had its angle measured
+    on another edge (the rig still had the pivot at the beam's middle, 0.1 m from the true one),
+    so the pivot stayed assumed; on that rig the line searched in the steep sweep images turned
+    away from the beam's edge and the ball, and 3 of 6 were lost. They are looked at again on
+    the rig fitted with the sweep images found, and teach_06's angle measured again there (the
+    report says so): all 6 and teach_06 used. The beam's angle on every sweep image of the rig,
+    measured cold, within 3 mrad of the truth (measured: within 1.3); without the refined scan
+    (``vision.beam_angle._finer``: the fit started from the coarse scan's angle, half a step off,
+    finds the thin edge's mean step below the floor) some are not measured at all."""
+    import vision.beam_angle as beam_angle
+    from vision.appearance import to_grey
+    d = DATA / "yellow_far"
+    rig = load_rig(_calibrate(d, tmp_path, capsys, plane=True))
+    notes = rig.provenance["report"]["notes"]
+    assert "6 of 6 sweep images used (the ball's position there fitted)" in notes
+    assert any(n.startswith("teach_06.png: its beam angle measured again") for n in notes)
+    assert not any(n.startswith("teach_06.png: the beam") for n in notes)   # (no note says the opposite)
+    rows = [r for r in csv.DictReader(open(d / "truth.csv")) if r["kind"] == "sweep"]
+    greys = [to_grey(cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED)) for r in rows]
+
+    def errors_mrad() -> list[float]:
+        return [1e3 * abs(beam_angle.measure_beam_angle(g, rig, None).angle_rad - float(r["beam_angle_rad"]))
+                for g, r in zip(greys, rows)]
+
+    assert max(errors_mrad()) <= 3.0
+    coarse = beam_angle._finer
+    try:
+        beam_angle._finer = lambda image, rig_, angles, per, *a: float(angles[int(np.argmax(per))])
+        assert sum(not math.isfinite(e) for e in errors_mrad()) >= 2
+    finally:
+        beam_angle._finer = coarse
