@@ -200,6 +200,38 @@ def _sweep_ball(path, rig: Rig, noise: float = 0.0):
     return img, d, m.angle_rad
 
 
+def _teach_in_radius_at(rig: Rig, dets: list):
+    """The radius the teach-in balls are refitted with, ``(x_px, y_px) -> px``: the rig's
+    silhouette when it has a pose; without one (the level images' line alone: no depth) an
+    affine function of the image point fitted to the balls' own radii (a sphere's apparent
+    radius is ``f R / Z`` and on a plane ``1 / Z`` is affine in the image point), where the rig
+    would give one radius everywhere. POV rig blue_backlit_colour (camera yawed 17 deg): its
+    balls 13.3-15.7 px, all refitted at 14.3, the nearest 1.4 px off its centre."""
+    table = SilhouetteTable(rig, expected_radius_px(rig))
+    found = [d for d in dets if d is not None and math.isfinite(d.radius_px)]
+    if rig.plane.rvec_cam_rig is not None or len(found) < 3:
+        return table.radius_at
+    x = np.array([d.x_px for d in found])
+    y = np.array([d.y_px for d in found])
+    r = np.array([d.radius_px for d in found])
+    xm, ym = float(x.mean()), float(y.mean())
+    # (balls along one line: the radius along it only)
+    cols = [np.ones_like(x), x - xm] + ([y - ym] if np.std(y) >= 0.1 * np.std(x) else [])
+    A = np.column_stack(cols)
+    keep = np.ones(len(r), bool)
+    for _ in range(2):      # one ball fitted on something else does not tilt the line
+        coef = np.linalg.lstsq(A[keep], r[keep], rcond=None)[0]
+        res = r - A @ coef
+        mad = 1.4826 * float(np.median(np.abs(res[keep]))) + 0.05
+        new = np.abs(res) <= 3.0 * mad
+        if new.sum() < 3 or (new == keep).all():
+            break
+        keep = new
+    c = [float(v) for v in coef] + [0.0] * (3 - len(coef))
+    lo, hi = 0.5 * float(r.min()), 2.0 * float(r.max())
+    return lambda xx, yy: min(hi, max(lo, c[0] + c[1] * (xx - xm) + c[2] * (yy - ym)))
+
+
 def _readmitted(notes: list[str], name: str) -> list[str]:
     """The notes without those that said image ``name``'s angle was not used (it is now)."""
     out = []
@@ -451,8 +483,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
         probe = replace(beam, ball_radius_m=_seen_radius_m(res, camera, beam, dets, level)[0])
         rig_p = build_rig(res, camera, probe, detection=settings)
         seen, s_seen = _seen_radius_m(res, camera, probe, refit(
-            [im for _, im in images], settings, dets, SilhouetteTable(rig_p, expected_radius_px(rig_p)).radius_at),
-            level)
+            [im for _, im in images], settings, dets, _teach_in_radius_at(rig_p, dets)), level)
         k = seen / beam.ball_radius_m
         tol = max(SILHOUETTE_SCALE_TOL, 3.0 * s_seen / beam.ball_radius_m if math.isfinite(s_seen) else 0.0)
         if math.isfinite(k) and 0.5 <= k <= 1.5 and abs(k - 1.0) > tol:
@@ -464,7 +495,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
     rig0 = build_rig(res, camera, beam, detection=settings)
     # the balls fitted again with the radius this rig expects (as the run-time sensor will), and
     # the level fit redone on them
-    dets = refit([im for _, im in images], settings, dets, SilhouetteTable(rig0, expected_radius_px(rig0)).radius_at)
+    dets = refit([im for _, im in images], settings, dets, _teach_in_radius_at(rig0, dets))
     points = [replace(q, x_px=d.x_px, y_px=d.y_px) for q, d in zip(points, dets)]
     res = fit_teach_in([points[i] for i in level] + axis, camera, beam, ball_plane, face_plane, plane_rms_px,
                        projective)

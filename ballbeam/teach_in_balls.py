@@ -86,9 +86,21 @@ def moving_regions(images: Sequence[np.ndarray], min_diff: float = 20.0, max_reg
     if len(images) < 2:
         return [[] for _ in images]
     stack = np.stack([np.asarray(im, np.int16) for im in images])
+    # how alike two images are away from the ball: the median difference over a coarse grid
+    coarse = stack[:, ::8, ::8].reshape(len(images), -1).astype(np.float32)
     out = []
     for i in range(len(images)):
-        others = np.median(np.delete(stack, i, axis=0), axis=0)
+        others = [k for k in range(len(images)) if k != i]
+        if len(others) > 3:
+            # the others most like this image (the beam at the same angle): where the beam is
+            # tilted in some, the median of all is partly the beam's, and the ball's change there
+            # merges with the beam's into a blob that is not round (POV steel_rods with two
+            # end-stop images: its first teach-in ball lost its hint, and its shadow's won)
+            dist = np.array([float(np.median(np.abs(coarse[k] - coarse[i]))) + float(np.mean(np.abs(coarse[k] - coarse[i])))
+                             for k in others])
+            keep = max(2, (len(others) + 1) // 2)
+            others = [others[j] for j in np.argsort(dist, kind="stable")[:keep]]
+        others = np.median(stack[others], axis=0)
         d = np.abs(stack[i] - others)
         if d.ndim == 3:
             d = d.max(axis=2)

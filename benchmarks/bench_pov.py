@@ -24,13 +24,20 @@ blob centre within 3 px of the true silhouette centre counts as found; their pos
 centres mapped through our calibrated rig at the true angle (the best a centre finder alone can
 do with this map), so the columns compare finding and centring.
 
-A second table (``--mode both``, the default) calibrates each rig again with its
+A second table (``--mode all``, the default, or ``endstop``) calibrates each rig from its
+images again with two more teach-in images (``endstop/``: the beam tilted each way, the ball
+resting at its lower end as against an end stop, its position known; added to the set in the
+tenth session): a ball far from the pivot on a tilted beam is what measures the camera's tilt
+about the beam's axis, which the set's own tilted teach-in images (the ball 0.15-0.25 of the
+length from the pivot) hardly do.
+
+A third table (``--mode all`` or ``plane``) calibrates each rig again with its
 ``noball/board_on_beam`` view as ``--plane`` (the chessboard flat on the beam's front face, the
 offset from its surface to the ball-centre plane typed, as a user measures it with a ruler):
 the plane's tilt about the beam's axis, which ball centres cannot see, then comes from the
 board.
 
-Usage: ``python benchmarks/bench_pov.py [--data tests/data/pov] [--rig NAME ...] [--mode both]``
+Usage: ``python benchmarks/bench_pov.py [--data tests/data/pov] [--rig NAME ...] [--mode all]``
 """
 from __future__ import annotations
 
@@ -66,12 +73,14 @@ def load(d: Path) -> tuple[list[dict], dict]:
     return rows, yaml.safe_load(open(d / "rig_truth.yaml"))
 
 
-def calibrate(d: Path, rows: list[dict], truth: dict, workdir: Path, plane: bool = False):
+def calibrate(d: Path, rows: list[dict], truth: dict, workdir: Path, plane: bool = False, endstop: bool = False):
     """The rig from the set's own images (module docstring); returns (rig, report geometry, notes).
 
     ``plane``: also the view of the board flat on the beam's front face (``--plane``), with the
     offset from its surface back to the ball-centre plane typed (``--plane-offset``: a ruler's
     measurement; 1-2% of the camera's distance off is corrected from the teach-in distances).
+    ``endstop``: the two ``endstop`` images (the beam tilted each way, the ball at its lower
+    end, its position known) as teach-in images too.
     """
     b = truth["board"]
     cols, nrows = (int(v) for v in b["inner_corners_cols_x_rows"].split("x"))
@@ -79,7 +88,8 @@ def calibrate(d: Path, rows: list[dict], truth: dict, workdir: Path, plane: bool
     boards = sorted(str(d / r["file"]) for r in rows if r["kind"] == "board")
     res = calibrate_files(boards, spec)
     cam_file = save_camera(res.camera, workdir / "camera.yaml")
-    teach = [(float(r["position_m"]), d / r["file"]) for r in rows if r["kind"] == "teach"]
+    kinds = ("teach", "endstop") if endstop else ("teach",)
+    teach = [(float(r["position_m"]), d / r["file"]) for r in rows if r["kind"] in kinds]
     sweep = [d / r["file"] for r in rows if r["kind"] == "sweep"]
     L = float(truth["beam"]["length_m"])
     extra = {}
@@ -127,12 +137,12 @@ def true_rig(truth: dict, rig: Rig) -> Rig:
     return replace(rig, camera=cam, plane=plane, beam=beam, detection=det)
 
 
-def evaluate(d: Path, plane: bool = False) -> dict:
+def evaluate(d: Path, plane: bool = False, endstop: bool = False) -> dict:
     rows, truth = load(d)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         try:
-            rig, geometry, notes = calibrate(d, rows, truth, Path(tmp), plane)
+            rig, geometry, notes = calibrate(d, rows, truth, Path(tmp), plane, endstop)
         except Exception as exc:   # a calibration that fails is a row of the table, with why
             return {"rig": d.name, "error": f"{type(exc).__name__}: {exc}"}
         t_cal = time.perf_counter() - t0
@@ -192,10 +202,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", default=str(ROOT / "tests" / "data" / "pov"))
     ap.add_argument("--rig", nargs="*", default=None, help="only these rigs")
-    ap.add_argument("--mode", choices=("images", "plane", "both"), default="both",
+    ap.add_argument("--mode", choices=("images", "endstop", "plane", "both", "all"), default="all",
                     help="images: calibrated from the teach-in, sweep and board views, only the length "
-                         "typed; plane: also the board flat on the beam (--plane) with its offset typed; "
-                         "both (default): the two tables")
+                         "typed; endstop: the same with the two end-stop images as teach-in images too; "
+                         "plane: the images with the board flat on the beam (--plane) and its offset typed; "
+                         "both: images and plane; all (default): the three tables")
     ap.add_argument("--size", default=None, metavar="WxH",
                     help="every image of the rigs resized to WxH first (cubic; JPEG quality 92), e.g. "
                          "4000x3000 for photos at phone resolution; the 'true rig' column then does not "
@@ -214,14 +225,16 @@ def main() -> None:
         w, h = (int(v) for v in args.size.lower().split("x"))
         tmp = tempfile.TemporaryDirectory()
         data = _resized(data, names, w, h, Path(tmp.name))
-    modes = ("images", "plane") if args.mode == "both" else (args.mode,)
+    modes = {"both": ("images", "plane"), "all": ("images", "endstop", "plane")}.get(args.mode, (args.mode,))
     for k, mode in enumerate(modes):
         if k:
             print()
-        print("calibrated from the images, only the beam's length typed" if mode == "images" else
-              "calibrated with the board flat on the beam's front face too (--plane; the offset from its "
-              "surface to the ball-centre plane typed)")
-        table(data, names, mode == "plane")
+        print({"images": "calibrated from the images, only the beam's length typed",
+               "endstop": "calibrated from the images with the two end-stop images as teach-in images too (the "
+                          "beam tilted each way, the ball at its lower end), only the beam's length typed",
+               "plane": "calibrated with the board flat on the beam's front face too (--plane; the offset from "
+                        "its surface to the ball-centre plane typed)"}[mode])
+        table(data, names, mode == "plane", mode == "endstop")
 
 
 def _resized(data: Path, names: list, w: int, h: int, out: Path) -> Path:
@@ -242,9 +255,9 @@ def _resized(data: Path, names: list, w: int, h: int, out: Path) -> Path:
     return out
 
 
-def table(data: Path, names: list, plane: bool) -> None:
+def table(data: Path, names: list, plane: bool, endstop: bool = False) -> None:
     t0 = time.perf_counter()
-    res = [evaluate(data / n, plane) for n in names]
+    res = [evaluate(data / n, plane, endstop) for n in names]
     head = (f"{'rig':20s} {'found':>7s} {'rms mm':>7s} {'max mm':>7s} {'ang mrad':>8s} {'false':>6s} "
             f"{'true rig':>14s} {'tilt':>6s} | "
             f"{'h mm (true)':>23s} {'pivot mm (true)':>23s} {'R mm (true)':>21s} | "

@@ -895,6 +895,16 @@ def plan_frames(rig: Rig, seed: int) -> list[Frame]:
                    (cv2.Rodrigues(Rcb)[0].ravel(), tcb),
                    note=f"pattern flat on the level beam's front face; its surface is "
                         f"{Zs:.4f} m in front of the ball-centre plane"))
+    # the beam tilted each way with the ball at its lower end, where a ball on a tilted beam
+    # comes to rest (against an end stop: its position known); teach-in images that measure the
+    # camera's tilt about the beam's axis, which tilted images near the pivot hardly do. Added
+    # after the rest (tenth session) from their own random stream: every frame above unchanged
+    rng_end = np.random.default_rng([seed, rig_index, 7])
+    for j, sign in enumerate((1.0, -1.0)):
+        a = sign * float(rng_end.uniform(0.08, 0.15))
+        pos = hi_pos if a > 0 else lo_pos
+        F.append(Frame(f"endstop/endstop_{j:02d}.png", "endstop", round(a, 6), round(pos, 6),
+                       note="tilted, the ball at the lower end (as against an end stop)"))
     return F
 
 
@@ -1349,7 +1359,9 @@ def check_in_view(rig: Rig, cam: Camera) -> None:
             raise RuntimeError(f"{rig.name}: the beam leaves the image at alpha {a}: {px}")
 
 
-def make_rig(rig: Rig, seed: int, command: str, render: bool, keep_pov: bool) -> None:
+def make_rig(rig: Rig, seed: int, command: str, render: bool, keep_pov: bool, kinds: tuple = ()) -> None:
+    """Render a rig's frames (``kinds``: only the frames of these kinds, the others' images
+    kept; their truth rows are rewritten all the same) and write its truth files."""
     cam = rig.camera()
     check_in_view(rig, cam)
     out = HERE / rig.name
@@ -1358,8 +1370,9 @@ def make_rig(rig: Rig, seed: int, command: str, render: bool, keep_pov: bool) ->
     t_all = time.time()
     appearance = {}
     colour_frames: list[dict] = []
+    subs = kinds or ("board", "teach", "sweep", "track", "noball", "endstop")
     if render:   # no stale images from an earlier plan
-        for sub in ("board", "teach", "sweep", "track", "noball"):
+        for sub in subs:
             for f in (out / sub).glob("*.*"):
                 if f.suffix in (".png", ".jpg", ".pov"):
                     f.unlink()
@@ -1373,7 +1386,7 @@ def make_rig(rig: Rig, seed: int, command: str, render: bool, keep_pov: bool) ->
             row = truth_row(rig, cam, fr, prims)
             rows.append(row)
             dst = out / fr.file
-            if render:
+            if render and fr.kind in subs:
                 t0 = time.time()
                 img = render_image(rig, cam, prims, wd, "frame")
                 if fr.kind == "teach" and not appearance and row["ball_visible"] == 1:
@@ -1414,7 +1427,15 @@ def make_rig(rig: Rig, seed: int, command: str, render: bool, keep_pov: bool) ->
               "# centre's path, X along the level beam to the right, Y up, Z towards the camera.\n"
               "# Pose: p_cam = R(rvec_cam_rig) p_rig + t_cam_rig_m (OpenCV camera axes).\n"
               "# Pixels: origin at the centre of pixel (0, 0). Beam angle: right end down positive.\n")
-    if not render and (out / "rig_truth.yaml").exists():   # the images are the earlier run's
+    if render and kinds and (out / "rig_truth.yaml").exists():   # most images are the earlier run's
+        old = yaml.safe_load((out / "rig_truth.yaml").read_text()).get("provenance", {})
+        for k in ("date_utc", "command", "povray"):
+            if k in old:
+                y["provenance"][k] = old[k]
+        y["provenance"]["rendered_later"] = [*old.get("rendered_later", []), {
+            "kinds": list(kinds), "date_utc": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
+            "command": command}]
+    elif not render and (out / "rig_truth.yaml").exists():   # the images are the earlier run's
         old = yaml.safe_load((out / "rig_truth.yaml").read_text()).get("provenance", {})
         for k in ("date_utc", "command", "povray"):
             if k in old:
@@ -1532,6 +1553,10 @@ def main(argv=None) -> int:
     p.add_argument("--truth-only", action="store_true", help="rewrite truth.csv / rig_truth.yaml only")
     p.add_argument("--verify", action="store_true", help="pixel-convention check renders, then exit")
     p.add_argument("--keep-pov", action="store_true", help="keep each frame's .pov beside its image")
+    p.add_argument("--kinds", nargs="+", default=[], metavar="KIND",
+                   choices=["board", "teach", "sweep", "track", "noball", "endstop"],
+                   help="render only the frames of these kinds (the other images kept; every truth row "
+                        "rewritten): e.g. --kinds endstop")
     p.add_argument("--colour", action="store_true",
                    help="write colour PNGs for the monochrome rigs too (not what is committed: "
                         "they are ~3x larger)")
@@ -1554,7 +1579,8 @@ def main(argv=None) -> int:
     for rig in rigs:
         if args.colour:
             rig.mono = False
-        make_rig(rig, args.seed, command.strip(), render=not args.truth_only, keep_pov=args.keep_pov)
+        make_rig(rig, args.seed, command.strip(), render=not args.truth_only, keep_pov=args.keep_pov,
+                 kinds=tuple(args.kinds))
     return 0
 
 

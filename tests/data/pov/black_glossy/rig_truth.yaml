@@ -91,6 +91,7 @@ images:
   sweep: 6
   track: 16
   noball: 3
+  endstop: 2
 image_format: 'png, 8-bit grey (monochrome camera: BT.601 luma of the sRGB render)'
 provenance:
   tool: tests/data/pov/make_pov_set.py
@@ -99,6 +100,10 @@ provenance:
   command: python tests/data/pov/make_pov_set.py
   seed: 2027
   antialiasing: +A0.05 +AM2 +R3 -J +Q9
-  script_sha256: 3f04173927292349
+  script_sha256: 392fede79fb5fc4b
   opencv: 5.1.0
   numpy: 2.4.6
+  rendered_later:
+  - kinds: [endstop]
+    date_utc: '2026-12-18T02:53:23+00:00'
+    command: python tests/data/pov/make_pov_set.py --only black_glossy --kinds endstop

@@ -196,6 +196,7 @@ images:
   sweep: 6
   track: 16
   noball: 3
+  endstop: 2
 image_format: jpg quality 92, 8-bit BGR colour
 provenance:
   tool: tests/data/pov/make_pov_set.py
@@ -204,6 +205,10 @@ provenance:
   command: python tests/data/pov/make_pov_set.py --only green_clutter_colour --only orange_rods_colour
   seed: 2027
   antialiasing: +A0.05 +AM2 +R3 -J +Q9
-  script_sha256: 510bf9584eba0320
+  script_sha256: 392fede79fb5fc4b
   opencv: 5.1.0
   numpy: 2.4.6
+  rendered_later:
+  - kinds: [endstop]
+    date_utc: '2026-12-18T02:54:51+00:00'
+    command: python tests/data/pov/make_pov_set.py --only orange_rods_colour --kinds endstop

@@ -87,6 +87,7 @@ images:
   sweep: 6
   track: 16
   noball: 3
+  endstop: 2
 image_format: jpg quality 92, 8-bit BGR colour
 provenance:
   tool: tests/data/pov/make_pov_set.py
@@ -95,6 +96,10 @@ provenance:
   command: python tests/data/pov/make_pov_set.py
   seed: 2027
   antialiasing: +A0.08 +AM2 +R2 -J +Q9
-  script_sha256: 3f04173927292349
+  script_sha256: 392fede79fb5fc4b
   opencv: 5.1.0
   numpy: 2.4.6
+  rendered_later:
+  - kinds: [endstop]
+    date_utc: '2026-12-18T02:55:00+00:00'
+    command: python tests/data/pov/make_pov_set.py --only red_large --kinds endstop
