@@ -860,7 +860,8 @@ def _tilt_note(fit, camera, beam) -> str:
     side = math.degrees(math.atan2(C[0], C[2]))
     s = math.degrees(fit.sigma_tilt_rad)
     how = ("measured" if fit.sigma_tilt_rad < 0.5 * PITCH_PRIOR_SIGMA_RAD
-           else "hardly measured: the prior's sigma; a pattern flat on the beam's face (--plane) measures it")
+           else "hardly measured: the prior's sigma; tilted images with the ball at the beam's ends (against "
+                "the end stop) or a pattern flat on the beam's face (--plane) measure it")
     e = tilt_position_error_m(camera, fit.rvec_cam_rig, fit.t_cam_rig_m, beam, fit.sigma_tilt_rad)
     effect = (f"; a tilt of that sigma moves positions at the beam's ends by up to {e * 1e3:.2f} mm at "
               "+/-0.1 rad" if math.isfinite(e) else "")
