@@ -207,10 +207,9 @@ def _teach_in_radius_at(rig: Rig, dets: list):
     radius is ``f R / Z`` and on a plane ``1 / Z`` is affine in the image point), where the rig
     would give one radius everywhere. POV rig blue_backlit_colour (camera yawed 17 deg): its
     balls 13.3-15.7 px, all refitted at 14.3, the nearest 1.4 px off its centre."""
-    table = SilhouetteTable(rig, expected_radius_px(rig))
     found = [d for d in dets if d is not None and math.isfinite(d.radius_px)]
     if rig.plane.rvec_cam_rig is not None or len(found) < 3:
-        return table.radius_at
+        return SilhouetteTable(rig, expected_radius_px(rig)).radius_at
     x = np.array([d.x_px for d in found])
     y = np.array([d.y_px for d in found])
     r = np.array([d.radius_px for d in found])

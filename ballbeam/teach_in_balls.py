@@ -96,8 +96,8 @@ def moving_regions(images: Sequence[np.ndarray], min_diff: float = 20.0, max_reg
             # tilted in some, the median of all is partly the beam's, and the ball's change there
             # merges with the beam's into a blob that is not round (POV steel_rods with two
             # end-stop images: its first teach-in ball lost its hint, and its shadow's won)
-            dist = np.array([float(np.median(np.abs(coarse[k] - coarse[i]))) + float(np.mean(np.abs(coarse[k] - coarse[i])))
-                             for k in others])
+            gap = np.abs(coarse[others] - coarse[i])
+            dist = np.median(gap, axis=1) + gap.mean(axis=1)
             keep = max(2, (len(others) + 1) // 2)
             others = [others[j] for j in np.argsort(dist, kind="stable")[:keep]]
         others = np.median(stack[others], axis=0)

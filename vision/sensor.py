@@ -96,8 +96,9 @@ class SensorParams:
     line_confirm_score : float
         With the beam's angle measured, a ball the blob search found with a score below this is
         checked against the search along the ball-centre line, whose answer (scored 0.7 or
-        more) wins when it is elsewhere (a radius away or more). The POV rig green_clutter through its rendered rig: the pivot's post, where
-        it crosses the beam, fitted at 0.28 while the ball lay on the line at 0.97.
+        more) wins when it is elsewhere (a radius away or more). The POV rig green_clutter
+        through its rendered rig: the pivot's post, where it crosses the beam, fitted at 0.28
+        while the ball lay on the line at 0.97.
     kernels : {"compiled", "numpy"}
         The per-frame arithmetic: the numba kernels (:mod:`vision.kernels`; compiled on the first
         run of an install, ~20 s on a 2-core machine, loaded from numba's cache after that) or the
