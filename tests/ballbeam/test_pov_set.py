@@ -94,8 +94,8 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "pov"
 # (calibrate_rig._teach_in_radius_at), and with it steel_rods --ball-radius's height 11.7 ->
 # 16.9 mm (22.4 true) and one wrong ball (the seventh element: ok more than 10 mm off allowed):
 # on its track_08 the ball (touching the pivot's block, its fit 62 % of its rays) is not taken
-# on the beam's line, a circle fitted across the two rods is (0.46 px off it, 0.55 allowed at
-# its edge width): a gap, said in the note. blue_backlit_colour (camera yawed 17 deg, its balls
+# on the beam's line, a circle on the rods where their edges meet a pale box behind is (0.46 px
+# off its edge points, 0.55 allowed at its edge width): a gap, said in the note. blue_backlit_colour (camera yawed 17 deg, its balls
 # 13.3-15.7 px) from its images 0.927 / 2.425 -> 0.236 / 0.580 mm, 0.59 mrad, h +1.9 +/- 3.3,
 # pivot +0.2 (its bound fails on the old code; the other rigs within 0.1 mm but
 # green_clutter_colour, 0.83 -> 0.95 mm from 0.1 px changes in its centres: its tilt hardly
