@@ -753,14 +753,16 @@ def _poorly_measured(key: str, value_m: float, sigma_m: float, beam: BeamGeometr
     rig's physical range, is not taken."""
     if key == "pivot_from_left_m":
         max_sigma, lo, hi, option = max(0.01, 0.05 * beam.length_m), 0.0, beam.length_m, "--pivot"
+        where = "with the ball near the ends"
     else:
         max_sigma, lo, hi, option = 0.010, 0.0, 0.5, "--ball-height"
+        # (at the ends alone the height trades off with the camera's tilt: docs/CALIBRATION.md)
+        where = "one each way, with the ball near the middle as well as at the ends"
     if math.isfinite(value_m) and lo <= value_m <= hi and sigma_m <= max_sigma:
         return None
     return (f"the tilted images did not measure it ({value_m * 1e3:.1f} +/- {sigma_m * 1e3:.1f} mm; needs sigma "
             f"<= {max_sigma * 1e3:.0f} mm within {lo * 1e3:.0f}..{hi * 1e3:.0f} mm): assumed "
-            f"{getattr(beam, key) * 1e3:.1f} mm; type it ({option}) or add images tilted further, with the "
-            "ball near the ends")
+            f"{getattr(beam, key) * 1e3:.1f} mm; type it ({option}) or add images tilted further, {where}")
 
 
 def _fit_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam, settings, res0, typed,
