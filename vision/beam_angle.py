@@ -423,6 +423,11 @@ def _fit_from(image, rig, prior_rad, positions, t, tm, exclude_xy, exclude_radiu
         if abs(res.angle_rad - prior_rad) < 0.02:
             break
         prior_rad = res.angle_rad
+    if res.sigma_rad > SPLIT_SIGMA_RAD:
+        # an uncertain line: its rows may be split between two parallel edges
+        one = _one_edge(image, rig, res, positions, t, tm, exclude_xy, exclude_radius_px, params)
+        if one.ok and one.sigma_rad < res.sigma_rad and one.rows_used >= 0.75 * res.rows_used:
+            return one
     return res
 
 
@@ -550,6 +555,13 @@ def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, pa
     # crossing a much stronger edge nearby (a bracket at the pivot) count about twice a typical
     # row, not 16 times, and do not pull the line (black_glossy: 10 mrad with step^2 weights)
     w = 1.0 / ((noise / peak[use].astype(np.float64)) ** 2 + EDGE_FLOOR_PX ** 2)
+    return _plane_line(XY, w, off[use], params)
+
+
+def _plane_line(XY: np.ndarray, w: np.ndarray, off: np.ndarray, params: BeamAngleParams) -> BeamAngle:
+    """The beam's angle from its edge points mapped into the plane (``XY``, weights ``w``, their
+    offsets ``off`` from the line searched, px): a weighted line, two passes of 3-MAD outlier
+    rejection, its slope's sigma from the residuals."""
     X, Y = XY[:, 0], XY[:, 1]
     keep = np.ones(len(X), bool)
     a, b_ = _line(X, Y, w)
@@ -568,7 +580,91 @@ def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, pa
     Xc = Xk - Xk.sum() / n
     sig_b = math.sqrt(s2 / max(float(Xc @ Xc), 1e-12))
     ang = -math.atan(b_)
-    return BeamAngle(ang, sig_b / (1 + b_ ** 2), n, float(median(off[use][keep])))
+    return BeamAngle(ang, sig_b / (1 + b_ ** 2), n, float(median(off[keep])))
+
+
+#: a fitted beam angle less certain than this is checked for rows split between two parallel
+#: edges (:func:`_one_edge`); tracked frames' fits are 0.05-0.4 mrad on the POV rigs
+SPLIT_SIGMA_RAD = 6e-4
+#: a row's edge lies on the line within this, px (the one-edge search's inliers)
+_ONE_EDGE_TOL_PX = 0.7
+
+
+def _one_edge(image, rig, res: BeamAngle, positions, t, tm, exclude_xy, exclude_r, params) -> BeamAngle:
+    """The beam's angle from one straight edge where the rows' strongest peaks may be on two.
+
+    Two edges parallel to the beam a few pixels apart (the lit top face's far edge and the front
+    face's top edge, seen from above) can each be the stronger in half the rows: each row taking
+    its strongest peak, the line through them is tilted by the step between them over half the
+    beam (POV white_sidelit, one frame 11.4 mrad off, its fit's sigma 1.8 mrad). Here every
+    row's peaks (local maxima of the edge's sign within the fit's window, at least ``min_step``
+    and ``min_row_snr`` times the rows' derivative noise) are candidates, and the straight line through two of them (rows at least a
+    third of the stations apart) that most rows have a peak on (within ``_ONE_EDGE_TOL_PX``),
+    then the most edge strength, wins; its rows' peaks are fitted as :func:`_fit` fits its rows
+    (the caller takes it only if it is more certain and uses three quarters of the rows or more).
+    """
+    pts, nrm = _geometry_at(rig, np.array([res.angle_rad]), positions)
+    pts, nrm = pts[0], nrm[0]
+    D = np.diff(_profiles(image, pts, nrm, t), axis=-1)
+    use = ~np.isnan(D[:, 0])
+    if exclude_xy is not None and exclude_r > 0:
+        rel = np.asarray(exclude_xy)[None, :] - pts
+        use &= np.abs(rel[:, 0] * nrm[:, 1] - rel[:, 1] * nrm[:, 0]) > exclude_r
+    if np.count_nonzero(use) < params.min_rows:
+        return NO_ANGLE
+    j0 = int(np.argmin(np.abs(tm - res.edge_offset_px)))
+    sign = 1.0 if float(D[use, j0].mean()) >= 0 else -1.0
+    lo, hi = max(1, j0 - 6), min(len(tm) - 1, j0 + 7)
+    W = sign * D[:, lo - 1:hi + 1]
+    mid = W[:, 1:-1]
+    Du = D[use]
+    noise = 1.4826 * median(np.abs(Du - median(Du)))
+    # (a peak stands out of the rows' derivative noise as the fit's median row must: a noisy
+    # frame's noise peaks would otherwise offer lines of their own)
+    floor = max(params.min_step, params.min_row_snr * noise)
+    is_peak = (mid > W[:, :-2]) & (mid >= W[:, 2:]) & (mid >= floor) & use[:, None]
+    k_idx, j_idx = np.nonzero(is_peak)
+    if len(k_idx) < params.min_rows:
+        return NO_ANGLE
+    ym, y0, yp = W[k_idx, j_idx], W[k_idx, j_idx + 1], W[k_idx, j_idx + 2]
+    den = ym - 2 * y0 + yp
+    shift = np.where(den < 0, 0.5 * (ym - yp) / np.where(den < 0, den, -1.0), 0.0).clip(-0.5, 0.5)
+    o = tm[lo + j_idx] + shift
+    strength = y0.astype(np.float64)
+    u = pts[-1] - pts[0]
+    u = u / max(float(np.hypot(*u)), 1e-9)
+    s_px = (pts - pts[0]) @ u
+    sk = s_px[k_idx]
+    S = len(positions)
+    # every pair of peaks in rows a third of the stations apart: a line o = a + b s
+    ii, jj = np.triu_indices(len(k_idx), 1)
+    far = np.abs(k_idx[ii] - k_idx[jj]) >= max(2, S // 3)
+    ii, jj = ii[far], jj[far]
+    if not len(ii):
+        return NO_ANGLE
+    b = (o[jj] - o[ii]) / (sk[jj] - sk[ii])
+    a = o[ii] - b * sk[ii]
+    near = np.abs(o[None, :] - (a[:, None] + b[:, None] * sk[None, :])) < _ONE_EDGE_TOL_PX   # (pairs, peaks)
+    # the line most rows see (a strong short edge, a bracket's, does not outweigh the beam's own
+    # along the whole beam), then the most edge strength on it
+    rows_on = np.zeros((len(a), S), bool)
+    rows_on[np.nonzero(near)[0], k_idx[np.nonzero(near)[1]]] = True
+    score = rows_on.sum(axis=1) + (near * strength[None, :]).sum(axis=1) / (1.0 + strength.sum())
+    best = int(np.argmax(score))
+    inl = near[best]
+    # one peak a row: the nearest to the line
+    resid = np.abs(o - (a[best] + b[best] * sk))
+    chosen = []
+    for k in np.unique(k_idx[inl]):
+        m = np.nonzero(inl & (k_idx == k))[0]
+        chosen.append(m[np.argmin(resid[m])])
+    chosen = np.asarray(chosen)
+    if len(chosen) < params.min_rows:
+        return NO_ANGLE
+    kk = k_idx[chosen]
+    XY = image_to_plane(rig, pts[kk] + o[chosen, None] * nrm[kk])
+    w = 1.0 / ((noise / strength[chosen]) ** 2 + EDGE_FLOOR_PX ** 2)
+    return _plane_line(XY, w, o[chosen], params)
 
 
 def _fit_compiled(kern, image, rig, angle, positions, t, tm, exclude_xy, exclude_r, edge_offset, params,

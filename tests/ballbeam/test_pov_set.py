@@ -111,6 +111,14 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "pov"
 # moving-region hint to the tilted beams in the median of the other images, and its shadow's
 # won: teach_in_balls.moving_regions now takes the median of the images most like each one);
 # yellow_far 0.729 / 1.872 mm, 0.66 mrad, h +1.1, pivot -0.4.
+#
+# A beam angle fitted less certainly than 0.6 mrad is checked for rows split between two
+# parallel edges (vision.beam_angle._one_edge): white_sidelit with the board 0.782 / 1.580 ->
+# 0.716 / 1.251 mm, 3.04 -> 1.00 mrad; green_clutter_colour with the board 4.72 -> 0.84 mrad
+# (0.570 -> 0.565 mm); black_glossy +endstop 0.218 / 0.802 -> 0.048 / 0.142 mm, 4.81 -> 0.26
+# mrad, h -0.1, pivot -0.7. Their bounds tightened so that each fails on the code before;
+# white_sidelit's height with the board moved +0.5 -> +1.04 mm (its sigma 1.8; the goal's 1 mm
+# not met there, its bound 1.6).
 BOUNDS = {
     "ivory_groove": (16, 0.3, 0.6, 1.1, 1.0, 1.5),
     "steel_rods": (14, 1.5, 2.5, 6.5, 15.0, 1.5),
@@ -125,12 +133,12 @@ BOUNDS = {
     "orange_rods_colour": (15, 1.25, 3.8, 7.3, 1.7, 2.1),
     "blue_backlit_colour": (16, 0.4, 0.9, 1.0, 3.0, 1.5),
     "blue_backlit_colour --plane": (16, 0.2, 0.4, 0.5, 1.0, 1.5),
-    "white_sidelit --plane": (16, 1.1, 2.2, 4.5, 1.0, 1.5),
-    "green_clutter_colour --plane": (16, 0.85, 2.6, 7.1, 2.4, 2.7),
+    "white_sidelit --plane": (16, 1.0, 1.9, 1.5, 1.6, 1.5),
+    "green_clutter_colour --plane": (16, 0.85, 2.6, 1.5, 2.4, 2.7),
     "yellow_far --plane": (16, 0.7, 1.5, 1.0, 6.0, 3.0),
     "red_large +endstop": (16, 0.2, 0.45, 0.5, 1.0, 1.5),
     "blue_backlit_colour +endstop": (16, 0.25, 0.65, 0.8, 1.5, 1.5),
-    "black_glossy +endstop": (16, 0.35, 1.2, 7.0, 3.0, 2.5),
+    "black_glossy +endstop": (16, 0.15, 0.3, 0.5, 1.0, 1.5),
     "steel_rods +endstop": (12, 0.6, 1.0, 5.0, None, 1.5),
     "yellow_far +endstop": (16, 1.1, 2.8, 1.0, 3.0, 2.0),
 }
@@ -546,3 +554,30 @@ def test_sweep_images_lost_to_an_assumed_pivot_are_looked_at_again(tmp_path, cap
         assert sum(not math.isfinite(e) for e in errors_mrad()) >= 2
     finally:
         beam_angle._finer = coarse
+
+
+def test_a_beam_angle_split_between_two_parallel_edges_is_fitted_on_one(tmp_path, capsys):
+    """white_sidelit with the board, its track_01 (-0.133 rad, the camera 20 deg above): along
+    the beam the edge at the calibrated offset is strong on the right half and weak on the
+    left, where another edge parallel to it, 3 px above (the lit top face's far edge), is
+    strong; each row taking its strongest peak, half the rows sat on each and the line came out
+    11.4 mrad off (its sigma 1.8 mrad). A fit this uncertain is now checked for the straight line
+    most rows have a peak on (``vision.beam_angle._one_edge``): 0.5 mrad. Bound 2 mrad; without
+    the check (``SPLIT_SIGMA_RAD`` infinite) more than 8."""
+    import vision.beam_angle as beam_angle
+    from vision.appearance import to_grey
+    d = DATA / "white_sidelit"
+    rig = load_rig(_calibrate(d, tmp_path, capsys, plane=True))
+    row = next(r for r in csv.DictReader(open(d / "truth.csv")) if r["file"] == "track/track_01.png")
+    grey = to_grey(cv2.imread(str(d / row["file"]), cv2.IMREAD_UNCHANGED))
+
+    def error_mrad() -> float:
+        return 1e3 * abs(beam_angle.measure_beam_angle(grey, rig, None).angle_rad - float(row["beam_angle_rad"]))
+
+    assert error_mrad() <= 2.0
+    split = beam_angle.SPLIT_SIGMA_RAD
+    try:
+        beam_angle.SPLIT_SIGMA_RAD = math.inf
+        assert error_mrad() > 8.0
+    finally:
+        beam_angle.SPLIT_SIGMA_RAD = split
