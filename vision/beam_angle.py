@@ -345,12 +345,7 @@ def beam_edges(image: np.ndarray, rig: Rig, angle_rad: float = 0.0, *,
     if len(t) < _MIN_PROFILE_SAMPLES:
         return []
     pts, nrm = _geometry(rig, np.array([angle_rad]), positions)
-    pts, nrm = pts[0], nrm[0]
-    D = np.diff(_profiles(image, pts, nrm, t), axis=-1)
-    use = ~np.isnan(D[:, 0])
-    if exclude_xy is not None and exclude_radius_px > 0:
-        rel = np.asarray(exclude_xy)[None, :] - pts
-        use &= np.abs(rel[:, 0] * nrm[:, 1] - rel[:, 1] * nrm[:, 0]) > exclude_radius_px
+    D, use = _row_derivatives(image, pts[0], nrm[0], t, exclude_xy, exclude_radius_px)
     if np.count_nonzero(use) < params.min_rows:
         return []
     m = D[use].mean(axis=0)
@@ -359,6 +354,18 @@ def beam_edges(image: np.ndarray, rig: Rig, angle_rad: float = 0.0, *,
     peaks = [(float(tm[j]), float(m[j])) for j in range(1, len(m) - 1)
              if a[j] >= a[j - 1] and a[j] >= a[j + 1] and a[j] >= max(params.min_step, params.min_snr * noise)]
     return sorted(peaks, key=lambda p: -abs(p[1]))
+
+
+def _row_derivatives(image, pts: np.ndarray, nrm: np.ndarray, t: np.ndarray, exclude_xy, exclude_r: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """The stations' profile derivatives (S, M-1) and which rows count: inside the image and not
+    passing within ``exclude_r`` of ``exclude_xy`` (the ball)."""
+    D = np.diff(_profiles(image, pts, nrm, t), axis=-1)
+    use = ~np.isnan(D[:, 0])
+    if exclude_xy is not None and exclude_r > 0:
+        rel = np.asarray(exclude_xy)[None, :] - pts
+        use &= np.abs(rel[:, 0] * nrm[:, 1] - rel[:, 1] * nrm[:, 0]) > exclude_r
+    return D, use
 
 
 def _good(res: BeamAngle, params: BeamAngleParams, rig: Rig | None = None,
@@ -605,11 +612,7 @@ def _one_edge(image, rig, res: BeamAngle, positions, t, tm, exclude_xy, exclude_
     """
     pts, nrm = _geometry_at(rig, np.array([res.angle_rad]), positions)
     pts, nrm = pts[0], nrm[0]
-    D = np.diff(_profiles(image, pts, nrm, t), axis=-1)
-    use = ~np.isnan(D[:, 0])
-    if exclude_xy is not None and exclude_r > 0:
-        rel = np.asarray(exclude_xy)[None, :] - pts
-        use &= np.abs(rel[:, 0] * nrm[:, 1] - rel[:, 1] * nrm[:, 0]) > exclude_r
+    D, use = _row_derivatives(image, pts, nrm, t, exclude_xy, exclude_r)
     if np.count_nonzero(use) < params.min_rows:
         return NO_ANGLE
     j0 = int(np.argmin(np.abs(tm - res.edge_offset_px)))
