@@ -175,6 +175,9 @@ def _angles(greys: list[np.ndarray], rig: Rig, dets: list, priors: list[float] |
 
 #: the note of a sweep image whose beam is level (counted: every sweep image level is warned about)
 _LEVEL_SWEEP = "the beam is level there"
+#: the notes of a teach-in image whose angle is not used (matched when it is used after all)
+_CONTRADICTS = "the beam angle measured there"
+_UNMEASURED = ": the beam's angle could not be measured there: not used"
 
 
 def _sweep_ball(path, rig: Rig, noise: float = 0.0):
@@ -235,9 +238,9 @@ def _readmitted(notes: list[str], name: str) -> list[str]:
     """The notes without those that said image ``name``'s angle was not used (it is now)."""
     out = []
     for n in notes:
-        if n.startswith(f"{name}: the beam angle measured there"):
+        if n.startswith(f"{name}: {_CONTRADICTS}"):
             continue
-        head, sep, tail = n.partition(": the beam's angle could not be measured there: not used")
+        head, sep, tail = n.partition(_UNMEASURED)
         if sep and not tail:
             names = [x for x in head.split(", ") if x != name]
             if not names:
@@ -521,7 +524,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
                 # measured is another straight edge, and an angle taken from it would bend the
                 # pose fit; not used (on the line, the ball's known position may be the wrong
                 # one: the residuals say so)
-                notes.append(f"{Path(points[i].label).name}: the beam angle measured there ({a:+.3f} rad) "
+                notes.append(f"{Path(points[i].label).name}: {_CONTRADICTS} ({a:+.3f} rad) "
                              f"contradicts the ball's position (about {implied:+.3f} rad), and no beam edge "
                              "agrees with it: not used")
                 angles[i] = (math.nan, math.nan)
@@ -536,7 +539,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
     if unmeasured:
         # no beam edge found: the image cannot tell whether the beam was level
         names = ", ".join(Path(points[i].label).name for i in unmeasured)
-        notes.append(f"{names}: the beam's angle could not be measured there: not used")
+        notes.append(f"{names}{_UNMEASURED}")
         level = [i for i in level if i not in unmeasured]
         _enough_level(level, points, f"the beam's angle could not be measured in {names}")
         res = fit_teach_in([points[i] for i in level] + axis, camera, beam, ball_plane, face_plane, plane_rms_px,

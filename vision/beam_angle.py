@@ -595,6 +595,8 @@ def _plane_line(XY: np.ndarray, w: np.ndarray, off: np.ndarray, params: BeamAngl
 SPLIT_SIGMA_RAD = 6e-4
 #: a row's edge lies on the line within this, px (the one-edge search's inliers)
 _ONE_EDGE_TOL_PX = 0.7
+#: a row's strongest peaks the one-edge search keeps (the pairs grow with their square)
+_ONE_EDGE_PEAKS = 3
 
 
 def _one_edge(image, rig, res: BeamAngle, positions, t, tm, exclude_xy, exclude_r, params) -> BeamAngle:
@@ -605,9 +607,10 @@ def _one_edge(image, rig, res: BeamAngle, positions, t, tm, exclude_xy, exclude_
     its strongest peak, the line through them is tilted by the step between them over half the
     beam (POV white_sidelit, one frame 11.4 mrad off, its fit's sigma 1.8 mrad). Here every
     row's peaks (local maxima of the edge's sign within the fit's window, at least ``min_step``
-    and ``min_row_snr`` times the rows' derivative noise) are candidates, and the straight line through two of them (rows at least a
-    third of the stations apart) that most rows have a peak on (within ``_ONE_EDGE_TOL_PX``),
-    then the most edge strength, wins; its rows' peaks are fitted as :func:`_fit` fits its rows
+    and ``min_row_snr`` times the rows' derivative noise; a row's ``_ONE_EDGE_PEAKS`` strongest)
+    are candidates, and the straight line through two of them (rows at least a third of the
+    stations apart) that most rows have a peak on (within ``_ONE_EDGE_TOL_PX``), then the most
+    edge strength, wins; its rows' peaks are fitted as :func:`_fit` fits its rows
     (the caller takes it only if it is more certain and uses three quarters of the rows or more).
     """
     pts, nrm = _geometry_at(rig, np.array([res.angle_rad]), positions)
@@ -626,6 +629,10 @@ def _one_edge(image, rig, res: BeamAngle, positions, t, tm, exclude_xy, exclude_
     # frame's noise peaks would otherwise offer lines of their own)
     floor = max(params.min_step, params.min_row_snr * noise)
     is_peak = (mid > W[:, :-2]) & (mid >= W[:, 2:]) & (mid >= floor) & use[:, None]
+    if mid.shape[1] > _ONE_EDGE_PEAKS:
+        # (a row's strongest few: a noisy row's many weak peaks add pairs, not lines)
+        rank = np.argsort(np.argsort(-np.where(is_peak, mid, -np.inf), axis=1), axis=1)
+        is_peak &= rank < _ONE_EDGE_PEAKS
     k_idx, j_idx = np.nonzero(is_peak)
     if len(k_idx) < params.min_rows:
         return NO_ANGLE
@@ -651,7 +658,8 @@ def _one_edge(image, rig, res: BeamAngle, positions, t, tm, exclude_xy, exclude_
     # the line most rows see (a strong short edge, a bracket's, does not outweigh the beam's own
     # along the whole beam), then the most edge strength on it
     rows_on = np.zeros((len(a), S), bool)
-    rows_on[np.nonzero(near)[0], k_idx[np.nonzero(near)[1]]] = True
+    pair, peak = np.nonzero(near)
+    rows_on[pair, k_idx[peak]] = True
     score = rows_on.sum(axis=1) + (near * strength[None, :]).sum(axis=1) / (1.0 + strength.sum())
     best = int(np.argmax(score))
     inl = near[best]
