@@ -591,7 +591,9 @@ def _plane_line(XY: np.ndarray, w: np.ndarray, off: np.ndarray, params: BeamAngl
 
 
 #: a fitted beam angle less certain than this is checked for rows split between two parallel
-#: edges (:func:`_one_edge`); tracked frames' fits are 0.05-0.4 mrad on the POV rigs
+#: edges (:func:`_one_edge`); the POV rigs' track frames, measured cold with their rigs
+#: calibrated with the board, fit at 0.05-0.4 mrad where the angle is right (a scratch run, not
+#: a bench's column), and 0.8-10 mrad where it was 1-18 mrad off
 SPLIT_SIGMA_RAD = 6e-4
 #: a row's edge lies on the line within this, px (the one-edge search's inliers)
 _ONE_EDGE_TOL_PX = 0.7
