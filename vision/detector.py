@@ -19,7 +19,10 @@ A motion-blurred ball is a streak (a stadium: the ball's disc swept along its pa
 disc: a blob elongated beyond ``streak_axis_ratio`` but filling its ellipse like one is fitted
 with the blob's ellipse as the expected outline (:func:`vision.subpixel.refine_disc` with
 ``shape_px2``); the centre is the streak's middle, the mid-exposure position, and the radius
-the streak's half width.
+the streak's half width. On a rig, where no disc fits along the ball-centre line (a streak
+longer than about half a radius: its ends are ramps, not steps), the line's spots are fitted
+as the ball's disc swept along the line (:func:`refine_swept_at`, ``vision.swept``): a ball on a
+beam moves along it.
 
 Not for: the beam angle (``vision.beam_angle``) or metres (``vision.sensor``).
 """
@@ -38,6 +41,7 @@ from vision.appearance import FitImage, detection_image, to_grey
 from vision.blobs import Blob, blobs_above
 from vision.fast_search import search_fast
 from vision.subpixel import DiscFit, profile_radius, refine_disc
+from vision.swept import refine_swept_disc
 from vision.threshold import coarse_levels
 from vision.types import Detection, Status
 
@@ -490,6 +494,33 @@ def _attempt(fit_image: FitImage, x, y, r, r_here, score, params, shape_at, rela
 #: refinement the search makes.
 _CLUSTER_PEAKS = 2
 _CLUSTER_RADII = 3.0
+#: the line's best spots whose disc fit failed that are fitted again as a ball swept along the line
+#: (motion blur: :func:`refine_swept_at`; ~30 ms each, so not every spot of a frame without a ball)
+_SWEPT_PEAKS = 3
+#: a sweep shorter than this many radii is no reason for the disc fit to have failed there
+_MIN_SWEEP_RADII = 0.6
+#: the share of a swept fit's rays that must fit (a disc on the line needs 0.7: a circle that
+#: straddles the beam's edges fits half; a swept ball on two rods keeps 0.64-0.77 on POV-Ray's
+#: orange_rods swept 10 px, its lower rays lost where the blurred rods cross its ramps)
+_SWEPT_MIN_RAYS = 0.6
+#: the share of a swept fit's rays on which the ball must be the brighter side of the ball-up
+#: image (:class:`vision.swept.SweptFit`), and the longest sweep taken (radii; the fit tries up
+#: to ``vision.swept.SWEEP_RADII[-1]``, 1.75): on POV-Ray's frames with the ball swept 10 px
+#: (0.8-1.4 radii) the fits at the ball had 0.5-1.0 and 0.8-1.4; on its frames without a ball the
+#: fits that passed the other gates (a chessboard's corner, a poster's edge, a box) 0.0-0.6 and
+#: 1.3-2.1, and none both above a half and within 1.5 radii but one chessboard (0.58, 1.29 radii,
+#: refused by its colour)
+_SWEPT_MIN_BRIGHTER = 0.5
+_MAX_SWEEP_RADII = 1.5
+#: a swept ball's centre along the motion is uncertain by this share of the sweep beyond what its
+#: residuals show (the covariance gets it as a model term): on POV-Ray's frames swept 10 px the
+#: centres along the rows were off by 1.7 px rms on yellow_far (7 px ball, 24 levels of contrast,
+#: a fixture behind one end), about 0.5 on orange_rods, 0.1-0.3 px on drawn frames; the fit's own
+#: sigma was 0.1-0.4 px, 10x too small on yellow_far. The larger figure, so a Kalman filter is
+#: not misled (pessimistic for a ball well seen)
+_SWEPT_ALONG_SIGMA = 0.18
+#: the sweep (radii) the line's spots are scored for when looking for a swept ball
+_SCORE_SWEEP_RADII = 1.0
 
 
 def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px: np.ndarray, radius_at, *,
@@ -541,18 +572,8 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
     g = grey.astype(np.float32)
     score = np.zeros(n)
     for k in (0.9, 1.0, 1.1):   # a little either way of the radius: the fit's job is the rest
-        xi = cx[:, None] + (k - 0.15) * rr[:, None] * ct[None, :]
-        yi = cy[:, None] + (k - 0.15) * rr[:, None] * st[None, :]
-        xo = cx[:, None] + (k + 0.15) * rr[:, None] * ct[None, :]
-        yo = cy[:, None] + (k + 0.15) * rr[:, None] * st[None, :]
-        inner = cv2.remap(g, xi.astype(np.float32), yi.astype(np.float32), cv2.INTER_LINEAR,
-                          borderMode=cv2.BORDER_REPLICATE)
-        outer = cv2.remap(g, xo.astype(np.float32), yo.astype(np.float32), cv2.INTER_LINEAR,
-                          borderMode=cv2.BORDER_REPLICATE)
-        d = np.abs(outer - inner)
-        # most of the outline must show an edge: the median over the rays, not the mean (a
-        # straight edge crossing the circle lights a few rays only)
-        score = np.maximum(score, np.median(d, axis=1))
+        score = np.maximum(score, _edge_score(g, cx, cy, rr, ct, st, np.full_like(ct, k - 0.15),
+                                              np.full_like(ct, k + 0.15)))
     # a ball stands out of the line's own edges (the beam's edges cross every circle along it):
     # a peak well above the line's typical score
     typical = float(np.median(score))
@@ -599,7 +620,63 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
         if taken and (best is None or det.score > best.score):
             best = det
     if best is None:
+        best = _swept_on_line(image, fit_image, settings, g, cx, cy, rr, off, ct, st, (ux, uy), params)
+    if best is None:
         return Detection(Status.NO_BALL, note="no ball along the beam's line")
+    return best
+
+
+def _edge_score(grey: np.ndarray, cx: np.ndarray, cy: np.ndarray, rr: np.ndarray, ct: np.ndarray,
+                st: np.ndarray, inner: np.ndarray, outer: np.ndarray) -> np.ndarray:
+    """Per spot ``(cx, cy)`` of radius ``rr``: the median over the rays ``(ct, st)`` of the
+    absolute difference between the image at ``inner`` and at ``outer`` radii (per ray, in
+    radii). Most of the outline must show an edge: the median, not the mean (a straight edge
+    crossing the circle lights a few rays only)."""
+    def ring(scale: np.ndarray) -> np.ndarray:
+        x = cx[:, None] + rr[:, None] * (scale * ct)[None, :]
+        y = cy[:, None] + rr[:, None] * (scale * st)[None, :]
+        return cv2.remap(grey, x.astype(np.float32), y.astype(np.float32), cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE)
+    return np.median(np.abs(ring(outer) - ring(inner)), axis=1)
+
+
+def _swept_on_line(image, fit_image: FitImage, settings: DetectionSettings, grey: np.ndarray, cx, cy, rr, off,
+                   ct: np.ndarray, st: np.ndarray, direction: tuple[float, float], params: DetectorParams
+                   ) -> Detection | None:
+    """A ball rolling fast along the line, swept during the exposure (where no disc fitted): the
+    spots scored as :func:`find_ball_on_line` does but across the sweep's ramps (the inner and
+    outer circles pushed ``_SCORE_SWEEP_RADII / 2`` radii apart along the motion, where the sweep
+    spreads the edge), the best ``_SWEPT_PEAKS`` a radius or more apart fitted with
+    :func:`refine_swept_at`; the best accepted (most rays), or None."""
+    ux, uy = direction
+    nrm = (-uy, ux)
+    along = np.abs(ct * ux + st * uy)                     # the rays' share along the motion
+    spread = 0.5 * _SCORE_SWEEP_RADII * along
+    score = _edge_score(grey, cx, cy, rr, ct, st, 0.85 - spread, 1.15 + spread)
+    typical = float(np.median(score))
+    order = [i for i in np.argsort(-score) if score[i] > max(params.min_contrast, 2.5 * typical)]
+    tried: list[tuple[float, float]] = []
+    best, like = None, None
+    for i in order:
+        if len(tried) >= _SWEPT_PEAKS:
+            break
+        # started on the given line (the ball's centre is on it to the rig's accuracy; a spot on
+        # a line beside it is half a radius off, more than the fit's first search reaches)
+        x0, y0 = float(cx[i] - off[i] * nrm[0]), float(cy[i] - off[i] * nrm[1])
+        if any(math.hypot(x0 - xj, y0 - yj) <= rr[i] for xj, yj in tried):
+            continue
+        tried.append((x0, y0))
+        det = refine_swept_at(fit_image, x0, y0, float(rr[i]), direction,
+                              max_shift_px=float(rr[i]), params=params, max_rms=params.line_max_rms_px)
+        if det is None or det.score < _SWEPT_MIN_RAYS:
+            continue
+        if fit_image.colour:
+            if like is None:
+                like = detection_image(image, settings)
+            if _colour_match(like, det) < params.min_colour_match:
+                continue
+        if best is None or det.score > best.score:
+            best = det
     return best
 
 
@@ -642,6 +719,40 @@ def refine_at(fit_image: FitImage, x_px: float, y_px: float, radius_px: float, *
     if ox or oy:
         fit = replace(fit, x_px=fit.x_px + ox, y_px=fit.y_px + oy)
     return detection_from_fit(fit, Status.OK, fit.rays_used / fit.rays_total,
+                              edge_bias_coeff=params.edge_bias_coeff)
+
+
+def refine_swept_at(fit_image: FitImage, x_px: float, y_px: float, radius_px: float,
+                    direction: tuple[float, float], *, max_shift_px: float, params: DetectorParams = DetectorParams(),
+                    max_rms: float | None = None) -> Detection | None:
+    """The ball swept along ``direction`` during the exposure (:func:`vision.swept.refine_swept_disc`),
+    fitted at ``(x_px, y_px)``; accepted as :func:`refine_at` accepts a disc (radius within the
+    tolerance, moved less than ``max_shift_px``, the edge points on the fit within ``max_rms``)
+    and only when the sweep is ``_MIN_SWEEP_RADII`` to ``_MAX_SWEEP_RADII`` radii long and the
+    ball the brighter side on ``_SWEPT_MIN_BRIGHTER`` of the rays; else None. The detection's
+    centre is the mid-exposure position; its note gives the sweep's length."""
+    img, ox, oy = fit_image.around(x_px, y_px, radius_px)
+    x, y = x_px - ox, y_px - oy
+    sw = refine_swept_disc(img, x, y, radius_px, direction, radius_prior_sigma=params.radius_prior_sigma)
+    fit = sw.disc
+    if not (sw.ok and _MIN_SWEEP_RADII * radius_px <= sw.sweep_px <= _MAX_SWEEP_RADII * radius_px
+            and sw.brighter_share >= _SWEPT_MIN_BRIGHTER and sw.sign_sectors <= 2
+            and abs(fit.radius_px / radius_px - 1) < params.radius_tolerance
+            and math.hypot(fit.x_px - x, fit.y_px - y) < max_shift_px):
+        return None
+    # (the fit's RMS is already scaled to a sharp edge's noise: no allowance for the edge's width)
+    if max_rms is not None and not fit.rms_px <= max_rms:
+        return None
+    # where the ends' ramps meet what is behind them (a fixture, the beam's shadow, the ball's own
+    # shading) the centre along the motion moves by more than the residuals show: a model term
+    # along the motion, _SWEPT_ALONG_SIGMA of the sweep
+    nu = math.hypot(*direction)
+    ux, uy = direction[0] / nu, direction[1] / nu
+    b2 = (_SWEPT_ALONG_SIGMA * sw.sweep_px) ** 2
+    c = fit.cov_px2 + b2 * np.array([[ux * ux, ux * uy], [ux * uy, uy * uy]])
+    fit = replace(fit, x_px=fit.x_px + ox, y_px=fit.y_px + oy, cov_px2=c)
+    return detection_from_fit(fit, Status.OK, fit.rays_used / fit.rays_total,
+                              note=f"motion-blurred: swept {sw.sweep_px:.1f} px",
                               edge_bias_coeff=params.edge_bias_coeff)
 
 

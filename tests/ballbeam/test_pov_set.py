@@ -362,7 +362,8 @@ def test_frames_far_apart_tracked_in_order_by_one_sensor(tmp_path, capsys):
     ("yellow_far", "half the light", 15, 1.25, 2.2),
     ("yellow_far", "noise 8", 11, 1.25, 2.2),
     ("yellow_far", "blur 1.5", 11, 1.25, 2.2),
-    ("yellow_far", "motion 10 px", 2, 1.8, 2.2),
+    ("yellow_far", "motion 10 px", 12, 3.9, 8.0),
+    ("orange_rods", "motion 10 px", 15, 0.8, 1.5),
 ])
 def test_a_rig_finds_its_ball_in_light_the_calibration_did_not_see(name, change, n_found, rms_mm, max_mm,
                                                                    tmp_path, capsys):
@@ -385,7 +386,11 @@ def test_a_rig_finds_its_ball_in_light_the_calibration_did_not_see(name, change,
     streak blob is the lit cap's; fitted as the expected ball's disc swept
     (``detector._refine_streak``) 0 -> 3 of 16 (the bound 2: a gap the note reports, not a goal
     met); since the tenth session's calibration (its height 15.6 -> 24.3 mm, 30 true) 2 of 16 at
-    1.57 mm rms (-1.7 and +1.4 mm: streaks), the bound 1.8 (was 1.25)."""
+    1.57 mm rms (-1.7 and +1.4 mm: streaks). Since the swept-disc fit along the beam's line
+    (``detector.refine_swept_at``, eleventh session) 14 of 16 at 3.51 mm rms (max 7.2: its 7 px
+    ball's ramps meet a fixture and the beam's shadow; the detections' sigma says 2-3.4 mm), the
+    bounds 12, 3.9, 8.0; orange_rods swept 10 px (its 12 px ball on two rods) 0 -> 16 of 16 at
+    0.52 mm (max 0.96), the bounds 15, 0.8, 1.5."""
     d = DATA / name
     rig = load_rig(_calibrate(d, tmp_path, capsys))
     rng = np.random.default_rng(0)
