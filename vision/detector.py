@@ -495,13 +495,16 @@ def _attempt(fit_image: FitImage, x, y, r, r_here, score, params, shape_at, rela
 _CLUSTER_PEAKS = 2
 _CLUSTER_RADII = 3.0
 #: the line's best spots whose disc fit failed that are fitted again as a ball swept along the line
-#: (motion blur: :func:`refine_swept_at`; ~30 ms each, so not every spot of a frame without a ball)
+#: (motion blur: :func:`refine_swept_at`; 30-80 ms each, so not every spot of a frame without a
+#: ball; 5 found 1 more ball of 192 swept 10 px on POV-Ray's rigs)
 _SWEPT_PEAKS = 3
-#: a sweep shorter than this many radii is no reason for the disc fit to have failed there
+#: a sweep shorter than this many radii is no reason for the disc fit to have failed there (0.4
+#: let POV-Ray's steel_rods' pivot block through, fitted as 0.49 radii, its frames blurred 1.5 px)
 _MIN_SWEEP_RADII = 0.6
 #: the share of a swept fit's rays that must fit (a disc on the line needs 0.7: a circle that
 #: straddles the beam's edges fits half; a swept ball on two rods keeps 0.64-0.77 on POV-Ray's
-#: orange_rods swept 10 px, its lower rays lost where the blurred rods cross its ramps)
+#: orange_rods swept 10 px, its lower rays lost where the blurred rods cross its ramps; 0.5 let
+#: one `ok` in on a rig's unchanged frames without a ball)
 _SWEPT_MIN_RAYS = 0.6
 #: the share of a swept fit's rays on which the ball must be the brighter side of the ball-up
 #: image (:class:`vision.swept.SweptFit`), and the longest sweep taken (radii; the fit tries up
@@ -509,7 +512,7 @@ _SWEPT_MIN_RAYS = 0.6
 #: (0.8-1.4 radii) the fits at the ball had 0.5-1.0 and 0.8-1.4; on its frames without a ball the
 #: fits that passed the other gates (a chessboard's corner, a poster's edge, a box) 0.0-0.6 and
 #: 1.3-2.1, and none both above a half and within 1.5 radii but one chessboard (0.58, 1.29 radii,
-#: refused by its colour)
+#: refused by its RMS, 0.60 px; the balls' 0.06-0.42)
 _SWEPT_MIN_BRIGHTER = 0.5
 _MAX_SWEEP_RADII = 1.5
 #: a swept ball's centre along the motion is uncertain by this share of the sweep beyond what its
@@ -668,7 +671,7 @@ def _swept_on_line(image, fit_image: FitImage, settings: DetectionSettings, grey
         tried.append((x0, y0))
         det = refine_swept_at(fit_image, x0, y0, float(rr[i]), direction,
                               max_shift_px=float(rr[i]), params=params, max_rms=params.line_max_rms_px)
-        if det is None or det.score < _SWEPT_MIN_RAYS:
+        if det is None:
             continue
         if fit_image.colour:
             if like is None:
@@ -727,16 +730,19 @@ def refine_swept_at(fit_image: FitImage, x_px: float, y_px: float, radius_px: fl
                     max_rms: float | None = None) -> Detection | None:
     """The ball swept along ``direction`` during the exposure (:func:`vision.swept.refine_swept_disc`),
     fitted at ``(x_px, y_px)``; accepted as :func:`refine_at` accepts a disc (radius within the
-    tolerance, moved less than ``max_shift_px``, the edge points on the fit within ``max_rms``)
-    and only when the sweep is ``_MIN_SWEEP_RADII`` to ``_MAX_SWEEP_RADII`` radii long and the
-    ball the brighter side on ``_SWEPT_MIN_BRIGHTER`` of the rays; else None. The detection's
-    centre is the mid-exposure position; its note gives the sweep's length."""
+    tolerance, moved less than ``max_shift_px``, the edge points on the fit within ``max_rms``
+    pixels, each scaled to a sharp edge's noise) and only when the sweep is ``_MIN_SWEEP_RADII``
+    to ``_MAX_SWEEP_RADII`` radii long, ``_SWEPT_MIN_RAYS`` of the rays fit, and the ball is the
+    brighter side on ``_SWEPT_MIN_BRIGHTER`` of them in at most two sectors; else None. The
+    detection's centre is the mid-exposure position, its covariance widened along the motion
+    (``_SWEPT_ALONG_SIGMA``); its note gives the sweep's length."""
     img, ox, oy = fit_image.around(x_px, y_px, radius_px)
     x, y = x_px - ox, y_px - oy
     sw = refine_swept_disc(img, x, y, radius_px, direction, radius_prior_sigma=params.radius_prior_sigma)
     fit = sw.disc
     if not (sw.ok and _MIN_SWEEP_RADII * radius_px <= sw.sweep_px <= _MAX_SWEEP_RADII * radius_px
             and sw.brighter_share >= _SWEPT_MIN_BRIGHTER and sw.sign_sectors <= 2
+            and fit.rays_used >= _SWEPT_MIN_RAYS * fit.rays_total
             and abs(fit.radius_px / radius_px - 1) < params.radius_tolerance
             and math.hypot(fit.x_px - x, fit.y_px - y) < max_shift_px):
         return None

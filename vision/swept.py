@@ -20,15 +20,18 @@ blurred by the optics (a Gaussian of width ``sigma_o`` along the ray). Each ray 
 the disc fit, with its own inside and outside levels and slopes around that shape shifted by a
 trial offset ``e_k`` (grid, then a parabola); the offsets are fitted with the linearised circle
 ``e_k = dr + dx cos(theta_k) + dy sin(theta_k)`` with a radius prior, Tukey weights and outlier
-rejection, and the whole is repeated around the new centre. The sweep's length and the optics'
-width are chosen in the first pass by the rays' summed residual over a small grid.
+rejection, and the whole is repeated around the new centre. The sweep's length is the median
+of the rays along the motion's own best lengths (a grid of them in the first pass, a tenth of a
+radius either way after), the optics' width the one of a few whose rays fit best together. The
+start is first moved along the motion to the middle of the ends' half-level points (the fit's
+edge search reaches a few pixels; a start half a sweep off would otherwise stay there).
 
 The centre is the mid-exposure position whatever ``L``: the half-level points of a swept straight
 edge stay where the edge was at mid-exposure (the sweep is symmetric), and the model carries the
 disc's curvature. A shaded ball is handled as in the disc fit, by the per-ray slopes.
 
-This is a fallback, in numpy (it runs where the disc fit failed, not on every frame): about
-5-20 ms per fit.
+This is a fallback, in numpy (it runs where the disc fit failed, not on every frame): 33, 45
+and 76 ms a fit on balls of 7, 10 and 15 px radius (drawn frames, this machine).
 """
 from __future__ import annotations
 
@@ -44,7 +47,8 @@ from vision.small_arrays import median
 #: sweep lengths tried in the first pass, in radii (0: a sharp disc)
 SWEEP_RADII = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75)
 #: optics' edge widths tried with them, pixels (as the disc fit's: a defocused ball's soft edge all
-#: round is the optics', not a sweep; the two widest only on a ball of 13 px radius or more)
+#: round is the optics', not a sweep; the widest only where it is at most _WIDE_FRAC of the
+#: radius, a ball of 20 px radius or more)
 OPTICS_SIGMAS = (0.55, 0.8, 1.15, 1.65, 2.4)
 _WIDE_OPTICS_SIGMAS = (3.5,)
 _WIDE_FRAC = 0.18
