@@ -494,6 +494,15 @@ def _attempt(fit_image: FitImage, x, y, r, r_here, score, params, shape_at, rela
 #: refinement the search makes.
 _CLUSTER_PEAKS = 2
 _CLUSTER_RADII = 3.0
+#: the search along the line takes a disc fit with 0.7 of its rays or more (a circle straddling the
+#: beam's straight edges fits about half), or with _LINE_MIN_RAYS when its edge points lie within
+#: _LINE_FEW_RAYS_RMS_PX of its circle (RMS; the usual floor is DetectorParams.line_max_rms_px,
+#: 0.5): on POV-Ray's green_clutter two balls on the true centre had 39 of 56 rays at 0.25 px.
+#: bench_robustness over the 13 changes: 2327 -> 2339 found, wrong balls 7 and ok on frames
+#: without a ball 11 as before; without the tighter RMS (0.65 at 0.5 px) 2369, but 14 ok without
+#: a ball (a circle on chrome_channel's, steel_rods' and white_sidelit's fixtures)
+_LINE_MIN_RAYS = 0.65
+_LINE_FEW_RAYS_RMS_PX = 0.3
 #: the line's best spots whose disc fit failed that are fitted again as a ball swept along the line
 #: (motion blur: :func:`refine_swept_at`; 30-80 ms each, so not every spot of a frame without a
 #: ball; 5 found 1 more ball of 192 swept 10 px on POV-Ray's rigs)
@@ -612,8 +621,13 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
                         max_shift_px=float(rr[i]), params=params,
                         max_rms=(params.line_max_rms_px, params.line_max_rms_edge_widths))
         # most of the outline must be seen (a circle that straddles the beam's straight edges
-        # fits half its rays)
-        taken = det is not None and det.score >= 0.7
+        # fits half its rays); a fit with fewer than 0.7 of its rays only when its points lie on
+        # its circle more tightly (_LINE_FEW_RAYS_RMS_PX)
+        if det is not None and _LINE_MIN_RAYS <= det.score < 0.7:
+            det = refine_at(fit_image, float(cx[i]), float(cy[i]), float(rr[i]),
+                            shape_px2=shape_at(float(cx[i]), float(cy[i])) if shape_at is not None else None,
+                            max_shift_px=float(rr[i]), params=params, max_rms=(_LINE_FEW_RAYS_RMS_PX, 0.0))
+        taken = det is not None and det.score >= _LINE_MIN_RAYS
         if taken and fit_image.colour:
             if like is None:
                 like = detection_image(image, settings)

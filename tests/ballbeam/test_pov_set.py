@@ -119,7 +119,13 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "pov"
 # mrad, h -0.1, pivot -0.7. Their bounds tightened so that each fails on the code before;
 # white_sidelit's height with the board moved +0.5 -> +1.04 mm (its sigma 1.8; the goal's 1 mm
 # not met there, its bound 1.6).
+#
+# green_clutter from its images (eleventh session): 15/16 0.472 / 1.254 mm, 0.56 mrad, h -0.8,
+# pivot 0.0; 14 of 16 before the search along the beam's line took a fit with 0.65-0.7 of its
+# rays on its circle within 0.3 px (`detector._LINE_FEW_RAYS_RMS_PX`: its track_01's fit had
+# 39 of 56 rays, 0.25 px, on the true centre).
 BOUNDS = {
+    "green_clutter": (15, 0.6, 1.6, 1.0, 1.5, 1.5),
     "ivory_groove": (16, 0.3, 0.6, 1.1, 1.0, 1.5),
     "steel_rods": (14, 1.5, 2.5, 6.5, 15.0, 1.5),
     "steel_rods --ball-radius": (14, 1.5, 2.5, 6.5, 15.0, 1.5, 1),
