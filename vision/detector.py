@@ -616,17 +616,14 @@ def find_ball_on_line(image: np.ndarray, settings: DetectionSettings, segment_px
         if skip or (not retry and (n_close >= _CLUSTER_PEAKS or (n_close == 0 and areas >= max_peaks))):
             continue
         areas += n_close == 0 and not retry
-        det = refine_at(fit_image, float(cx[i]), float(cy[i]), float(rr[i]),
-                        shape_px2=shape_at(float(cx[i]), float(cy[i])) if shape_at is not None else None,
-                        max_shift_px=float(rr[i]), params=params,
-                        max_rms=(params.line_max_rms_px, params.line_max_rms_edge_widths))
         # most of the outline must be seen (a circle that straddles the beam's straight edges
         # fits half its rays); a fit with fewer than 0.7 of its rays only when its points lie on
         # its circle more tightly (_LINE_FEW_RAYS_RMS_PX)
-        if det is not None and _LINE_MIN_RAYS <= det.score < 0.7:
-            det = refine_at(fit_image, float(cx[i]), float(cy[i]), float(rr[i]),
-                            shape_px2=shape_at(float(cx[i]), float(cy[i])) if shape_at is not None else None,
-                            max_shift_px=float(rr[i]), params=params, max_rms=(_LINE_FEW_RAYS_RMS_PX, 0.0))
+        det = refine_at(fit_image, float(cx[i]), float(cy[i]), float(rr[i]),
+                        shape_px2=shape_at(float(cx[i]), float(cy[i])) if shape_at is not None else None,
+                        max_shift_px=float(rr[i]), params=params,
+                        max_rms=(params.line_max_rms_px, params.line_max_rms_edge_widths),
+                        few_rays=(0.7, _LINE_FEW_RAYS_RMS_PX))
         taken = det is not None and det.score >= _LINE_MIN_RAYS
         if taken and fit_image.colour:
             if like is None:
@@ -701,7 +698,8 @@ def refine_at(fit_image: FitImage, x_px: float, y_px: float, radius_px: float, *
               shape_px2: np.ndarray | None = None, edge_sigma_px: float | None = None,
               min_contrast: float = 0.0, max_shift_px: float = 2.5,
               params: DetectorParams = DetectorParams(),
-              max_rms: tuple[float, float] | None = None) -> Detection | None:
+              max_rms: tuple[float, float] | None = None,
+              few_rays: tuple[float, float] | None = None) -> Detection | None:
     """The tracker's fast path: a sub-pixel fit straight at a predicted centre, accepted only when
     it is the ball there (radius and profile radius within the tolerances, at least half the
     rays, moved less than ``max_shift_px``, contrast at least ``min_contrast``); else None.
@@ -718,6 +716,8 @@ def refine_at(fit_image: FitImage, x_px: float, y_px: float, radius_px: float, *
     max_rms : (floor_px, edge_widths), optional
         Also required: the edge points' RMS distance from the fitted circle at most
         ``max(floor_px, edge_widths * edge width)`` (see ``DetectorParams.line_max_rms_px``).
+    few_rays : (share, rms_px), optional
+        And a fit with less than ``share`` of its rays: the RMS at most ``rms_px``.
     """
     img, ox, oy = fit_image.around(x_px, y_px, radius_px)
     x, y = x_px - ox, y_px - oy
@@ -732,6 +732,8 @@ def refine_at(fit_image: FitImage, x_px: float, y_px: float, radius_px: float, *
                     / radius_px - 1) < 0.5 * params.radius_tolerance):
         return None
     if max_rms is not None and not fit.rms_px <= max(max_rms[0], max_rms[1] * fit.edge_sigma_px):
+        return None
+    if few_rays is not None and fit.rays_used < few_rays[0] * fit.rays_total and not fit.rms_px <= few_rays[1]:
         return None
     if ox or oy:
         fit = replace(fit, x_px=fit.x_px + ox, y_px=fit.y_px + oy)

@@ -426,6 +426,6 @@ def refine_swept_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: fl
     # (each point scaled to a sharp edge's noise: a ramp's offset is noisier by sig_k / sig_o)
     rg = (res * (sig_o / sig_k))[good]
     rms = math.sqrt(float(rg @ rg) / len(rg))
-    fit = DiscFit(x, y, r, kappa * cov, used, n, con, rms, float(sig_o), r)
+    fit = DiscFit(x, y, r, kappa * cov, used, n, con, rms, float(sig_o))
     return SweptFit(fit, float(sweep), float(np.count_nonzero(good & (h_k > 0)) / max(used, 1)),
                     _sign_sectors(h_k[good] > 0))
