@@ -497,7 +497,8 @@ _CLUSTER_RADII = 3.0
 #: the search along the line takes a disc fit with 0.7 of its rays or more (a circle straddling the
 #: beam's straight edges fits about half), or with _LINE_MIN_RAYS when its edge points lie within
 #: _LINE_FEW_RAYS_RMS_PX of its circle (RMS; the usual floor is DetectorParams.line_max_rms_px,
-#: 0.5): on POV-Ray's green_clutter two balls on the true centre had 39 of 56 rays at 0.25 px.
+#: 0.5): on POV-Ray's green_clutter two balls on the true centre had 39 of 56 rays at 0.25 px (a
+#: scratch log of the line search's fits; the bench figures below are bench_robustness.py's).
 #: bench_robustness over the 13 changes: 2327 -> 2339 found, wrong balls 7 and ok on frames
 #: without a ball 11 as before; without the tighter RMS (0.65 at 0.5 px) 2369, but 14 ok without
 #: a ball (a circle on chrome_channel's, steel_rods' and white_sidelit's fixtures)
@@ -517,7 +518,8 @@ _MIN_SWEEP_RADII = 0.6
 _SWEPT_MIN_RAYS = 0.6
 #: the share of a swept fit's rays on which the ball must be the brighter side of the ball-up
 #: image (:class:`vision.swept.SweptFit`), and the longest sweep taken (radii; the fit tries up
-#: to ``vision.swept.SWEEP_RADII[-1]``, 1.75): on POV-Ray's frames with the ball swept 10 px
+#: to ``vision.swept.SWEEP_RADII[-1]``, 1.75). From a scratch run logging every swept fit of
+#: ``bench_robustness.py``'s frames (the counts it prints are the check): on the ball swept 10 px
 #: (0.8-1.4 radii) the fits at the ball had 0.5-1.0 and 0.8-1.4; on its frames without a ball the
 #: fits that passed the other gates (a chessboard's corner, a poster's edge, a box) 0.0-0.6 and
 #: 1.3-2.1, and none both above a half and within 1.5 radii but one chessboard (0.58, 1.29 radii,
@@ -525,8 +527,9 @@ _SWEPT_MIN_RAYS = 0.6
 _SWEPT_MIN_BRIGHTER = 0.5
 _MAX_SWEEP_RADII = 1.5
 #: a swept ball's centre along the motion is uncertain by this share of the sweep beyond what its
-#: residuals show (the covariance gets it as a model term): on POV-Ray's frames swept 10 px the
-#: centres along the rows were off by 1.7 px rms on yellow_far (7 px ball, 24 levels of contrast,
+#: residuals show (the covariance gets it as a model term): on POV-Ray's frames swept 10 px (a
+#: scratch run comparing each swept detection with its truth row) the centres along the rows were
+#: off by 1.7 px rms on yellow_far (7 px ball, 24 levels of contrast,
 #: a fixture behind one end), about 0.5 on orange_rods, 0.1-0.3 px on drawn frames; the fit's own
 #: sigma was 0.1-0.4 px, 10x too small on yellow_far. The larger figure, so a Kalman filter is
 #: not misled (pessimistic for a ball well seen)

@@ -31,7 +31,8 @@ edge stay where the edge was at mid-exposure (the sweep is symmetric), and the m
 disc's curvature. A shaded ball is handled as in the disc fit, by the per-ray slopes.
 
 This is a fallback, in numpy (it runs where the disc fit failed, not on every frame): 33, 45
-and 76 ms a fit on balls of 7, 10 and 15 px radius (drawn frames, this machine).
+and 76 ms a fit on balls of 7, 10 and 15 px radius (a scratch timing on the frames
+``tests/vision/test_swept.py`` draws, this machine; not a benchmark).
 """
 from __future__ import annotations
 
@@ -41,6 +42,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from vision.subpixel import _FAIL as _DISC_FAIL
 from vision.subpixel import DiscFit, _gram, _inv3_lower_right, _solve_gram, _wls
 from vision.small_arrays import median
 
@@ -226,9 +228,17 @@ def _along_centre(image: np.ndarray, x: float, y: float, r: float, ux: float, uy
     step = 0.5
     a = step * np.arange(-int(reach_radii * r / step), int(reach_radii * r / step) + 1)
     b = np.linspace(-r / 3.0, r / 3.0, 5)
-    mx = (x + a[None, :] * ux - b[:, None] * uy).astype(np.float32)
-    my = (y + a[None, :] * uy + b[:, None] * ux).astype(np.float32)
-    p = cv2.remap(image.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).mean(axis=0)
+    mx = x + a[None, :] * ux - b[:, None] * uy
+    my = y + a[None, :] * uy + b[:, None] * ux
+    # (sampled from a crop around the profile, in float: the frame may be the whole image)
+    H, W = image.shape[:2]
+    xa, ya = max(0, int(mx.min()) - 1), max(0, int(my.min()) - 1)
+    xb, yb = min(W, int(math.ceil(mx.max())) + 2), min(H, int(math.ceil(my.max())) + 2)
+    if xb - xa < 2 or yb - ya < 2:
+        return None
+    crop = image[ya:yb, xa:xb].astype(np.float32)
+    p = cv2.remap(crop, (mx - xa).astype(np.float32), (my - ya).astype(np.float32), cv2.INTER_LINEAR,
+                  borderMode=cv2.BORDER_REPLICATE).mean(axis=0)
     mid = np.abs(a) <= 0.25 * r
     far = np.abs(a) >= (reach_radii - 0.3) * r
     if not (mid.any() and far.any()):
@@ -242,11 +252,11 @@ def _along_centre(image: np.ndarray, x: float, y: float, r: float, ux: float, uy
         if not top - out > 0:
             return None
         # walking outward from the plateau's highest point on this side of the middle
-        idx = np.nonzero(np.sign(a) == side)[0] if side > 0 else np.nonzero(np.sign(a) == side)[0][::-1]
-        start = idx[np.argmax(p[idx][: max(1, int(0.25 * r / step))])] if len(idx) else None
-        if start is None:
+        idx = np.nonzero(np.sign(a) == side)[0]
+        idx = idx if side > 0 else idx[::-1]
+        if not len(idx):
             return None
-        k = np.nonzero(idx == start)[0][0]
+        k = int(np.argmax(p[idx][: max(1, int(0.25 * r / step))]))
         found = None
         for j in range(k, len(idx) - 1):
             i0, i1 = idx[j], idx[j + 1]
@@ -294,10 +304,10 @@ def refine_swept_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: fl
     -------
     SweptFit
     """
-    fail = SweptFit(DiscFit(math.nan, math.nan, math.nan, np.full((2, 2), math.nan), 0, 0, 0.0, math.nan), math.nan)
+    fail = SweptFit(_DISC_FAIL, math.nan)
     ux, uy = float(direction[0]), float(direction[1])
     nu = math.hypot(ux, uy)
-    if not (nu > 0 and radius_px > 2.0):
+    if not (nu > 0 and radius_px > 2.0 and iterations >= 1):
         return fail
     ux, uy = ux / nu, uy / nu
     H, W = image.shape[:2]
@@ -312,7 +322,6 @@ def refine_swept_disc(image: np.ndarray, x_px: float, y_px: float, radius_px: fl
     optics = OPTICS_SIGMAS + tuple(sg for sg in _WIDE_OPTICS_SIGMAS if sg <= _WIDE_FRAC * r0)
     sweep, sig_o = math.nan, math.nan
     rng0 = max(3.0, 0.4 * r0) if first_range_px is None else float(first_range_px)
-    good = np.zeros(n, bool)
     # along the motion the start may be off by up to half the sweep (the peak of a score made for
     # discs): moved to the middle of the ends' half-level points first
     shift = _along_centre(image, x, y, r0, ux, uy, 1.0 + 0.5 * max(sweeps) / r0 + 0.35)
