@@ -34,6 +34,7 @@ from calibration.rig import Rig
 from calibration.silhouette import SilhouetteTable, expected_radius_px
 from vision.beam_angle import BeamAngle, BeamAngleParams, measure_beam_angle
 from vision.appearance import FitImage, to_grey, uses_colour
+from vision.checker import is_chessboard_square
 from vision.detector import DetectorParams, find_ball, find_ball_on_line, refine_at
 from vision.denoise import along_line_sigma_px, noise_sigma, smoothed, smoothed_along, smoothing_sigma_px
 from vision.fast_track import track_fast
@@ -99,6 +100,11 @@ class SensorParams:
         more) wins when it is elsewhere (a radius away or more). The POV rig green_clutter
         through its rendered rig: the pivot's post, where it crosses the beam, fitted at 0.28
         while the ball lay on the line at 0.97.
+    checker_below_score : float
+        A ball found without a track scoring below this is checked for a chessboard's square
+        (:func:`vision.checker.is_chessboard_square`, ~0.8 ms): POV-Ray's board views under the
+        changes of ``bench_robustness.py`` had squares taken at scores 0.31-0.69 (a round ball
+        scores 0.8-1.0 mostly, and is not checked).
     kernels : {"compiled", "numpy"}
         The per-frame arithmetic: the numba kernels (:mod:`vision.kernels`; compiled on the first
         run of an install, ~20 s on a 2-core machine, loaded from numba's cache after that) or the
@@ -121,6 +127,7 @@ class SensorParams:
     noise_every_frames: int = 50
     noisy_confirm_score: float = 0.5
     line_confirm_score: float = 0.5
+    checker_below_score: float = 0.8
 
 
 def _within(det: Detection, segment_px: np.ndarray) -> bool:
@@ -365,7 +372,7 @@ class BallSensor:
         30 frames without one (smoothing rounds a fixture the ball's size, the steel rig's pivot
         block, into a disc the line search takes), so not there.
         """
-        return self._find(smoothed(img, blur), angle, pred, self._noisy_detector, line_search)
+        return self._find(smoothed(img, blur), angle, pred, self._noisy_detector, line_search, checker_image=img)
 
     def _angle(self, img: np.ndarray, encoder: float | None, pred) -> tuple[float, float, str]:
         """This frame's beam angle, its sigma and where it came from (``Measurement.beam_angle_source``);
@@ -425,9 +432,11 @@ class BallSensor:
         return self._fan
 
     def _find(self, img: np.ndarray, angle: float | None, pred, detector: DetectorParams | None = None,
-              line_search: bool = True) -> Detection:
+              line_search: bool = True, checker_image: np.ndarray | None = None) -> Detection:
         """The ball in this frame (``detector``: the sensor's own by default; ``line_search``: the
-        search along the beam's line may follow a blob search that found nothing)."""
+        search along the beam's line may follow a blob search that found nothing;
+        ``checker_image``: the frame the chessboard check samples, ``img`` by default: a smoothed
+        frame's caller gives the frame itself, whose corners the smoothing has not rounded)."""
         d = detector or self.params.detector
         det = self._find_with(img, angle, pred, self.rig.detection, d, line_search)
         s = self.rig.detection
@@ -440,7 +449,14 @@ class BallSensor:
             wide = replace(s, colour_tolerance=s.colour_tolerance * self.params.wide_colour_factor)
             again = self._find_with(img, angle, pred, wide, d, line_search)
             if again.status is not Status.NO_BALL:
-                return again
+                det = again
+        if det.status is Status.OK and pred is None and det.score < self.params.checker_below_score \
+                and is_chessboard_square(to_grey(img if checker_image is None else checker_image),
+                                         det.x_px, det.y_px, det.radius_px):
+            # a search without a track (a track starts from one) whose answer is a calibration
+            # board's square (vision.checker): no ball
+            return Detection(Status.NO_BALL, note=f"a chessboard's square at ({det.x_px:.1f}, {det.y_px:.1f}) "
+                             f"(X-junctions at its corners), not a ball")
         return det
 
     def _find_with(self, img: np.ndarray, angle: float | None, pred, s, d: DetectorParams, line_search: bool

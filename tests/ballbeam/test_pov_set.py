@@ -592,3 +592,26 @@ def test_a_beam_angle_split_between_two_parallel_edges_is_fitted_on_one(tmp_path
         assert error_mrad() > 8.0
     finally:
         beam_angle.SPLIT_SIGMA_RAD = split
+
+
+def test_a_chessboards_square_is_not_a_ball(tmp_path, capsys):
+    """steel_rods' view of the board on the beam (no ball) under 1.5x the light: a bright square
+    of the board passed the blob gates and the disc fit (score 0.35) and was an ``ok``; its
+    corners' X-junctions (:mod:`vision.checker`) now refuse it, and the rig's balls under the
+    same light are found as without the check (none of them is taken for a square). The check
+    can fail: with it off the board view is an ``ok``."""
+    d = DATA / "steel_rods"
+    rig = load_rig(_calibrate(d, tmp_path, capsys))
+    bright = lambda img: np.clip(np.rint(1.5 * img.astype(np.float64)), 0, 255).astype(np.uint8)  # noqa: E731
+    board = bright(cv2.imread(str(d / "noball" / "board_on_beam.png"), cv2.IMREAD_UNCHANGED))
+    off = SensorParams(checker_below_score=0.0)
+    _, m = BallSensor(rig).measure(Frame(board, 0.0, 0))
+    assert m.status is not Status.OK
+    assert BallSensor(rig, off).measure(Frame(board, 0.0, 0))[1].status is Status.OK
+    det, _ = BallSensor(rig).measure(Frame(board, 0.0, 0))
+    assert "chessboard" in det.note
+    frames = [bright(cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED))
+              for r in csv.DictReader(open(d / "truth.csv")) if r["kind"] == "track" and r["ball_visible"] == "1"]
+    n_on = sum(BallSensor(rig).measure(Frame(f, 0.0, 0))[1].status is Status.OK for f in frames)
+    n_off = sum(BallSensor(rig, off).measure(Frame(f, 0.0, 0))[1].status is Status.OK for f in frames)
+    assert n_on == n_off >= 15          # (16 of 16 in bench_robustness.py's bright1.5 row)
