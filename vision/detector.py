@@ -80,6 +80,15 @@ class DetectorParams:
         When nothing passes, a second look with the blob circularity gate times
         ``relaxed_circularity`` (a partly occluded ball), accepting only edge fits that use at
         least ``relaxed_min_rays`` of the rays.
+    round_min_rays, round_axis_ratio : float
+        A blob at least this round (minor / major axis) whose disc fit keeps fewer than
+        ``round_min_rays`` of its rays is not a ball: its outline is not a circle where its blob
+        is round (a chessboard's square on the board's edge fitted off its centre kept 0.35-0.37
+        of its rays on POV-Ray's green_clutter). A ball smeared by its motion keeps fewer (0.3-0.4
+        at 10 px on POV-Ray's rigs) but its blob is long. 0 (off) by default; the sensor's
+        detector sets 0.4 (:class:`vision.sensor.SensorParams`): ``bench_robustness.py``, ``ok``
+        on frames without a ball 8 -> 5 of 468, every ball found as before (a plain floor of 0.4
+        on every blob cost four balls swept 10 px).
     refit_shift_px : float
         A sub-pixel fit that failed the gates or scored below ``min_score`` and moved farther
         than this from the blob's centroid is repeated from its own result (see
@@ -140,6 +149,8 @@ class DetectorParams:
     relaxed_circularity: float = 0.5
     min_score: float = 0.25
     relaxed_min_rays: float = 0.45
+    round_min_rays: float = 0.0
+    round_axis_ratio: float = 0.85
     refit_shift_px: float = 1.0
     edge_bias_coeff: float = 0.0
     min_radius_px: float = 2.0
@@ -310,6 +321,9 @@ def _refine_all(up, fit_image, region, r_exp, settings, params, predicted_xy, ga
         q = None
         if round_enough:
             q, fit = _refine_candidate(fit_image, x, y, r, r_here, score, params, shape_at, relaxed)
+            if q is not None and b.axis_ratio >= params.round_axis_ratio \
+                    and fit.rays_used < params.round_min_rays * fit.rays_total:
+                q = None
         if q is None and b.axis_ratio < params.streak_axis_ratio:
             rs = r * math.sqrt(b.axis_ratio) if round_enough else r
             q, fit = _refine_streak(fit_image, b, x, y, rs, r_here, score, params, r)

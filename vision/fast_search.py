@@ -128,6 +128,8 @@ def _refine_all(ctx, relaxed: bool) -> tuple[list, list]:
         q = None
         if round_enough:
             q, fit = _refine_candidate(calls, ok, up, x, y, r, r_here, score, params, shape_at, relaxed)
+            if q is not None and b[8] >= params.round_axis_ratio and fit[6] < params.round_min_rays * fit[7]:
+                q = None
         if q is None and b[8] < params.streak_axis_ratio:
             rs = r * math.sqrt(b[8]) if round_enough else r
             q, f = _general()._refine_streak(fit_image, _blob(b), x, y, rs, r_here, score, params, r)

@@ -50,6 +50,9 @@ class SensorParams:
     Attributes
     ----------
     detector, beam : DetectorParams, BeamAngleParams
+        The sensor's detector refuses a round blob whose disc fit keeps under 0.4 of its rays
+        (``DetectorParams.round_min_rays``; the detector's own default, for the teach-in and the
+        pixel mode, does not).
     max_coast_frames : int
         Frames without a detection after which the track is lost (full search, no prediction).
     gate_px : float
@@ -111,7 +114,7 @@ class SensorParams:
         numpy reference (the same results to rounding, 3-6x slower).
     """
 
-    detector: DetectorParams = DetectorParams()
+    detector: DetectorParams = DetectorParams(round_min_rays=0.4)
     beam: BeamAngleParams = BeamAngleParams()
     max_coast_frames: int = 3
     gate_px: float = 0.0

@@ -615,3 +615,27 @@ def test_a_chessboards_square_is_not_a_ball(tmp_path, capsys):
     n_on = sum(BallSensor(rig).measure(Frame(f, 0.0, 0))[1].status is Status.OK for f in frames)
     n_off = sum(BallSensor(rig, off).measure(Frame(f, 0.0, 0))[1].status is Status.OK for f in frames)
     assert n_on == n_off >= 15          # (16 of 16 in bench_robustness.py's bright1.5 row)
+
+
+def test_a_round_blob_whose_disc_keeps_few_rays_is_not_a_ball(tmp_path, capsys):
+    """green_clutter's view of the board on the beam under gamma 0.6 and 1.5x the light: a dark
+    square on the board's edge, fitted as a disc off its centre (35-37 % of its rays kept), was an
+    ``ok`` (its corners' X-junctions do not point back at that centre, so the chessboard check
+    misses it); the sensor's detector now refuses a round blob whose disc keeps under 0.4 of its
+    rays (``DetectorParams.round_min_rays``), and the rig's balls under the same changes are found
+    as without the rule. The check can fail: with the rule off the board view is an ``ok``."""
+    d = DATA / "green_clutter"
+    rig = load_rig(_calibrate(d, tmp_path, capsys))
+    changes = [lambda f: 255.0 * (f / 255.0) ** 0.6, lambda f: 1.5 * f]
+    off = SensorParams(detector=dataclasses.replace(SensorParams().detector, round_min_rays=0.0))
+    board = cv2.imread(str(d / "noball" / "board_on_beam.png"), cv2.IMREAD_UNCHANGED).astype(np.float64)
+    rows = [r for r in csv.DictReader(open(d / "truth.csv")) if r["kind"] == "track" and r["ball_visible"] == "1"]
+    frames = [cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED).astype(np.float64) for r in rows]
+    for ch in changes:
+        b = np.clip(np.rint(ch(board)), 0, 255).astype(np.uint8)
+        assert BallSensor(rig).measure(Frame(b, 0.0, 0))[1].status is not Status.OK
+        assert BallSensor(rig, off).measure(Frame(b, 0.0, 0))[1].status is Status.OK
+        fs = [np.clip(np.rint(ch(f)), 0, 255).astype(np.uint8) for f in frames]
+        n_on = sum(BallSensor(rig).measure(Frame(f, 0.0, 0))[1].status is Status.OK for f in fs)
+        n_off = sum(BallSensor(rig, off).measure(Frame(f, 0.0, 0))[1].status is Status.OK for f in fs)
+        assert n_on == n_off >= 14      # (15 and 16 of 16 in bench_robustness.py's rows)
