@@ -36,7 +36,10 @@ RING_RADII, RING_MIN_PX = 0.3, 1.6
 #: candidate's own contrast (its inside against the annulus)
 MIN_X_SHARE, MAX_FIRST_OVER_SECOND, MAX_MEAN_OFF, MIN_RANGE_SHARE = 0.45, 0.4, 0.2, 0.6
 #: the X's sector of the candidate's level within this of the direction back to the candidate
-#: (degrees; the sector is 90 wide: a centre fitted off the square's, a corner seen obliquely)
+#: (degrees; the sector is 90 wide: a centre fitted off the square's, a corner seen obliquely).
+#: From a scratch run on POV-Ray's frames under bench_robustness.py's changes: the boards'
+#: squares taken for balls 0-15 off; at 35 three balls were refused (where a striped poster's
+#: stripes or the rods meet the ball's outline: 26-34 off), at 25 none (the bench's counts)
 MAX_SECTOR_OFF_DEG = 25.0
 #: two junctions of one board have axes parallel or perpendicular within this (degrees)
 MAX_AXES_DISAGREE_DEG = 15.0
