@@ -47,6 +47,13 @@ MAX_AXES_DISAGREE_DEG = 15.0
 JUNCTION_SEPARATION_DEG = 30.0
 
 
+_ANGLES = np.deg2rad(np.arange(0.0, 360.0, CORNER_STEP_DEG))
+_COS, _SIN = np.cos(_ANGLES), np.sin(_ANGLES)
+_PSI = np.arange(RING_SAMPLES) * (2 * math.pi / RING_SAMPLES)
+_COS_PSI, _SIN_PSI = np.cos(_PSI), np.sin(_PSI)
+_E1, _E2 = np.exp(-1j * _PSI), np.exp(-2j * _PSI)
+
+
 def corner_junctions(grey: np.ndarray, x_px: float, y_px: float, radius_px: float) -> list[tuple[float, float]]:
     """The X-junctions around a candidate, as (direction from its centre, the X's bright axis),
     both in degrees (the axis modulo 180).
@@ -67,19 +74,26 @@ def corner_junctions(grey: np.ndarray, x_px: float, y_px: float, radius_px: floa
     r = float(radius_px)
     if not (r > 0 and math.isfinite(x_px) and math.isfinite(y_px)):
         return []
-    ang = np.deg2rad(np.arange(0.0, 360.0, CORNER_STEP_DEG))
-    dist = np.asarray(CORNER_RADII) * r
-    px = x_px + dist[:, None] * np.cos(ang)[None, :]          # (D, A) trial points
-    py = y_px + dist[:, None] * np.sin(ang)[None, :]
+    ang = _ANGLES
     rho = max(RING_MIN_PX, RING_RADII * r)
-    psi = np.arange(RING_SAMPLES) * (2 * math.pi / RING_SAMPLES)
-    sx = (px[..., None] + rho * np.cos(psi)).astype(np.float32)     # (D, A, S)
-    sy = (py[..., None] + rho * np.sin(psi)).astype(np.float32)
+    # the frame's part the samples reach (remap of the whole frame would convert it all)
+    H, W = grey.shape[:2]
+    m = CORNER_RADII[-1] * r + rho + 2
+    x0, y0 = max(0, int(x_px - m)), max(0, int(y_px - m))
+    x1, y1 = min(W, int(math.ceil(x_px + m)) + 1), min(H, int(math.ceil(y_px + m)) + 1)
+    if x1 - x0 < 2 or y1 - y0 < 2:
+        return []
+    crop = np.ascontiguousarray(grey[y0:y1, x0:x1], dtype=np.float32)
+    dist = np.asarray(CORNER_RADII) * r
+    px = (x_px - x0) + dist[:, None] * _COS[None, :]          # (D, A) trial points, crop pixels
+    py = (y_px - y0) + dist[:, None] * _SIN[None, :]
+    sx = (px[..., None] + rho * _COS_PSI).astype(np.float32)     # (D, A, S)
+    sy = (py[..., None] + rho * _SIN_PSI).astype(np.float32)
     D, A, S = sx.shape
-    g = cv2.remap(np.ascontiguousarray(grey, dtype=np.float32), sx.reshape(D * A, S), sy.reshape(D * A, S),
+    g = cv2.remap(crop, sx.reshape(D * A, S), sy.reshape(D * A, S),
                   cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).reshape(D, A, S).astype(np.float64)
-    c1 = np.abs(g @ np.exp(-1j * psi)) * (2.0 / S)
-    z2 = g @ np.exp(-2j * psi) * (2.0 / S)
+    c1 = np.abs(g @ _E1) * (2.0 / S)
+    z2 = g @ _E2 * (2.0 / S)
     c2 = np.abs(z2)
     lo, hi = g.min(axis=2), g.max(axis=2)
     span = hi - lo
