@@ -105,9 +105,10 @@ class SensorParams:
         while the ball lay on the line at 0.97.
     checker_below_score : float
         A ball found without a track scoring below this is checked for a chessboard's square
-        (:func:`vision.checker.is_chessboard_square`, ~0.8 ms): POV-Ray's board views under the
-        changes of ``bench_robustness.py`` had squares taken at scores 0.31-0.69 (a round ball
-        scores 0.8-1.0 mostly, and is not checked).
+        (:func:`vision.checker.is_chessboard_square`, ~0.55 ms): POV-Ray's board views under the
+        changes of ``bench_robustness.py`` had squares taken at scores 0.31-0.69. Many balls'
+        answers score under it too (``bench_vision_speed.py``'s lost path, a cold search every
+        frame of our renderer: 1.4 -> 2.0-2.2 ms); a tracked frame is never checked.
     kernels : {"compiled", "numpy"}
         The per-frame arithmetic: the numba kernels (:mod:`vision.kernels`; compiled on the first
         run of an install, ~20 s on a 2-core machine, loaded from numba's cache after that) or the
