@@ -3,7 +3,8 @@
 A calibration board in view (on the beam for ``--plane``, held up for ``calibrate camera``) is a
 grid of squares the ball's size and polarity: a blurred or noisy square passes the blob gates and
 the disc fit now and then (POV-Ray rigs' ``board_on_beam`` views under the changes of
-``benchmarks/bench_robustness.py``: 8 of its 12 ``ok`` on frames without a ball were squares).
+``benchmarks/bench_robustness.py``: 8 of its 12 ``ok`` on frames without a ball were squares,
+looked at in a scratch run).
 What no ball has around it is the square's corners: each is an X-junction (four sectors
 alternating dark and bright) about ``sqrt(2)`` times the fitted radius from its centre, and an
 inner square has four, one on the board's edge two, 90 or 180 degrees apart.

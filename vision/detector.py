@@ -84,8 +84,8 @@ class DetectorParams:
         A blob at least this round (minor / major axis) whose disc fit keeps fewer than
         ``round_min_rays`` of its rays is not a ball: its outline is not a circle where its blob
         is round (a chessboard's square on the board's edge fitted off its centre kept 0.35-0.37
-        of its rays on POV-Ray's green_clutter). A ball smeared by its motion keeps fewer (0.3-0.4
-        at 10 px on POV-Ray's rigs) but its blob is long. 0 (off) by default; the sensor's
+        of its rays on POV-Ray's green_clutter; a scratch log of the fits). A ball smeared by its
+        motion keeps as few (0.3-0.4 at 10 px on POV-Ray's rigs, the same log) but its blob is long. 0 (off) by default; the sensor's
         detector sets 0.4 (:class:`vision.sensor.SensorParams`): ``bench_robustness.py``, ``ok``
         on frames without a ball 8 -> 5 of 468, every ball found as before (a plain floor of 0.4
         on every blob cost four balls swept 10 px).

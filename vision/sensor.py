@@ -105,7 +105,7 @@ class SensorParams:
         while the ball lay on the line at 0.97.
     checker_below_score : float
         A ball found without a track scoring below this is checked for a chessboard's square
-        (:func:`vision.checker.is_chessboard_square`, ~0.55 ms): POV-Ray's board views under the
+        (:func:`vision.checker.is_chessboard_square`, ~0.55 ms in a scratch timing): POV-Ray's board views under the
         changes of ``bench_robustness.py`` had squares taken at scores 0.31-0.69. Many balls'
         answers score under it too (``bench_vision_speed.py``'s lost path, a cold search every
         frame of our renderer: 1.4 -> 2.0-2.2 ms); a tracked frame is never checked.
