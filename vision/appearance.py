@@ -142,6 +142,29 @@ def _disc_masks(shape: tuple[int, int], x: float, y: float, r: float, box: tuple
     return d2 < (_INNER * r) ** 2, (d2 > (_RING_LO * r) ** 2) & (d2 < (_RING_HI * r) ** 2)
 
 
+def disc_ring_medians(image: np.ndarray, x: float, y: float, r: float, inside_radii: float,
+                      ring_radii: tuple[float, float]) -> tuple[float, float] | None:
+    """Medians of a single-channel image inside ``inside_radii * r`` of (x, y) and in the ring
+    ``ring_radii`` (in radii, both ends included), over the parts inside the image; the ring's
+    is NaN when none of it is; None when the disc has no pixel in the image.
+
+    Shared by the detector's colour gate and the chessboard check (:mod:`vision.checker`)."""
+    H, W = image.shape[:2]
+    m = ring_radii[1] * r + 1
+    x0, x1 = max(0, int(x - m)), min(W, int(math.ceil(x + m)) + 1)
+    y0, y1 = max(0, int(y - m)), min(H, int(math.ceil(y + m)) + 1)
+    if x1 <= x0 or y1 <= y0:
+        return None
+    yy, xx = np.mgrid[y0:y1, x0:x1]
+    d2 = (xx - x) ** 2 + (yy - y) ** 2
+    crop = image[y0:y1, x0:x1]
+    inside = crop[d2 <= (inside_radii * r) ** 2]
+    ring = crop[(d2 >= (ring_radii[0] * r) ** 2) & (d2 <= (ring_radii[1] * r) ** 2)]
+    if inside.size == 0:
+        return None
+    return float(np.median(inside)), (float(np.median(ring)) if ring.size else math.nan)
+
+
 def _lab(crop_bgr: np.ndarray) -> np.ndarray:
     """(h, w, 3) float32 CIE Lab ``L*`` (0..100), ``a*, b*`` (about -128..127) of a BGR crop:
     floating-point Lab, no 8-bit quantisation of the chroma."""

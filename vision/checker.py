@@ -21,6 +21,8 @@ import math
 import cv2
 import numpy as np
 
+from vision.appearance import disc_ring_medians
+
 #: the annulus searched for corners, in fitted radii: a square of side s fitted as a disc has
 #: r between s/2 and s/sqrt(2), its corners at 1.0-1.41 r (1.2-1.7 with the blur's rounding)
 CORNER_RADII = (1.15, 1.3, 1.45, 1.6, 1.75)
@@ -42,6 +44,9 @@ MIN_X_SHARE, MAX_FIRST_OVER_SECOND, MAX_MEAN_OFF, MIN_RANGE_SHARE = 0.45, 0.4, 0
 #: squares taken for balls 0-15 off; at 35 three balls were refused (where a striped poster's
 #: stripes or the rods meet the ball's outline: 26-34 off), at 25 none (the bench's counts)
 MAX_SECTOR_OFF_DEG = 25.0
+#: two corners of one square lie 90 or 180 degrees apart as seen from it, within this (degrees;
+#: perspective and a centre fitted off the square's move them)
+PAIR_SEPARATION_TOL_DEG = 25.0
 #: two junctions of one board have axes parallel or perpendicular within this (degrees)
 MAX_AXES_DISAGREE_DEG = 15.0
 #: junctions closer than this (degrees, seen from the candidate) are one
@@ -122,7 +127,7 @@ def corner_junctions(grey: np.ndarray, x_px: float, y_px: float, radius_px: floa
 
 def is_chessboard_square(grey: np.ndarray, x_px: float, y_px: float, radius_px: float) -> bool:
     """Whether a candidate is a chessboard's square: two X-junctions or more around it, 90 or 180
-    degrees apart (within 25) as seen from it, their axes parallel or perpendicular (within
+    degrees apart (within ``PAIR_SEPARATION_TOL_DEG``) as seen from it, their axes parallel or perpendicular (within
     ``MAX_AXES_DISAGREE_DEG``: one board's grid), as an inner square's four corners or an edge
     square's two are (a corner square's one is not enough)."""
     j = corner_junctions(grey, x_px, y_px, radius_px)
@@ -130,7 +135,8 @@ def is_chessboard_square(grey: np.ndarray, x_px: float, y_px: float, radius_px: 
         for k in range(i + 1, len(j)):
             sep = _apart_deg(j[i][0], j[k][0])
             axes = abs(j[i][1] - j[k][1]) % 90.0
-            if (abs(sep - 90.0) <= 25.0 or abs(sep - 180.0) <= 25.0) and min(axes, 90.0 - axes) <= MAX_AXES_DISAGREE_DEG:
+            right = abs(sep - 90.0) <= PAIR_SEPARATION_TOL_DEG or abs(sep - 180.0) <= PAIR_SEPARATION_TOL_DEG
+            if right and min(axes, 90.0 - axes) <= MAX_AXES_DISAGREE_DEG:
                 return True
     return False
 
@@ -142,18 +148,8 @@ def _apart_deg(a: float, b: float) -> float:
 
 def _own_contrast(grey: np.ndarray, x_px: float, y_px: float, r: float) -> float:
     """Median inside 0.6 r minus the median of the annulus the corners are searched in, grey
-    levels (positive: a bright candidate)."""
-    H, W = grey.shape[:2]
-    m = CORNER_RADII[-1] * r + 1
-    x0, x1 = max(0, int(x_px - m)), min(W, int(math.ceil(x_px + m)) + 1)
-    y0, y1 = max(0, int(y_px - m)), min(H, int(math.ceil(y_px + m)) + 1)
-    if x1 <= x0 or y1 <= y0:
+    levels (positive: a bright candidate; 0 when either has no pixel in the frame)."""
+    m = disc_ring_medians(grey, x_px, y_px, r, 0.6, (CORNER_RADII[0], CORNER_RADII[-1]))
+    if m is None or not math.isfinite(m[1]):
         return 0.0
-    yy, xx = np.mgrid[y0:y1, x0:x1]
-    d2 = (xx - x_px) ** 2 + (yy - y_px) ** 2
-    crop = grey[y0:y1, x0:x1]
-    inside = crop[d2 <= (0.6 * r) ** 2]
-    ring = crop[(d2 >= (CORNER_RADII[0] * r) ** 2) & (d2 <= (CORNER_RADII[-1] * r) ** 2)]
-    if inside.size == 0 or ring.size == 0:
-        return 0.0
-    return float(np.median(inside)) - float(np.median(ring))
+    return m[0] - m[1]

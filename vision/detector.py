@@ -37,7 +37,7 @@ import numpy as np
 from dataclasses import replace
 
 from calibration.rig import DetectionSettings
-from vision.appearance import FitImage, detection_image, to_grey
+from vision.appearance import FitImage, detection_image, disc_ring_medians, to_grey
 from vision.blobs import Blob, blobs_above
 from vision.fast_search import search_fast
 from vision.subpixel import DiscFit, profile_radius, refine_disc
@@ -366,21 +366,11 @@ def candidate_score(circularity: float, axis_ratio: float, ellipse_fill: float, 
 
 def _colour_match(likelihood: np.ndarray, fit: "DiscFit | Detection") -> float:
     """Median colour likelihood (0..1) inside half the fitted radius minus the median in the
-    ring 1.4 r .. 2.2 r (the part of the ring inside the image)."""
-    H, W = likelihood.shape
-    r = fit.radius_px
-    m = 2.2 * r + 1
-    x0, x1 = max(0, int(fit.x_px - m)), min(W, int(math.ceil(fit.x_px + m)) + 1)
-    y0, y1 = max(0, int(fit.y_px - m)), min(H, int(math.ceil(fit.y_px + m)) + 1)
-    if x1 <= x0 or y1 <= y0:
+    ring 1.4 r .. 2.2 r (the part of the ring inside the image; 0 where none of it is)."""
+    m = disc_ring_medians(likelihood, fit.x_px, fit.y_px, fit.radius_px, 0.5, (1.4, 2.2))
+    if m is None:
         return 0.0
-    yy, xx = np.mgrid[y0:y1, x0:x1]
-    d2 = (xx - fit.x_px) ** 2 + (yy - fit.y_px) ** 2
-    crop = likelihood[y0:y1, x0:x1]
-    inside, ring = crop[d2 <= (0.5 * r) ** 2], crop[(d2 >= (1.4 * r) ** 2) & (d2 <= (2.2 * r) ** 2)]
-    if inside.size == 0:
-        return 0.0
-    return (float(np.median(inside)) - (float(np.median(ring)) if ring.size else 0.0)) / 255.0
+    return (m[0] - (m[1] if math.isfinite(m[1]) else 0.0)) / 255.0
 
 
 def _quality(up: np.ndarray, fit: DiscFit, x: float, y: float, r: float, r_here: float, score: float,
