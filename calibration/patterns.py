@@ -18,12 +18,19 @@ z = x cross y (away from the camera when the pattern faces it). Not for calibrat
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 KINDS = ("chessboard", "charuco", "circles", "acircles")
+#: a chessboard in an image with a longer side than this is looked for first in a copy reduced
+#: by a whole factor to at most this size, its corners then refined at full size: OpenCV's
+#: findChessboardCornersSB takes 2.5-2.8 s on a 2560 x 1920 view and 0.45 s on its half, and the
+#: corners refined at full size came out the same to 0.001 px on 49 POV-Ray board views at
+#: twice their size (45 found at half size; the other 4 fall back to the full size's search)
+COARSE_SEARCH_MAX_SIDE_PX = 1280
 
 
 @dataclass(frozen=True)
@@ -179,6 +186,16 @@ def detect_pattern(image: np.ndarray, spec: PatternSpec) -> PatternDetection:
 
 def _detect_chessboard(img: np.ndarray, spec: PatternSpec) -> PatternDetection:
     base = cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_ACCURACY
+    k = math.ceil(max(img.shape[:2]) / COARSE_SEARCH_MAX_SIDE_PX)
+    if k > 1:
+        small = cv2.resize(img, (img.shape[1] // k, img.shape[0] // k), interpolation=cv2.INTER_AREA)
+        ok, corners = cv2.findChessboardCornersSB(small, spec.size, flags=base)
+        if ok:
+            # the reduced copy's pixel centres back on the full image's; refined twice, the
+            # second time from where the first ended
+            full = (corners.reshape(-1, 2).astype(np.float64) + 0.5) * k - 0.5
+            refined = _refine_corners(img, _refine_corners(img, full, spec), spec)
+            return PatternDetection(True, refined, object_points(spec), method=f"sb/{k}+subpix")
     for name, flags in (("sb", base), ("sb-exhaustive", base | cv2.CALIB_CB_EXHAUSTIVE)):
         ok, corners = cv2.findChessboardCornersSB(img, spec.size, flags=flags)
         if ok:

@@ -27,8 +27,12 @@ from bad_inputs_kit import fingerprint, make_workspace, run_cli
 SEED = 20261217
 #: random bad values per option and per file key, besides the hand-picked ones
 N_RANDOM = 8
-#: CLI runs made by this module's tests, by group (checked by the last test)
-RUNS: dict[str, int] = {}
+#: the fewest CLI runs each group's test makes (a generator that yields nothing would make its
+#: test pass vacuously; each test checks its own count, so the tests need not run in one
+#: process or in order): options ~17-20 values each, file keys ~20 each
+MINIMUM_RUNS = {"opt_track": 15, "opt_render": 30, "opt_camera": 60, "opt_beam": 100, "points": 40,
+                "words": 30, "paths": 15, "files": 50, "rig_keys": 250, "camera_keys": 40, "rig_edges": 20,
+                "opt_edges": 15}
 
 
 @dataclass(frozen=True)
@@ -184,6 +188,11 @@ class Runner:
         self.problems: list[str] = []
         self.runs = 0
 
+    def done(self) -> None:
+        """Every case as expected, and at least the group's ``MINIMUM_RUNS`` of them run."""
+        assert self.problems == [], "\n".join(self.problems)
+        assert self.runs >= MINIMUM_RUNS[self.group], (self.group, self.runs)
+
     def case_dir(self) -> Path:
         self.k += 1
         d = self.root / f"c{self.k:04d}"
@@ -195,7 +204,6 @@ class Runner:
         before = fingerprint(self.ws.inputs())
         o = run_cli(argv)
         self.runs += 1
-        RUNS[self.group] = RUNS.get(self.group, 0) + 1
         bad = []
         if o.code not in codes:
             bad.append(f"exit {o.code}")
@@ -270,7 +278,7 @@ def test_bad_numbers_for_every_option(ws, out_root, group, base, opts):
             d = r.case_dir()
             argv = BASES[base](ws, d) + [f"{opt}={v}"]
             r.check(argv, opt, f"{group} {opt}={v!r}", outdir=d)
-    assert r.problems == [], "\n".join(r.problems)
+    r.done()
 
 
 def test_extreme_valid_options_run_cleanly(ws, out_root):
@@ -284,7 +292,7 @@ def test_extreme_valid_options_run_cleanly(ws, out_root):
                 d = r.case_dir()
                 r.check(BASES[base](ws, d) + [f"{opt}={v!r}"], ["frames", "error:", "wrote", "teach-in"],
                         f"{group} {opt}={v!r} (valid)", codes=(0, 1, 2))
-    assert r.problems == [], "\n".join(r.problems)
+    r.done()
 
 
 def test_bad_points_and_teach_in_positions(ws, out_root):
@@ -308,7 +316,7 @@ def test_bad_points_and_teach_in_positions(ws, out_root):
         argv = _teach_base(ws, d)
         argv[argv.index("--ball-at") + 1] = v
         r.check(argv, "--ball-at", f"teach --ball-at {v!r}", outdir=d)
-    assert r.problems == [], "\n".join(r.problems)
+    r.done()
 
 
 def test_bad_words_choices_and_specs(ws, out_root):
@@ -343,7 +351,7 @@ def test_bad_words_choices_and_specs(ws, out_root):
         d = r.case_dir()
         r.check(_render_base(ws, d) + ["--scenario", scen, "--pattern", pat], "--pattern",
                 f"render --scenario {scen} --pattern {pat}", outdir=d)
-    assert r.problems == [], "\n".join(r.problems)
+    r.done()
 
 
 def test_outputs_onto_inputs_are_refused(ws, out_root):
@@ -397,7 +405,7 @@ def test_outputs_onto_inputs_are_refused(ws, out_root):
             "render into the frames' folder through its own rig")
     d = r.case_dir()
     r.check(["render", ws.frames, "--frames", "1", "--quiet"], "OUTDIR", "render over the frames (earlier render)")
-    assert r.problems == [], "\n".join(r.problems)
+    r.done()
 
 
 def test_bad_input_files(ws, out_root):
@@ -449,7 +457,7 @@ def test_bad_input_files(ws, out_root):
         d = r.case_dir()
         r.check(["track", src, "--rig", ws.rig, "-o", d / "t.csv", "--no-progress"], str(src),
                 f"track SOURCE {src.name}", outdir=d)
-    assert r.problems == [], "\n".join(r.problems)
+    r.done()
 
 
 def _key_cases(numbers: dict, other: dict, rng) -> list[tuple[str, object]]:
@@ -494,7 +502,7 @@ def test_bad_rig_file_keys(ws, out_root):
             d = r.case_dir()
             r.check(["render", d / "r", "--frames", "1", "--quiet", "--rig", p], names,
                     f"render --rig {key}={value!r}", codes=(2,), outdir=d)
-    assert r.problems == [], "\n".join(r.problems)
+    r.done()
 
 
 def test_extreme_valid_rig_values_run_cleanly(ws, out_root):
@@ -525,7 +533,7 @@ def test_extreme_valid_rig_values_run_cleanly(ws, out_root):
             # a beam 20 m long reaches far out of the image: its rig may be refused (exit 2)
             r.check(["track", ws.frames, "--rig", p, "-o", d / "t.csv", "--no-progress"], ["frames", "error:"],
                     f"rig {key}={v!r} (valid)", codes=(0, 1, 2))
-    assert r.problems == [], "\n".join(r.problems)
+    r.done()
 
 
 def test_bad_camera_file_keys(ws, out_root):
@@ -539,15 +547,4 @@ def test_bad_camera_file_keys(ws, out_root):
         p.write_text(_dump(_set(cam, key, value)))
         names = [key, "rig file"] if key == "format" else [key]
         r.check(_beam_base(ws, d) + ["--camera", p], names, f"camera {key}={value!r}", codes=(2,), outdir=d)
-    assert r.problems == [], "\n".join(r.problems)
-
-
-def test_every_group_ran_its_cases():
-    """The groups above made the runs they were meant to (a generator that yields nothing would
-    make them pass vacuously). Counts per group: options ~17-20 values each, file keys ~20 each."""
-    minimum = {"opt_track": 15, "opt_render": 30, "opt_camera": 60, "opt_beam": 100, "points": 40,
-               "words": 30, "paths": 15, "files": 50, "rig_keys": 250, "camera_keys": 40, "rig_edges": 20,
-               "opt_edges": 15}
-    short = {g: (RUNS.get(g, 0), n) for g, n in minimum.items() if RUNS.get(g, 0) < n}
-    assert short == {}, f"groups with fewer runs than expected (runs, minimum): {short}"
-    print(f"\nfuzz: {sum(RUNS.values())} CLI runs: " + ", ".join(f"{g} {n}" for g, n in RUNS.items()))
+    r.done()

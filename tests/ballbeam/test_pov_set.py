@@ -150,15 +150,47 @@ BOUNDS = {
 }
 
 
+#: the rig files calibrated from the committed folders in this test session, by the options:
+#: the calibration is deterministic (the same files, the same numbers), so a test that asks
+#: for a calibration another test already ran gets a copy of its files (green_clutter's from
+#: its images was run by four tests, yellow_far's by seven; each takes 3-17 s)
+_CALIBRATED: dict[tuple, dict[str, bytes]] = {}
+#: the camera files calibrated from the committed folders' board views in this session
+_CAMERAS: dict[Path, bytes] = {}
+
+
 def _calibrate(d: Path, out: Path, capsys, plane: bool = False, typed_radius: bool = False,
                sweep: list[str] | None = None, endstop: bool = False) -> Path:
+    """``calibrate camera`` and ``calibrate beam`` on rig folder ``d``'s images as a user runs
+    them (only the beam's length typed; ``plane``, ``typed_radius``, ``sweep``, ``endstop``: the
+    options of ``bench_pov.py``'s tables), the files written to ``out``: the rig file's path. A
+    committed folder's calibration is run once a session (``_CALIBRATED``) and copied."""
+    key = (d.resolve(), plane, typed_radius, None if sweep is None else tuple(sweep), endstop)
+    if key in _CALIBRATED:
+        for name, content in _CALIBRATED[key].items():
+            (out / name).write_bytes(content)
+        return out / "rig.yaml"
+    rig = _calibrate_now(d, out, capsys, plane, typed_radius, sweep, endstop)
+    if d.resolve().is_relative_to(DATA):
+        # (the rig file names its camera file relative to itself: both, copied side by side)
+        _CALIBRATED[key] = {name: (out / name).read_bytes() for name in ("camera.yaml", "rig.yaml")}
+    return rig
+
+
+def _calibrate_now(d: Path, out: Path, capsys, plane: bool, typed_radius: bool,
+                   sweep: list[str] | None, endstop: bool) -> Path:
     rows = list(csv.DictReader(open(d / "truth.csv")))
     truth = yaml.safe_load(open(d / "rig_truth.yaml"))
     b = truth["board"]
     boards = [str(d / r["file"]) for r in rows if r["kind"] == "board"]
     cam = out / "camera.yaml"
-    assert main(["calibrate", "camera", *boards, "--pattern", "chessboard", "--size", b["inner_corners_cols_x_rows"],
-                 "--spacing", str(b["square_m"]), "-o", str(cam)]) == 0
+    if d.resolve() in _CAMERAS:                  # (the camera's calibration: the board views alone)
+        cam.write_bytes(_CAMERAS[d.resolve()])
+    else:
+        assert main(["calibrate", "camera", *boards, "--pattern", "chessboard", "--size",
+                     b["inner_corners_cols_x_rows"], "--spacing", str(b["square_m"]), "-o", str(cam)]) == 0
+        if d.resolve().is_relative_to(DATA):
+            _CAMERAS[d.resolve()] = cam.read_bytes()
     argv = ["calibrate", "beam", "--length", str(truth["beam"]["length_m"]), "--camera", str(cam),
             "-o", str(out / "rig.yaml")]
     for r in rows:

@@ -197,3 +197,24 @@ def test_object_points_layout():
     assert np.allclose(a[:5, :2], [[0, 0], [0.04, 0], [0.08, 0], [0.12, 0], [0.02, 0.02]])
     c = object_points(PatternSpec("chessboard", 9, 6, 0.025))
     assert np.allclose(c[9], [0, 0.025, 0]) and np.allclose(c[-1], [0.2, 0.125, 0])
+
+
+def test_a_large_view_is_searched_reduced_and_refined_at_full_size(monkeypatch):
+    """A view with a side over ``COARSE_SEARCH_MAX_SIDE_PX`` (POV-Ray's red_large board view at
+    twice its size, 2560 x 1920, as a phone's photo) is searched at half size and its corners
+    refined at full size: the same corners as the full size's search (measured: within 0.001 px
+    on 49 views; the bound 0.01 px is cornerSubPix's stopping tolerance, 1e-4, with room), and
+    the method says which search found them."""
+    from pathlib import Path
+
+    from calibration import patterns
+    f = Path(__file__).resolve().parents[1] / "data" / "pov" / "red_large" / "board" / "board_01.jpg"
+    img = cv2.imread(str(f), cv2.IMREAD_GRAYSCALE)
+    big = cv2.resize(img, (2 * img.shape[1], 2 * img.shape[0]), interpolation=cv2.INTER_CUBIC)
+    spec = PatternSpec("chessboard", 11, 8, 0.02)
+    coarse = detect_pattern(big, spec)
+    monkeypatch.setattr(patterns, "COARSE_SEARCH_MAX_SIDE_PX", 10 ** 6)
+    full = detect_pattern(big, spec)
+    assert coarse.found and full.found
+    assert coarse.method == "sb/2+subpix" and full.method == "sb+subpix"
+    assert np.max(np.abs(coarse.image_points - full.image_points)) <= 0.01
