@@ -16,9 +16,12 @@ Floors (each imports only the floors below it):
 
 from calibration.compiled import cache_missing as _cache_missing
 from calibration.compiled import compile_in_parallel as _compile_in_parallel
+from calibration.compiled import compile_lock as _compile_lock
 from control_loop.compiled import PLANT_KERNELS as _PLANT_KERNELS
 
 # the loop's kernels, compiled on a cold cache with helper processes as the vision's and the
-# renderer's are (control_loop may not import calibration; the application ties them)
+# renderer's are, and one process at a time (control_loop may not import calibration; the
+# application ties them)
 _PLANT_KERNELS.parallel = _compile_in_parallel
 _PLANT_KERNELS.cache_missing = _cache_missing
+_PLANT_KERNELS.lock = _compile_lock

@@ -22,6 +22,7 @@ ours, has its own small copy of the idea (``control_loop.compiled``).
 """
 from __future__ import annotations
 
+import hashlib
 import importlib
 import os
 import shutil
@@ -30,6 +31,8 @@ import sys
 import tempfile
 import threading
 import time
+from contextlib import contextmanager
+from pathlib import Path
 from types import ModuleType
 
 
@@ -67,7 +70,7 @@ class KernelSet:
         """The kernel module with every listed signature compiled (or loaded from the cache)."""
         if self._mod is not None:
             return self._mod
-        with self._lock:
+        with self._lock, compile_lock():
             if self._mod is None:
                 t0 = time.perf_counter()
                 mod = importlib.import_module(self.module)
@@ -115,6 +118,65 @@ class KernelSet:
             raise ValueError(f"{self.module}.{name}: {len(dispatcher.overloads)} compiled signatures, "
                              "call the dispatcher")
         return next(iter(dispatcher.overloads.values())).entry_point
+
+
+_PROCESS_LOCK = threading.RLock()
+_lock_depth = 0
+
+
+@contextmanager
+def compile_lock():
+    """One process at a time loads this install's kernels (compiling them into numba's cache on
+    a first run): held around every :meth:`KernelSet.load` (and the loop's kernels', which the
+    application hands it).
+
+    Two processes compiling the same kernels at once, each writing numba's cache (two tests'
+    processes, two commands started together on a fresh install), can leave cache files that do
+    not belong together, and a later run that loads them crashes (numba issues #4807, #10128:
+    a segmentation fault in a test's child process, measured here, until the cache was
+    deleted). With the lock the second process waits, then loads what the first wrote; a
+    process that has to wait says so on stderr. The lock is an advisory ``flock`` on a file in
+    the temporary directory, one per install and ``NUMBA_CACHE_DIR``; released when the load
+    ends (or its process does). Reentrant within a process; where ``fcntl`` is missing
+    (Windows) or the file cannot be opened, no lock (as before)."""
+    global _lock_depth
+    with _PROCESS_LOCK:
+        fd = -1
+        if _lock_depth == 0:
+            fd = _take_file_lock()
+        _lock_depth += 1
+        try:
+            yield
+        finally:
+            _lock_depth -= 1
+            if fd >= 0:
+                os.close(fd)          # (closing the file releases its flock)
+
+
+def _take_file_lock() -> int:
+    """The locked file's descriptor for :func:`compile_lock`, or -1 (no lock to be had)."""
+    try:
+        import fcntl
+    except ImportError:
+        return -1
+    key = f"{Path(__file__).resolve().parents[1]}|{os.environ.get('NUMBA_CACHE_DIR', '')}"
+    path = os.path.join(tempfile.gettempdir(),
+                        f"ballbeam-numba-{hashlib.sha1(key.encode()).hexdigest()[:16]}.lock")
+    try:
+        fd = os.open(path, os.O_CREAT | os.O_RDWR, 0o666)
+    except OSError:
+        return -1
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            print("waiting for another process loading ballbeam's compiled kernels ...", file=sys.stderr,
+                  flush=True)
+            fcntl.flock(fd, fcntl.LOCK_EX)
+    except OSError:
+        os.close(fd)
+        return -1
+    return fd
 
 
 #: kernel modules this run will also need (module -> label), told by the application before

@@ -15,7 +15,7 @@ import importlib
 import sys
 import threading
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from contextvars import ContextVar
 from types import ModuleType
 
@@ -40,13 +40,16 @@ class LoopKernels:
         #: ``cache_missing(jobs)``: whether numba's cache lacks them (a first run), from the
         #: application beside ``parallel`` (``calibration.compiled.cache_missing``)
         self.cache_missing = None
+        #: ``lock()``: a context manager held around the load, one process at a time (the
+        #: application sets ``calibration.compiled.compile_lock``); None: no lock
+        self.lock = None
         self.compile_time_s = 0.0
         self._mod: ModuleType | None = None
         self._lock = threading.Lock()
 
     def load(self) -> ModuleType:
         if self._mod is None:
-            with self._lock:
+            with self._lock, (self.lock() if self.lock is not None else nullcontext()):
                 if self._mod is None:
                     mod = importlib.import_module(self.module)
                     from numba.core import event

@@ -163,3 +163,27 @@ def test_expected_kernel_sets_compile_in_the_first_loads_pool(tmp_path):
     assert out["a_s"] > 0 and out["b_s"] == 0.0
     assert out["b"] == 2 * (1 + 2.0 + 4.0)
     assert "compiling set a, set b (first run only)" in p.stderr
+
+
+def test_a_second_process_waits_for_the_one_loading_the_kernels(tmp_path, monkeypatch):
+    """Two processes loading kernels into one cache at once (numba's cache is not safe for that:
+    its issues #4807, #10128) take turns: with this process holding the install's compile lock,
+    a cold load in another process says it waits and does not finish; released, it compiles and
+    loads. The lock is reentrant here."""
+    import time
+
+    import calibration.compiled as compiled
+    _write_module(tmp_path)
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))      # (the lock's key has it)
+    install = str(Path(compiled.__file__).resolve().parents[1])         # (the same install's lock)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), install]))
+    with compiled.compile_lock(), compiled.compile_lock():
+        p = subprocess.Popen([sys.executable, "-c", _RUN], env=env, cwd=tmp_path, text=True,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        time.sleep(3.0)                 # (numba's import in the child: ~0.5-1 s here)
+        assert p.poll() is None
+    out, err = p.communicate(timeout=300)
+    assert p.returncode == 0, err
+    assert "waiting for another process loading ballbeam's compiled kernels" in err
+    assert "compiling test kernels (first run only)" in err
+    assert json.loads(out.strip().splitlines()[-1])["values"][1] == 3.0
