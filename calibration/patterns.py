@@ -29,7 +29,9 @@ KINDS = ("chessboard", "charuco", "circles", "acircles")
 #: by a whole factor to at most this size, its corners then refined at full size: OpenCV's
 #: findChessboardCornersSB takes 2.5-2.8 s on a 2560 x 1920 view and 0.45 s on its half, and the
 #: corners refined at full size came out the same to 0.001 px on 49 POV-Ray board views at
-#: twice their size (45 found at half size; the other 4 fall back to the full size's search)
+#: twice their size (45 found at half size; the other 4 fall back to the full size's search).
+#: POV-Ray red_large's 8 board views at 4000 x 3000 (a phone's photos): 104.8 -> 2.6 s for
+#: ``calibrate_images``, the same camera to the printed digits (scratch run, 2026-12-18)
 COARSE_SEARCH_MAX_SIDE_PX = 1280
 
 
