@@ -73,6 +73,11 @@ def grey_contrast(grey: np.ndarray, d: Detection) -> float:
     return float(np.median(inside)) - float(np.median(ring))
 
 
+#: images with a longer side than this are compared at a size reduced by a whole factor to at
+#: most this (:func:`moving_regions`; a 4000 x 3000 teach-in set's medians took 20 s of its 85)
+MOVING_MAX_SIDE_PX = 1280
+
+
 def moving_regions(images: Sequence[np.ndarray], min_diff: float = 20.0, max_regions: int = 3
                    ) -> list[list[tuple[float, float, float]]]:
     """Where each image differs from the per-pixel median of the others: (x, y, radius) of the
@@ -85,6 +90,14 @@ def moving_regions(images: Sequence[np.ndarray], min_diff: float = 20.0, max_reg
     """
     if len(images) < 2:
         return [[] for _ in images]
+    k = math.ceil(max(images[0].shape[:2]) / MOVING_MAX_SIDE_PX)
+    if k > 1:
+        # a large image's difference at a reduced size (a ball's blob stays tens of pixels
+        # wide), the blobs scaled back
+        h, w = images[0].shape[0] // k, images[0].shape[1] // k
+        small = [cv2.resize(np.asarray(im), (w, h), interpolation=cv2.INTER_AREA) for im in images]
+        return [[((x + 0.5) * k - 0.5, (y + 0.5) * k - 0.5, r * k) for x, y, r in hints]
+                for hints in moving_regions(small, min_diff, max_regions)]
     stack = np.stack([np.asarray(im, np.int16) for im in images])
     # how alike two images are away from the ball: the median difference over a coarse grid
     coarse = stack[:, ::8, ::8].reshape(len(images), -1).astype(np.float32)

@@ -135,6 +135,25 @@ def detection_image(image: np.ndarray, settings: DetectionSettings) -> np.ndarra
     return ball_up(to_grey(image), settings.polarity)
 
 
+def detection_image_near(image: np.ndarray, settings: DetectionSettings, box: tuple[int, int, int, int],
+                         margin_px: float) -> np.ndarray:
+    """:func:`detection_image` where a search in ``box`` (x0, y0, x1, y1) can look: computed
+    inside the box grown by ``margin_px`` only, 0 (not the ball) elsewhere, for a colour rig
+    (its likelihood, Lab per pixel, is the detection's costliest step: 0.39 s a 4000 x 3000
+    frame, a search window a hundredth of that); a grey rig's, as cheap either way, whole."""
+    if not uses_colour(image, settings):
+        return detection_image(image, settings)
+    H, W = image.shape[:2]
+    m = int(math.ceil(margin_px))
+    x0, y0 = max(0, int(box[0]) - m), max(0, int(box[1]) - m)
+    x1, y1 = min(W, int(box[2]) + m), min(H, int(box[3]) + m)
+    if x1 <= x0 or y1 <= y0 or (x1 - x0) * (y1 - y0) >= 0.8 * H * W:
+        return detection_image(image, settings)
+    out = np.zeros((H, W), np.uint8)
+    out[y0:y1, x0:x1] = chroma_likelihood(image[y0:y1, x0:x1], settings.ball_colour_bgr, settings.colour_tolerance)
+    return out
+
+
 def _disc_masks(shape: tuple[int, int], x: float, y: float, r: float, box: tuple[int, int, int, int]):
     x0, y0, x1, y1 = box
     yy, xx = np.mgrid[y0:y1, x0:x1]

@@ -37,13 +37,19 @@ import numpy as np
 from dataclasses import replace
 
 from calibration.rig import DetectionSettings
-from vision.appearance import FitImage, detection_image, disc_ring_medians, to_grey
+from vision.appearance import FitImage, detection_image, detection_image_near, disc_ring_medians, to_grey
 from vision.blobs import Blob, blobs_above
 from vision.fast_search import search_fast
 from vision.subpixel import DiscFit, profile_radius, refine_disc
 from vision.swept import refine_swept_disc
 from vision.threshold import coarse_levels
 from vision.types import Detection, Status
+
+#: how far beyond its region, in expected radii (plus 10 px), a search reads the detection image:
+#: a blob cut by the region's edge, its ring of background (to 2.2 radii) and a radius a
+#: perspective makes up to a third larger, with room; a colour rig's likelihood is computed there
+#: only (:func:`vision.appearance.detection_image_near`)
+_SEARCH_LOOK_RADII = 4.0
 
 
 @dataclass(frozen=True)
@@ -209,8 +215,6 @@ def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: floa
         raise ValueError(f"image: expected (H, W) or (H, W, 3) uint8, got {image.shape} {image.dtype}")
     H, W = image.shape[:2]
     r_exp = float(radius_px if radius_px else settings.ball_radius_px)
-    up = detection_image(image, settings)
-    fit_image = FitImage(image, settings, up)
     gate = gate_px if gate_px else (2.0 * r_exp + 10.0 if r_exp > 0 else 0.25 * min(H, W))
     if region is None:
         if predicted_xy is not None:
@@ -223,6 +227,8 @@ def find_ball(image: np.ndarray, settings: DetectionSettings, *, radius_px: floa
     x1, y1 = min(W, int(region[2])), min(H, int(region[3]))
     if x1 - x0 < 4 or y1 - y0 < 4:
         return Detection(Status.NO_BALL, note="search region outside the image")
+    up = detection_image_near(image, settings, (x0, y0, x1, y1), _SEARCH_LOOK_RADII * max(r_exp, 3.0) + 10.0)
+    fit_image = FitImage(image, settings, up)
 
     # a grey frame with the compiled kernels: the same search with less Python around them
     det = search_fast(up, fit_image, (x0, y0, x1, y1), r_exp, settings, params, predicted_xy, gate, beam_segment,
@@ -277,12 +283,12 @@ def find_candidates(image: np.ndarray, settings: DetectionSettings, *, radius_px
         raise ValueError(f"image: expected uint8, got {image.dtype}")
     H, W = image.shape[:2]
     r_exp = float(radius_px if radius_px else settings.ball_radius_px)
-    up = detection_image(image, settings)
-    fit_image = FitImage(image, settings, up)
     x0, y0, x1, y1 = (0, 0, W, H) if region is None else region
     box = (max(0, int(x0)), max(0, int(y0)), min(W, int(x1)), min(H, int(y1)))
     if box[2] - box[0] < 4 or box[3] - box[1] < 4:
         return []
+    up = detection_image_near(image, settings, box, _SEARCH_LOOK_RADII * max(r_exp, 3.0) + 10.0)
+    fit_image = FitImage(image, settings, up)
     gate = 0.25 * min(H, W)
     out = {}
     for relaxed in (False, True):
