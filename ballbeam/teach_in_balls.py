@@ -74,7 +74,7 @@ def grey_contrast(grey: np.ndarray, d: Detection) -> float:
 
 
 #: images with a longer side than this are compared at a size reduced by a whole factor to at
-#: most this (:func:`moving_regions`; a 4000 x 3000 teach-in set's medians took 20 s of its 85)
+#: most this (:func:`moving_regions`: 37 s of the 85 s POV-Ray red_large's 4000 x 3000 teach-in took)
 MOVING_MAX_SIDE_PX = 1280
 
 
