@@ -74,7 +74,8 @@ def grey_contrast(grey: np.ndarray, d: Detection) -> float:
 
 
 #: images with a longer side than this are compared at a size reduced by a whole factor to at
-#: most this (:func:`moving_regions`: 37 s of the 85 s POV-Ray red_large's 4000 x 3000 teach-in took)
+#: most this (:func:`moving_regions`: its per-pixel medians were half of a 4000 x 3000 teach-in's
+#: time; ``benchmarks/bench_large_images.py`` times the calibration with and without)
 MOVING_MAX_SIDE_PX = 1280
 
 

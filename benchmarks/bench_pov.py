@@ -73,8 +73,11 @@ def load(d: Path) -> tuple[list[dict], dict]:
     return rows, yaml.safe_load(open(d / "rig_truth.yaml"))
 
 
-def calibrate(d: Path, rows: list[dict], truth: dict, workdir: Path, plane: bool = False, endstop: bool = False):
+def calibrate(d: Path, rows: list[dict], truth: dict, workdir: Path, plane: bool = False, endstop: bool = False,
+              info: dict | None = None):
     """The rig from the set's own images (module docstring); returns (rig, report geometry, notes).
+    ``info``: filled with the two steps' wall times, s (``camera``, ``beam``), the camera's RMS
+    (``camera_rms_px``) and how each board view was found or why not (``views``).
 
     ``plane``: also the view of the board flat on the beam's front face (``--plane``), with the
     offset from its surface back to the ball-centre plane typed (``--plane-offset``: a ruler's
@@ -86,7 +89,9 @@ def calibrate(d: Path, rows: list[dict], truth: dict, workdir: Path, plane: bool
     cols, nrows = (int(v) for v in b["inner_corners_cols_x_rows"].split("x"))
     spec = PatternSpec("chessboard", cols, nrows, float(b["square_m"]))
     boards = sorted(str(d / r["file"]) for r in rows if r["kind"] == "board")
+    t0 = time.perf_counter()
     res = calibrate_files(boards, spec)
+    t1 = time.perf_counter()
     cam_file = save_camera(res.camera, workdir / "camera.yaml")
     kinds = ("teach", "endstop") if endstop else ("teach",)
     teach = [(float(r["position_m"]), d / r["file"]) for r in rows if r["kind"] in kinds]
@@ -99,6 +104,9 @@ def calibrate(d: Path, rows: list[dict], truth: dict, workdir: Path, plane: bool
     rig, _res, notes = calibrate_beam(beam=BeamGeometry(length_m=L, pivot_from_left_m=L / 2), ball_at=teach,
                                       camera_file=cam_file, rig_dir=workdir, command="bench_pov", typed=frozenset(),
                                       sweep=sweep, **extra)
+    if info is not None:
+        info.update(camera=t1 - t0, beam=time.perf_counter() - t1, camera_rms_px=res.rms_px,
+                    views=[v.method if v.used else "-" for v in res.views])
     return rig, rig.provenance.get("report", {}).get("geometry", {}), notes
 
 

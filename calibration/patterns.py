@@ -26,12 +26,13 @@ import numpy as np
 
 KINDS = ("chessboard", "charuco", "circles", "acircles")
 #: a chessboard in an image with a longer side than this is looked for first in a copy reduced
-#: by a whole factor to at most this size, its corners then refined at full size: OpenCV's
-#: findChessboardCornersSB takes 2.5-2.8 s on a 2560 x 1920 view and 0.45 s on its half, and the
-#: corners refined at full size came out the same to 0.001 px on 49 POV-Ray board views at
-#: twice their size (45 found at half size; the other 4 fall back to the full size's search).
-#: POV-Ray red_large's 8 board views at 4000 x 3000 (a phone's photos): 104.8 -> 2.6 s for
-#: ``calibrate_images``, the same camera to the printed digits (scratch run, 2026-12-18)
+#: by a whole factor to at most this size, its corners then refined at full size (the full size's
+#: search where the reduced one finds nothing). ``benchmarks/bench_large_images.py``: POV-Ray
+#: red_large's 8 board views at 4000 x 3000 (a phone's photos) 100.6 -> 3.8 s, and the reduced
+#: search found one view the full size's missed; at 2560 x 1920 33.6 -> 14.1 s (one view found by
+#: neither costs both searches), the same camera. The corners refined at full size came out the
+#: same as the full size's search's within 0.001 px on 49 POV-Ray board views at twice their size
+#: (a scratch comparison; ``test_a_large_view_is_searched_reduced_and_refined_at_full_size``)
 COARSE_SEARCH_MAX_SIDE_PX = 1280
 
 

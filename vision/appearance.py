@@ -139,8 +139,9 @@ def detection_image_near(image: np.ndarray, settings: DetectionSettings, box: tu
                          margin_px: float) -> np.ndarray:
     """:func:`detection_image` where a search in ``box`` (x0, y0, x1, y1) can look: computed
     inside the box grown by ``margin_px`` only, 0 (not the ball) elsewhere, for a colour rig
-    (its likelihood, Lab per pixel, is the detection's costliest step: 0.39 s a 4000 x 3000
-    frame, a search window a hundredth of that); a grey rig's, as cheap either way, whole."""
+    (its likelihood, Lab per pixel, costs in proportion to the pixels: a search window is a
+    small part of a phone's photo, ``benchmarks/bench_large_images.py``); a grey rig's, as cheap
+    either way, whole."""
     if not uses_colour(image, settings):
         return detection_image(image, settings)
     H, W = image.shape[:2]
