@@ -30,9 +30,9 @@ KINDS = ("chessboard", "charuco", "circles", "acircles")
 #: search where the reduced one finds nothing). ``benchmarks/bench_large_images.py``: POV-Ray
 #: red_large's 8 board views at 4000 x 3000 (a phone's photos) 100.6 -> 3.8 s, and the reduced
 #: search found one view the full size's missed; at 2560 x 1920 33.6 -> 14.1 s (one view found by
-#: neither costs both searches), the same camera. The corners refined at full size came out the
-#: same as the full size's search's within 0.001 px on 49 POV-Ray board views at twice their size
-#: (a scratch comparison; ``test_a_large_view_is_searched_reduced_and_refined_at_full_size``)
+#: neither costs both searches), the same camera to the printed digits (fx, RMS); the corners
+#: refined at full size are the full size's search's within 0.01 px
+#: (``test_a_large_view_is_searched_reduced_and_refined_at_full_size``)
 COARSE_SEARCH_MAX_SIDE_PX = 1280
 
 

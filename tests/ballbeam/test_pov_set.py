@@ -153,7 +153,8 @@ BOUNDS = {
 #: the rig files calibrated from the committed folders in this test session, by the options:
 #: the calibration is deterministic (the same files, the same numbers), so a test that asks
 #: for a calibration another test already ran gets a copy of its files (green_clutter's from
-#: its images was run by four tests, yellow_far's by seven; each takes 3-17 s)
+#: its images was run by four tests, yellow_far's by seven; a calibrating test takes 4-19 s in
+#: ``pytest --durations``)
 _CALIBRATED: dict[tuple, dict[str, bytes]] = {}
 #: the camera files calibrated from the committed folders' board views in this session
 _CAMERAS: dict[Path, bytes] = {}
