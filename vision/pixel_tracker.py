@@ -24,6 +24,7 @@ import numpy as np
 
 from calibration.rig import DetectionSettings
 from vision.appearance import FitImage, ball_colour, is_colour, to_grey, uses_colour
+from vision.checker import is_chessboard_square
 from vision.detector import DetectorParams, find_ball, refine_at
 from vision.kernels import activate, kernels_for, restore
 from vision.types import Detection, Frame, Status
@@ -60,6 +61,14 @@ class PixelTrackerParams:
         How many good detections' colours the running colour is the median of.
     kernels : {"compiled", "numpy"}
         The per-frame arithmetic (as ``vision.sensor.SensorParams.kernels``).
+    check_chessboard : bool
+        A ball found by a search without a track is checked for a chessboard's square
+        (:func:`vision.checker.is_chessboard_square`, as the sensor does; every score here, since
+        a told radius gives no other gate): OpenCV's own calibration photos (26 real webcam views
+        of a chessboard held up in an office, ``tests/data/real_boards/``) had an ``ok`` in 15 of
+        26 with no radius told, 13 of them squares; told 15 or 25 px, 18 and 13, 14 and 12 of them
+        squares (``benchmarks/bench_real_boards.py``); no labelled ball of the real frames is
+        taken for one (``bench_real_frames.py`` as before).
     """
 
     detector: DetectorParams = DetectorParams(radius_tolerance=0.6, radius_prior_sigma=0.15)
@@ -71,6 +80,7 @@ class PixelTrackerParams:
     learn_colour: bool = False
     min_colour_separation: float = 20.0
     kernels: str = "compiled"
+    check_chessboard: bool = True
 
 
 @dataclass
@@ -144,6 +154,10 @@ class PixelTracker:
             det = self._follow(img)
         if det is None or det.status is not Status.OK:
             det = self._search(img)
+            if det.status is Status.OK and self.params.check_chessboard and is_chessboard_square(
+                    to_grey(colour_frame), det.x_px, det.y_px, det.radius_px):
+                det = Detection(Status.NO_BALL, note=f"a chessboard's square at ({det.x_px:.1f}, {det.y_px:.1f}) "
+                                f"(X-junctions at its corners), not a ball")
         self._update(img, det)
         if (det.status is Status.OK and self.params.learn_colour and self._learned is None
                 and self.settings.ball_colour_bgr is None and is_colour(colour_frame)):
