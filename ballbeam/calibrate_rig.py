@@ -305,8 +305,10 @@ def _find_on_tilted(images, greys, dets, points, rig: Rig, strict: bool = True) 
 def beam_edge_offset(greys: list[np.ndarray], rig: Rig, dets: list, level: list[int]) -> float:
     """The beam's own edge in the level teach-in images: among the straight edges below the
     resting ball (within four of its radii of the ball-centre line), the offset the images agree
-    on (within 1.5 px) with the largest summed strength, present in at least half of them;
-    median offset over those (px, negative: below); NaN when none is.
+    on (within 1.5 px) with the largest summed strength (of a tie, ``EDGE_TIE``, the one
+    nearest the ball), present in at least half of them; median offset over those (px,
+    negative: below, in pixels at the pivot's scale, :func:`vision.beam_angle.plane_scale_px`);
+    NaN when none is.
 
     The summed strength picks a rod's or a face's outline over a weaker line nearer the ball (a
     specular highlight along a rod, which does not turn with the beam); an edge only some images
@@ -320,17 +322,29 @@ def beam_edge_offset(greys: list[np.ndarray], rig: Rig, dets: list, level: list[
             per_image.append(below)
     if not per_image:
         return math.nan
-    best, best_score = None, 0.0
+    candidates = []
     for o0 in sorted({o for below in per_image for o, _ in below}):
         members = [max((e for e in below if abs(e[0] - o0) <= 1.5), key=lambda e: e[1], default=None)
                    for below in per_image]
         members = [m for m in members if m is not None]
-        score = sum(s for _, s in members)
-        if 2 * len(members) >= len(per_image) and score > best_score:
-            best, best_score = members, score
-    if best is None:
+        if 2 * len(members) >= len(per_image):
+            candidates.append((sum(s for _, s in members), float(np.median([o for o, _ in members]))))
+    if not candidates:
         return math.nan
-    return float(np.median([o for o, _ in best]))
+    top = max(score for score, _ in candidates)
+    # edges within EDGE_TIE of the strongest are a tie: the one nearest the ball (the face it
+    # rests on; the bottom edge meets the stand, the table or a shadow at steep angles)
+    return max(o for score, o in candidates if score >= EDGE_TIE * top)
+
+
+#: summed strengths of two beam edges closer than this ratio are a tie (:func:`beam_edge_offset`).
+#: POV-Ray's level teach-in images (a scratch log of the candidates, fourteenth session): the
+#: top and bottom edges of green_clutter's beam 78.5 and 79.5, yellow_far's 29.0 and 29.0,
+#: orange_rods' 269.0 and 267.8 summed grey levels per pixel, within 1-2 % of each other and
+#: swapped by a 1 % change to the profiles; green_clutter's bottom edge then lost three frames
+#: beyond -0.12 rad (the stand's block at its end). The next-nearest ratios, which stay
+#: decided by strength: ivory_groove 0.86, oblique_wide_colour 0.79, steel_rods 0.74
+EDGE_TIE = 0.9
 
 
 #: how far the ball centre's height and the pivot may be from the values the calibration starts
@@ -722,16 +736,57 @@ def beam_thickness(greys: list[np.ndarray], rig: Rig, dets: list, level: list[in
 
 def _seen_radius_m(res: TeachInResult, camera: CameraModel, beam: BeamGeometry, dets: list, level: list[int]
                    ) -> tuple[float, float]:
-    """The ball's radius as the level images show it (its outline's apparent radius through the
-    line map; median over the images) and the median's standard error (NaN from one image)."""
+    """The ball's radius as the level images show it (median over the images) and the median's
+    standard error (NaN from one image).
+
+    Its outline's width through the line map, which holds where the camera looks square at the
+    beam. Seen obliquely the plane stretches the width (by 1 / cos 35 seen from 35 degrees to
+    the side: POV-Ray's oblique_wide_colour with its board on the beam, 22.5 mm for 19.0, and
+    the detector's radius prior then refused every ball), so with the plane's pose known (a
+    pattern on the beam, ``--plane``) the radius from each ball's apparent size and its distance
+    from the camera, as :func:`calibration.rig_pose.ball_radius_from_images` does, is taken
+    where the two differ by more than ``POSE_RADIUS_MIN_CHANGE``."""
     rig = Rig(camera=camera, plane=res.plane, beam=beam)
     rho = []
     for i in level:
         d = dets[i]
         XY = image_to_plane(rig, np.array([[d.x_px - d.radius_px, d.y_px], [d.x_px + d.radius_px, d.y_px]]))
         rho.append(0.5 * float(np.hypot(*(XY[1] - XY[0]))))
+    if res.plane.has_pose:
+        posed = _radius_from_pose(res.plane, camera, [dets[i] for i in level])
+        if len(posed) == len(rho) and abs(np.median(posed) / np.median(rho) - 1.0) > POSE_RADIUS_MIN_CHANGE:
+            rho = posed
     sr = float(np.std(rho) / math.sqrt(len(rho))) if len(rho) > 1 else math.nan
     return float(np.median(rho)), sr
+
+
+#: the radius from the pose replaces the outline's width through the plane where the two differ
+#: by more than this (:func:`_seen_radius_m`): within it the width's bias from the view's
+#: obliquity (1 / cos of the angle to the plane's normal: 1.5 % at 10 degrees) is below the
+#: images' own scatter, and a third of the POV-Ray rigs' calibrations with the board moved by
+#: the change to the other (green_clutter 0.26 -> 0.62 mm, steel_rods taking its pivot block
+#: once: bench_pov.py --mode plane, a scratch run, fourteenth session)
+POSE_RADIUS_MIN_CHANGE = 0.05
+
+
+def _radius_from_pose(plane, camera: CameraModel, dets: list) -> list[float]:
+    """Each ball's radius (m) from its apparent radius and its distance from the camera, its
+    centre on the plane of the ball's centre (z = 0 of the plane's pose)."""
+    R, _ = cv2.Rodrigues(np.asarray(plane.rvec_cam_rig, np.float64))
+    t = np.asarray(plane.t_cam_rig_m, np.float64)
+    centre = -R.T @ t
+    f = math.sqrt(camera.fx_px * camera.fy_px)
+    out = []
+    for d in dets:
+        u = camera.undistort_px(np.array([[d.x_px, d.y_px]]))
+        ray = R.T @ np.array([(u[0, 0] - camera.cx_px) / camera.fx_px, (u[0, 1] - camera.cy_px) / camera.fy_px, 1.0])
+        if abs(ray[2]) < 1e-12:
+            continue
+        D = abs(centre[2] / ray[2]) * float(np.linalg.norm(ray))
+        J = camera.distortion_jacobian(u)[0]
+        r = d.radius_px / math.sqrt(abs(float(np.linalg.det(J))))
+        out.append(r * D / math.sqrt(f * f + r * r))
+    return out
 
 
 def _level_geometry(res: TeachInResult, camera: CameraModel, beam: BeamGeometry, dets: list, level: list[int],

@@ -46,7 +46,9 @@ class BeamAngle:
         One-sigma uncertainty from the line fit.
     rows_used : int
     edge_offset_px : float
-        Offset of the edge used from the ball-centre line (image pixels, along the normal).
+        Offset of the edge used from the ball-centre line along the plane's normal, in image
+        pixels at the pivot's scale (:func:`plane_scale_px`; the same offset in the plane at
+        every station).
     """
 
     angle_rad: float
@@ -131,23 +133,88 @@ class BeamAngleParams:
 
 
 def _geometry(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Image points of the ball-centre line and unit normals there, for each angle.
+    """Image points of the ball-centre line and the plane's normal there, for each angle.
+
+    The normals are the image of one reference pixel of plane offset (:func:`plane_scale_px`):
+    a profile ``pts + t * nrm`` spans the same offsets in the plane at every station, so a
+    straight edge parallel to the beam, at any depth, lies at one ``t`` in every row (its map
+    into the plane is a line parallel to the ball-centre line: central projection between
+    parallel planes is a similarity). With unit normals it did only where the camera is square
+    to the beam: seen from 35 degrees to the side (POV-Ray's oblique_wide_colour, the plane's
+    scale across the beam 0.82-1.27 of the pivot's along it) an edge 22 px below the ball's line
+    at the pivot lies 18-28 px below it, and the scan took other lines: its beam angles 83 mrad
+    rms off, 2.6 mm (``bench_pov.py``; 2.3 mrad and 0.79 mm with the scaled profiles).
 
     Returns
     -------
     pts : (A, S, 2) float64, normals : (A, S, 2) float64 (image direction of the plane's up
-    normal, i.e. pointing to the side where Y grows)
+    normal, i.e. pointing to the side where Y grows; length: the station's pixels per reference
+    pixel, 1 at the pivot when level; 1 everywhere where the scale hardly changes,
+    :data:`SCALED_PROFILES_MIN_CHANGE`)
     """
     A, S = len(angles), len(positions)
     aa = np.repeat(angles, S)
     pp = np.tile(positions, A)
     XY = position_to_plane(rig, pp, aa)
-    up = np.column_stack([np.sin(aa), np.cos(aa)]) * 0.005  # 5 mm along the plane normal
+    up = np.column_stack([np.sin(aa), np.cos(aa)]) * _NORMAL_STEP_M
     img = plane_to_image(rig, np.vstack([XY, XY + up]))
     p, q = img[:A * S], img[A * S:]
-    n = q - p
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    k0 = plane_scale_px(rig)
+    if math.isfinite(k0):
+        n = (q - p) / (_NORMAL_STEP_M * k0)
+    else:
+        n = (q - p) / np.linalg.norm(q - p, axis=1, keepdims=True)
     return p.reshape(A, S, 2), n.reshape(A, S, 2)
+
+
+#: the step along the plane's normal that its image direction and scale are taken over
+_NORMAL_STEP_M = 0.005
+#: the profiles span the same offsets in the plane (:func:`_geometry`) where the plane's scale
+#: across the beam changes along it by this share or more (over the beam at 0 and +/-0.15 rad);
+#: below it unit normals, as before: the offset of a 20-25 px edge then drifts by under 2-2.5 px
+#: along the beam, inside the 3 px window the calibrated edge is looked for in, while the
+#: scale's change comes from the pose's least certain part (its tilt about the beam's axis,
+#: seen through perspective alone). POV-Ray's rigs as rendered: 0.82-1.27 oblique_wide_colour
+#: (35 deg to the side), 0.85-1.16 chrome_channel, 0.92-1.11 blue_backlit_colour, 0.94-1.09
+#: green_clutter_colour, 0.95-1.06 orange_rods_colour and white_sidelit, the other seven within
+#: 0.96-1.04. Chosen on their bench_pov.py tables (scratch runs, fourteenth session): scaled on
+#: all, green_clutter from its images 0.47 -> 1.04 mm (its fitted tilt 2.5 -> 5.5 deg off); from
+#: 0.05, green_clutter_colour with its board 0.57 -> 1.10 mm; from 0.10 (the final tables) the
+#: seven under it as before, oblique_wide_colour from its images 2.60 -> 0.79 mm (83 -> 2.3
+#: mrad), with its board 0/16 -> 16/16 at 0.51 mm, chrome_channel from its images 16/16 at 3.86
+#: mm -> 13/16 at 4.68 (with its board 5/16 at 1.96 -> 13/16 at 4.40)
+SCALED_PROFILES_MIN_CHANGE = 0.10
+_SCALE_CACHE: dict = {}
+
+
+def plane_scale_px(rig: Rig) -> float:
+    """Image pixels per metre along the plane's normal at the ball-centre point above the pivot,
+    the beam level: the reference of the profiles' offsets (``t`` and ``edge_offset_px`` are
+    pixels at this scale); NaN where the scale changes along the beam by less than
+    ``SCALED_PROFILES_MIN_CHANGE`` (unit normals, offsets in image pixels; cached per rig)."""
+    hit = _SCALE_CACHE.get(id(rig))
+    if hit is not None and hit[0] is rig:
+        return hit[1]
+    L = rig.beam.length_m
+    pos = np.concatenate([[rig.beam.pivot_from_left_m], np.linspace(0.05 * L, 0.95 * L, 9)])
+    aa = np.repeat([0.0, -0.15, 0.15], len(pos))
+    XY = position_to_plane(rig, np.tile(pos, 3), aa)
+    up = np.column_stack([np.sin(aa), np.cos(aa)]) * _NORMAL_STEP_M
+    img = plane_to_image(rig, np.vstack([XY, XY + up]))
+    k = np.hypot(*(img[len(aa):] - img[:len(aa)]).T) / _NORMAL_STEP_M
+    k0 = float(k[0])
+    change = float(np.max(np.abs(k / k0 - 1.0)))
+    out = k0 if change >= SCALED_PROFILES_MIN_CHANGE else math.nan
+    if len(_SCALE_CACHE) > 8:
+        _SCALE_CACHE.clear()
+    _SCALE_CACHE[id(rig)] = (rig, out)
+    return out
+
+
+def _across(rel: np.ndarray, nrm: np.ndarray) -> np.ndarray:
+    """Distance (image pixels) of points ``rel`` (relative to each row's centre) from each row's
+    line along its normal ``nrm`` (whatever its length)."""
+    return np.abs(rel[:, 0] * nrm[:, 1] - rel[:, 1] * nrm[:, 0]) / np.hypot(nrm[:, 0], nrm[:, 1])
 
 
 _GEOM_STEP_RAD = 2e-3
@@ -159,7 +226,8 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
     its rows are needed, vectorised): the tracking path's angle changes every frame.
 
     The table's step (2 mrad) makes linear interpolation exact to ~1e-4 px (the points move
-    along circles of a few hundred pixels: error ``step^2 / 8 * |d2p/da2|``); for angles
+    along circles of a few hundred pixels: error ``step^2 / 8 * |d2p/da2|``; the normals turn
+    by 2 mrad a step, so their length interpolated is short by ~5e-7); for angles
     outside the table (beyond ``+/- 0.5 rad``) the geometry is computed directly.
     """
     angles = np.asarray(angles, dtype=np.float64)
@@ -171,7 +239,6 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
             f1 = u1 - i1
             p = pts[i1] + f1 * (pts[i1 + 1] - pts[i1])
             n = nrm[i1] + f1 * (nrm[i1 + 1] - nrm[i1])
-            n /= np.sqrt((n * n).sum(axis=-1))[..., None]
             return p[None], n[None]
     grid, pts, nrm = _geometry_table(rig, positions, angles)
     u = (angles - grid[0]) / _GEOM_STEP_RAD
@@ -181,7 +248,6 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
     f = (u - i)[:, None, None]
     p = pts[i] + f * (pts[i + 1] - pts[i])
     n = nrm[i] + f * (nrm[i + 1] - nrm[i])
-    n /= np.sqrt((n * n).sum(axis=-1))[..., None]
     return p, n
 
 
@@ -364,7 +430,7 @@ def _row_derivatives(image, pts: np.ndarray, nrm: np.ndarray, t: np.ndarray, exc
     use = ~np.isnan(D[:, 0])
     if exclude_xy is not None and exclude_r > 0:
         rel = np.asarray(exclude_xy)[None, :] - pts
-        use &= np.abs(rel[:, 0] * nrm[:, 1] - rel[:, 1] * nrm[:, 0]) > exclude_r
+        use &= _across(rel, nrm) > exclude_r
     return D, use
 
 
@@ -384,8 +450,7 @@ def _good(res: BeamAngle, params: BeamAngleParams, rig: Rig | None = None,
                                 float(params.band_px or rig.detection.search_margin_px))
     pts, nrm = _geometry_at(rig, np.array([res.angle_rad]), positions)
     rel = np.asarray(exclude_xy, np.float64)[None, :] - pts[0]
-    hidden = int(np.count_nonzero(np.abs(rel[:, 0] * nrm[0][:, 1] - rel[:, 1] * nrm[0][:, 0])
-                                  <= exclude_radius_px))
+    hidden = int(np.count_nonzero(_across(rel, nrm[0]) <= exclude_radius_px))
     return res.rows_used >= params.min_row_fraction * (params.stations - hidden)
 
 
@@ -509,8 +574,7 @@ def _fit(image, rig, angle, positions, t, exclude_xy, exclude_r, edge_offset, pa
         # distance from the ball centre to each row's segment (rows are short: use the centre point
         # and the along-row distance)
         rel = np.asarray(exclude_xy)[None, :] - pts
-        along = np.abs(rel[:, 0] * nrm[:, 1] - rel[:, 1] * nrm[:, 0])
-        use &= along > exclude_r
+        use &= _across(rel, nrm) > exclude_r
     n_use = np.count_nonzero(use)
     if n_use < params.min_rows:
         return NO_ANGLE

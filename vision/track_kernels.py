@@ -957,14 +957,13 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
         return (FALLBACK, nan, nan, 0, nan)
     f1 = u1 - i1
     pts = np.empty((S, 2))
-    nrm = np.empty((S, 2))
+    nrm = np.empty((S, 2))      # (the plane's normal at the pivot's scale, beam_angle._geometry)
+    nlen = np.empty(S)
     for q in range(S):
         for a in range(2):
             pts[q, a] = pts_tab[i1, q, a] + f1 * (pts_tab[i1 + 1, q, a] - pts_tab[i1, q, a])
             nrm[q, a] = nrm_tab[i1, q, a] + f1 * (nrm_tab[i1 + 1, q, a] - nrm_tab[i1, q, a])
-        ln = math.sqrt(nrm[q, 0] * nrm[q, 0] + nrm[q, 1] * nrm[q, 1])
-        nrm[q, 0] /= ln
-        nrm[q, 1] /= ln
+        nlen[q] = math.sqrt(nrm[q, 0] * nrm[q, 0] + nrm[q, 1] * nrm[q, 1])
     # the profiles (beam_angle._profiles): float32 maps, constant 0 outside, rows leaving the image
     # are NaN (a row is inside when both its ends are: rows are straight, the image convex)
     # (a row near the ball, not used, is not sampled: nothing downstream reads an unused row)
@@ -989,7 +988,7 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
         use[q] = inside
         if inside and ex_r > 0:
             rx, ry = ex_x - pts[q, 0], ex_y - pts[q, 1]
-            use[q] = abs(rx * nrm[q, 1] - ry * nrm[q, 0]) > ex_r
+            use[q] = abs(rx * nrm[q, 1] - ry * nrm[q, 0]) / nlen[q] > ex_r
         if not use[q]:
             for j in range(M - 1):
                 D[q, j] = np.float32(nan)

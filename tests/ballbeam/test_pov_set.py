@@ -147,6 +147,15 @@ BOUNDS = {
     "black_glossy +endstop": (16, 0.15, 0.3, 0.5, 1.0, 1.5),
     "steel_rods +endstop": (12, 0.6, 1.0, 5.0, None, 1.5),
     "yellow_far +endstop": (16, 1.1, 2.8, 1.0, 3.0, 2.0),
+    # the camera 35 deg to the side and 22 deg above, a wide-angle lens (added in the fourteenth
+    # session as a holdout): before the beam angle's profiles spanned the same offsets in the
+    # plane at every station (vision.beam_angle._geometry) 14/16 at 2.60 / 4.88 mm, its angles
+    # 83 mrad rms off; after 16/16 0.789 / 1.431 mm, 2.34 mrad, h -4.0 +/- 3.9, pivot -1.3.
+    # With the board: 0/16 before the radius came from the pose where the plane stretches the
+    # ball's width (calibrate_rig._seen_radius_m: 22.5 mm for 19.0); after 16/16 0.514 / 1.161
+    # mm, 0.63 mrad, h -1.0, pivot -1.0 (bench_pov.py)
+    "oblique_wide_colour": (16, 1.0, 2.0, 3.5, None, 2.5),
+    "oblique_wide_colour --plane": (16, 0.7, 1.5, 1.0, 1.5, 1.5),
 }
 
 

@@ -816,6 +816,31 @@ def all_rigs() -> list[Rig]:
             ball_look="blue glossy ball, darker than the bright wall behind it",
             polarity="dark", image_ext="jpg", colour_stats=True, teach_tilt_range=(0.08, 0.15),
             track_end_angles=True, jpeg_optimize=True, noball_angles=(0.0, 0.11)),
+        # ---- appended in the fourteenth session, a holdout like the two above: a camera far from
+        # square to the beam and a wide-angle lens (measured before anything was changed for it)
+        Rig(name="oblique_wide_colour",
+            title="magenta ball on an aluminium beam seen 35 deg from the side, wide-angle lens, colour",
+            varies="colour camera (JPEG q92), 960x540: a magenta rubber ball on a brushed "
+                   "aluminium flat beam before a light wall; the camera 35 deg to the right of the "
+                   "beam's normal and 22 deg above, 0.85 m from the pivot, so the beam's near end "
+                   "is 0.65 m away and its far end 1.07 m (the ball 15 -> 9 px); a wide-angle lens "
+                   "(85 deg across) with strong barrel distortion; a ceiling lamp and a fill",
+            inc="oblique_wide_colour.inc", width=960, height=540, fx=525.0, fy=525.0, cx=481.1,
+            cy=268.7, dist=(-0.28, 0.09, 0.0003, -0.0002, -0.012),
+            cam_pos=(0.85 * math.sin(math.radians(35)) * math.cos(math.radians(22)),
+                     0.03 + 0.85 * math.sin(math.radians(22)),
+                     0.85 * math.cos(math.radians(35)) * math.cos(math.radians(22))),
+            cam_target=(0.0, 0.03, 0.0), cam_roll_deg=0.0,
+            length_m=0.80, pivot_from_left_m=0.40, ball_radius_m=0.019, beam_kind="flat",
+            beam={"depth_m": 0.040, "thick_m": 0.020, "contact_w": 0.012},
+            lamps=[_lamp((0.2, 1.1, 0.6), (1.5, 1.46, 1.38), 1.8),
+                   _lamp((-1.0, 0.5, 0.9), (0.45, 0.46, 0.50), 1.8)],
+            board=(9, 6, 0.035), board_depth_m=(0.38, 0.5),
+            room={"wall_z": -0.30, "table_y": -0.26, "table_front_z": 0.14},
+            ball_look="magenta matte rubber ball, darker than the wall in grey",
+            polarity="dark", image_ext="jpg", colour_stats=True, teach_tilt_range=(0.08, 0.15),
+            track_end_angles=True, jpeg_optimize=True, noball_angles=(0.0, -0.12),
+            aa="+A0.1 +AM2 +R2"),
     ]
     return rigs
 
