@@ -37,6 +37,7 @@ from calibration.rig_pose import (
     fit_pivot_height_on_plane,
     fit_rig_pose,
     measured_or_typed,
+    sphere_radius_m,
     tilt_position_error_m,
 )
 from calibration.teach_in import TeachInResult, TeachPoint, build_rig, fit_teach_in, nominal_camera
@@ -773,19 +774,15 @@ def _radius_from_pose(plane, camera: CameraModel, dets: list) -> list[float]:
     """Each ball's radius (m) from its apparent radius and its distance from the camera, its
     centre on the plane of the ball's centre (z = 0 of the plane's pose)."""
     R, _ = cv2.Rodrigues(np.asarray(plane.rvec_cam_rig, np.float64))
-    t = np.asarray(plane.t_cam_rig_m, np.float64)
-    centre = -R.T @ t
-    f = math.sqrt(camera.fx_px * camera.fy_px)
+    centre = -R.T @ np.asarray(plane.t_cam_rig_m, np.float64)
     out = []
     for d in dets:
-        u = camera.undistort_px(np.array([[d.x_px, d.y_px]]))
-        ray = R.T @ np.array([(u[0, 0] - camera.cx_px) / camera.fx_px, (u[0, 1] - camera.cy_px) / camera.fy_px, 1.0])
+        u = camera.undistort_px(np.array([[d.x_px, d.y_px]]))[0]
+        ray = R.T @ np.array([(u[0] - camera.cx_px) / camera.fx_px, (u[1] - camera.cy_px) / camera.fy_px, 1.0])
         if abs(ray[2]) < 1e-12:
             continue
-        D = abs(centre[2] / ray[2]) * float(np.linalg.norm(ray))
-        J = camera.distortion_jacobian(u)[0]
-        r = d.radius_px / math.sqrt(abs(float(np.linalg.det(J))))
-        out.append(r * D / math.sqrt(f * f + r * r))
+        distance = abs(centre[2] / ray[2]) * float(np.linalg.norm(ray))
+        out.append(sphere_radius_m(camera, d.x_px, d.y_px, d.radius_px, distance))
     return out
 
 

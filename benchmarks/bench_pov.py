@@ -56,10 +56,11 @@ import yaml
 
 from ballbeam.calibrate_rig import calibrate_beam
 import calibration.rig_pose as rig_pose
-from calibration.beam_map import image_to_plane, plane_to_position
+from calibration.beam_map import image_to_plane, plane_to_image, plane_to_position, position_to_plane
+from calibration.camera_model import CameraModel
 from calibration.intrinsics import calibrate_files
 from calibration.patterns import PatternSpec
-from calibration.rig import BeamGeometry, PlaneMap, Rig
+from calibration.rig import BeamGeometry, DetectionSettings, PlaneMap, Rig
 from calibration.rig_file import save_camera
 from vision.appearance import to_grey
 from vision.sensor import BallSensor
@@ -219,6 +220,9 @@ def main() -> None:
                     help="every image of the rigs resized to WxH first (cubic; JPEG quality 92), e.g. "
                          "4000x3000 for photos at phone resolution; the 'true rig' column then does not "
                          "apply (its camera is the rendered size's)")
+    ap.add_argument("--scales", action="store_true",
+                    help="only print each rig's plane scale across the beam along it, as rendered (what "
+                         "vision.beam_angle.SCALED_PROFILES_MIN_CHANGE is compared with)")
     ap.add_argument("--tilt-prior", type=float, default=None, metavar="RAD",
                     help="the pose fit's prior sigma on the plane's tilt about the beam's axis for this run "
                          "(calibration.rig_pose.PITCH_PRIOR_SIGMA_RAD, default its value): how that value "
@@ -229,6 +233,9 @@ def main() -> None:
     cv2.setNumThreads(1)
     data = Path(args.data)
     names = args.rig or sorted(p.name for p in data.iterdir() if (p / "truth.csv").exists())
+    if args.scales:
+        scales_table(data, names)
+        return
     if args.size:
         w, h = (int(v) for v in args.size.lower().split("x"))
         tmp = tempfile.TemporaryDirectory()
@@ -243,6 +250,42 @@ def main() -> None:
                "plane": "calibrated with the board flat on the beam's front face too (--plane; the offset from "
                         "its surface to the ball-centre plane typed)"}[mode])
         table(data, names, mode == "plane", mode == "endstop")
+
+
+def scales_table(data: Path, names: list) -> None:
+    """Each rig's scale across the beam (image pixels per metre along the plane's normal) over
+    the beam at 0 and +/-0.15 rad, as a share of the pivot's when level, as rendered; and whether
+    the beam angle's profiles follow it on that rig (``vision.beam_angle.plane_scale_px``)."""
+    from vision import beam_angle
+
+    print(f"plane scale across the beam along it, as rendered (profiles scaled from a change of "
+          f"{beam_angle.SCALED_PROFILES_MIN_CHANGE:.0%})")
+    print(f"{'rig':22s} {'min':>6s} {'max':>6s}  profiles")
+    for name in names:
+        _, truth = load(data / name)
+        c, b = truth["camera"], truth["beam"]
+        K = c["camera_matrix"]
+        cam = CameraModel(int(c["image_width"]), int(c["image_height"]), K[0][0], K[1][1], K[0][2], K[1][2],
+                          tuple(float(v) for v in c["dist_coeffs"]))
+        rig = Rig(camera=cam, plane=PlaneMap.from_pose(cam, np.asarray(c["rvec_cam_rig"], float),
+                                                       np.asarray(c["t_cam_rig_m"], float)),
+                  beam=BeamGeometry(length_m=b["length_m"], pivot_from_left_m=b["pivot_from_left_m"],
+                                    ball_centre_height_m=b["ball_centre_height_m"], ball_radius_m=b["ball_radius_m"]),
+                  detection=DetectionSettings())
+        L = rig.beam.length_m
+        pos = np.linspace(0.05 * L, 0.95 * L, 9)
+        k = []
+        for a in (-0.15, 0.0, 0.15):
+            XY = position_to_plane(rig, pos, np.full_like(pos, a))
+            up = np.column_stack([np.full_like(pos, np.sin(a)), np.full_like(pos, np.cos(a))]) * 0.005
+            img = plane_to_image(rig, np.vstack([XY, XY + up]))
+            k.append(np.hypot(*(img[len(pos):] - img[:len(pos)]).T) / 0.005)
+        XY0 = position_to_plane(rig, np.array([b["pivot_from_left_m"]]), np.array([0.0]))
+        img0 = plane_to_image(rig, np.vstack([XY0, XY0 + [[0.0, 0.005]]]))
+        k0 = float(np.hypot(*(img0[1] - img0[0]))) / 0.005
+        k = np.concatenate(k) / k0
+        scaled = math.isfinite(beam_angle.plane_scale_px(rig))
+        print(f"{name:22s} {k.min():6.3f} {k.max():6.3f}  {'in the plane' if scaled else 'image pixels'}")
 
 
 def _resized(data: Path, names: list, w: int, h: int, out: Path) -> Path:

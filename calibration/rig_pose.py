@@ -393,6 +393,18 @@ def tilt_position_error_m(camera: CameraModel, rvec_cam_rig, t_cam_rig_m, beam: 
     return worst
 
 
+def sphere_radius_m(camera: CameraModel, x_px: float, y_px: float, radius_px: float, distance_m: float) -> float:
+    """A sphere's radius (m) from its outline's apparent radius (``radius_px`` at ``(x_px,
+    y_px)``, distorted pixels) and its centre's distance from the camera: a sphere of radius
+    ``rho`` at distance ``D`` appears with the semi-minor axis ``f rho / sqrt(D^2 - rho^2)``,
+    so ``rho = r D / sqrt(f^2 + r^2)``, ``r`` in undistorted pixels (the lens scales the
+    apparent size locally)."""
+    J = camera.distortion_jacobian(camera.undistort_px(np.array([[x_px, y_px]])))[0]
+    r = radius_px / math.sqrt(abs(float(np.linalg.det(J))))
+    f = math.sqrt(camera.fx_px * camera.fy_px)
+    return r * distance_m / math.sqrt(f * f + r * r)
+
+
 def ball_radius_from_images(camera: CameraModel, fit: RigPoseFit, points: Sequence[PosePoint],
                             beam: BeamGeometry) -> tuple[float, float]:
     """The ball's radius (m) and its spread (one sigma of the mean) from the apparent radii of
@@ -401,18 +413,13 @@ def ball_radius_from_images(camera: CameraModel, fit: RigPoseFit, points: Sequen
     r^2)``."""
     R, _ = cv2.Rodrigues(np.asarray(fit.rvec_cam_rig))
     t = np.asarray(fit.t_cam_rig_m)
-    f = math.sqrt(camera.fx_px * camera.fy_px)
     est = []
     for q in points:
         if not (math.isfinite(q.radius_px) and math.isfinite(q.position_m)):
             continue
         P = ball_centre_rig(np.array([q.position_m]), np.array([q.angle_rad]), fit.pivot_from_left_m,
                             fit.ball_centre_height_m)[0]
-        D = float(np.linalg.norm(R @ P + t))
-        # the lens scales the apparent size locally: measure it in undistorted pixels
-        J = camera.distortion_jacobian(camera.undistort_px(np.array([[q.x_px, q.y_px]])))[0]
-        r = q.radius_px / math.sqrt(abs(float(np.linalg.det(J))))
-        est.append(r * D / math.sqrt(f * f + r * r))
+        est.append(sphere_radius_m(camera, q.x_px, q.y_px, q.radius_px, float(np.linalg.norm(R @ P + t))))
     if not est:
         return math.nan, math.nan
     e = np.asarray(est)

@@ -174,13 +174,14 @@ _NORMAL_STEP_M = 0.005
 #: below it unit normals, as before: the offset of a 20-25 px edge then drifts by under 2-2.5 px
 #: along the beam, inside the 3 px window the calibrated edge is looked for in, while the
 #: scale's change comes from the pose's least certain part (its tilt about the beam's axis,
-#: seen through perspective alone). POV-Ray's rigs as rendered: 0.82-1.27 oblique_wide_colour
+#: seen through perspective alone; a rig's own map decides). POV-Ray's rigs as rendered
+#: (``python benchmarks/bench_pov.py --scales``): 0.82-1.27 oblique_wide_colour
 #: (35 deg to the side), 0.85-1.16 chrome_channel, 0.92-1.11 blue_backlit_colour, 0.94-1.09
 #: green_clutter_colour, 0.95-1.06 orange_rods_colour and white_sidelit, the other seven within
 #: 0.96-1.04. Chosen on their bench_pov.py tables (scratch runs, fourteenth session): scaled on
 #: all, green_clutter from its images 0.47 -> 1.04 mm (its fitted tilt 2.5 -> 5.5 deg off); from
 #: 0.05, green_clutter_colour with its board 0.57 -> 1.10 mm; from 0.10 (the final tables) the
-#: seven under it as before, oblique_wide_colour from its images 2.60 -> 0.79 mm (83 -> 2.3
+#: other rigs' cells as before but blue_backlit_colour 0.24 -> 0.20 mm, oblique_wide_colour from its images 2.60 -> 0.79 mm (83 -> 2.3
 #: mrad), with its board 0/16 -> 16/16 at 0.51 mm, chrome_channel from its images 16/16 at 3.86
 #: mm -> 13/16 at 4.68 (with its board 5/16 at 1.96 -> 13/16 at 4.40)
 SCALED_PROFILES_MIN_CHANGE = 0.10
