@@ -723,8 +723,8 @@ def beam_thickness(greys: list[np.ndarray], rig: Rig, dets: list, level: list[in
         if not below:
             continue
         o_bot = max(below, key=lambda t: abs(t[1]))[0]
-        # pixels across the beam -> metres, at the pivot: the plane's up normal, 10 px
-        XY = image_to_plane(rig, plane_to_image(rig, np.array([[0.0, 0.0], [0.0, 0.01]])))
+        # pixels across the beam -> metres, at the pivot (the offsets' scale there: both with
+        # unit and with scaled profiles, vision.beam_angle.plane_scale_px): the plane's up normal
         px = plane_to_image(rig, np.array([[0.0, 0.0], [0.0, 0.01]]))
         m_per_px = 0.01 / max(float(np.hypot(*(px[1] - px[0]))), 1e-9)
         hs.append((top[0][0] - o_bot) * m_per_px)

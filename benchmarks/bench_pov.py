@@ -56,7 +56,7 @@ import yaml
 
 from ballbeam.calibrate_rig import calibrate_beam
 import calibration.rig_pose as rig_pose
-from calibration.beam_map import image_to_plane, plane_to_image, plane_to_position, position_to_plane
+from calibration.beam_map import image_to_plane, plane_to_position
 from calibration.camera_model import CameraModel
 from calibration.intrinsics import calibrate_files
 from calibration.patterns import PatternSpec
@@ -272,20 +272,9 @@ def scales_table(data: Path, names: list) -> None:
                   beam=BeamGeometry(length_m=b["length_m"], pivot_from_left_m=b["pivot_from_left_m"],
                                     ball_centre_height_m=b["ball_centre_height_m"], ball_radius_m=b["ball_radius_m"]),
                   detection=DetectionSettings())
-        L = rig.beam.length_m
-        pos = np.linspace(0.05 * L, 0.95 * L, 9)
-        k = []
-        for a in (-0.15, 0.0, 0.15):
-            XY = position_to_plane(rig, pos, np.full_like(pos, a))
-            up = np.column_stack([np.full_like(pos, np.sin(a)), np.full_like(pos, np.cos(a))]) * 0.005
-            img = plane_to_image(rig, np.vstack([XY, XY + up]))
-            k.append(np.hypot(*(img[len(pos):] - img[:len(pos)]).T) / 0.005)
-        XY0 = position_to_plane(rig, np.array([b["pivot_from_left_m"]]), np.array([0.0]))
-        img0 = plane_to_image(rig, np.vstack([XY0, XY0 + [[0.0, 0.005]]]))
-        k0 = float(np.hypot(*(img0[1] - img0[0]))) / 0.005
-        k = np.concatenate(k) / k0
+        _, lo, hi = beam_angle.plane_scale_change(rig)
         scaled = math.isfinite(beam_angle.plane_scale_px(rig))
-        print(f"{name:22s} {k.min():6.3f} {k.max():6.3f}  {'in the plane' if scaled else 'image pixels'}")
+        print(f"{name:22s} {lo:6.3f} {hi:6.3f}  {'in the plane' if scaled else 'image pixels'}")
 
 
 def _resized(data: Path, names: list, w: int, h: int, out: Path) -> Path:

@@ -181,9 +181,10 @@ _NORMAL_STEP_M = 0.005
 #: 0.96-1.04. Chosen on their bench_pov.py tables (scratch runs, fourteenth session): scaled on
 #: all, green_clutter from its images 0.47 -> 1.04 mm (its fitted tilt 2.5 -> 5.5 deg off); from
 #: 0.05, green_clutter_colour with its board 0.57 -> 1.10 mm; from 0.10 (the final tables) the
-#: other rigs' cells as before but blue_backlit_colour 0.24 -> 0.20 mm, oblique_wide_colour from its images 2.60 -> 0.79 mm (83 -> 2.3
-#: mrad), with its board 0/16 -> 16/16 at 0.51 mm, chrome_channel from its images 16/16 at 3.86
-#: mm -> 13/16 at 4.68 (with its board 5/16 at 1.96 -> 13/16 at 4.40)
+#: other rigs' cells as before but blue_backlit_colour 0.24 -> 0.20 mm; oblique_wide_colour
+#: from its images 2.60 -> 0.79 mm (83 -> 2.3 mrad), with its board 0/16 -> 16/16 at 0.51 mm;
+#: chrome_channel from its images 16/16 at 3.86 mm -> 13/16 at 4.68 (with its board 5/16 at
+#: 1.96 -> 13/16 at 4.40)
 SCALED_PROFILES_MIN_CHANGE = 0.10
 _SCALE_CACHE: dict = {}
 
@@ -196,6 +197,18 @@ def plane_scale_px(rig: Rig) -> float:
     hit = _SCALE_CACHE.get(id(rig))
     if hit is not None and hit[0] is rig:
         return hit[1]
+    k0, lo, hi = plane_scale_change(rig)
+    out = k0 if max(1.0 - lo, hi - 1.0) >= SCALED_PROFILES_MIN_CHANGE else math.nan
+    if len(_SCALE_CACHE) > 8:
+        _SCALE_CACHE.clear()
+    _SCALE_CACHE[id(rig)] = (rig, out)
+    return out
+
+
+def plane_scale_change(rig: Rig) -> tuple[float, float, float]:
+    """The plane's scale across the beam: image pixels per metre along its normal at the
+    ball-centre point above the pivot, level; and its least and largest share of that over the
+    beam (9 points from 5 to 95 % of the length) at 0 and +/-0.15 rad."""
     L = rig.beam.length_m
     pos = np.concatenate([[rig.beam.pivot_from_left_m], np.linspace(0.05 * L, 0.95 * L, 9)])
     aa = np.repeat([0.0, -0.15, 0.15], len(pos))
@@ -203,13 +216,8 @@ def plane_scale_px(rig: Rig) -> float:
     up = np.column_stack([np.sin(aa), np.cos(aa)]) * _NORMAL_STEP_M
     img = plane_to_image(rig, np.vstack([XY, XY + up]))
     k = np.hypot(*(img[len(aa):] - img[:len(aa)]).T) / _NORMAL_STEP_M
-    k0 = float(k[0])
-    change = float(np.max(np.abs(k / k0 - 1.0)))
-    out = k0 if change >= SCALED_PROFILES_MIN_CHANGE else math.nan
-    if len(_SCALE_CACHE) > 8:
-        _SCALE_CACHE.clear()
-    _SCALE_CACHE[id(rig)] = (rig, out)
-    return out
+    ratio = k / k[0]
+    return float(k[0]), float(ratio.min()), float(ratio.max())
 
 
 def _across(rel: np.ndarray, nrm: np.ndarray) -> np.ndarray:
