@@ -183,7 +183,7 @@ _NORMAL_STEP_M = 0.005
 #: 0.05, green_clutter_colour with its board 0.57 -> 1.10 mm; from 0.10 (the final tables) the
 #: other rigs' cells as before but blue_backlit_colour 0.24 -> 0.20 mm; oblique_wide_colour
 #: from its images 2.60 -> 0.79 mm (83 -> 2.3 mrad), with its board 0/16 -> 16/16 at 0.51 mm;
-#: chrome_channel from its images 16/16 at 3.86 mm -> 13/16 at 4.68 (with its board 5/16 at
+#: chrome_channel from its images 16/16 at 3.86 mm -> 12/16 at 4.69 (with its board 5/16 at
 #: 1.96 -> 13/16 at 4.40)
 SCALED_PROFILES_MIN_CHANGE = 0.10
 _SCALE_CACHE: dict = {}
@@ -223,7 +223,9 @@ def plane_scale_change(rig: Rig) -> tuple[float, float, float]:
 def _across(rel: np.ndarray, nrm: np.ndarray) -> np.ndarray:
     """Distance (image pixels) of points ``rel`` (relative to each row's centre) from each row's
     line along its normal ``nrm`` (whatever its length)."""
-    return np.abs(rel[:, 0] * nrm[:, 1] - rel[:, 1] * nrm[:, 0]) / np.hypot(nrm[:, 0], nrm[:, 1])
+    d = np.abs(rel[:, 0] * nrm[:, 1] - rel[:, 1] * nrm[:, 0])
+    ln = np.hypot(nrm[:, 0], nrm[:, 1])
+    return np.where(np.abs(ln - 1.0) < _UNIT_TOL, d, d / ln)
 
 
 _GEOM_STEP_RAD = 2e-3
@@ -235,8 +237,9 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
     its rows are needed, vectorised): the tracking path's angle changes every frame.
 
     The table's step (2 mrad) makes linear interpolation exact to ~1e-4 px (the points move
-    along circles of a few hundred pixels: error ``step^2 / 8 * |d2p/da2|``; the normals turn
-    by 2 mrad a step, so their length interpolated is short by ~5e-7); for angles
+    along circles of a few hundred pixels: error ``step^2 / 8 * |d2p/da2|``; the normals'
+    directions are normalised and their lengths interpolated, so a table of unit normals gives
+    unit normals); for angles
     outside the table (beyond ``+/- 0.5 rad``) the geometry is computed directly.
     """
     angles = np.asarray(angles, dtype=np.float64)
@@ -248,6 +251,7 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
             f1 = u1 - i1
             p = pts[i1] + f1 * (pts[i1 + 1] - pts[i1])
             n = nrm[i1] + f1 * (nrm[i1 + 1] - nrm[i1])
+            n = _renormalised(n, nrm[i1], nrm[i1 + 1], f1)
             return p[None], n[None]
     grid, pts, nrm = _geometry_table(rig, positions, angles)
     u = (angles - grid[0]) / _GEOM_STEP_RAD
@@ -257,7 +261,22 @@ def _geometry_at(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[n
     f = (u - i)[:, None, None]
     p = pts[i] + f * (pts[i + 1] - pts[i])
     n = nrm[i] + f * (nrm[i + 1] - nrm[i])
-    return p, n
+    return p, _renormalised(n, nrm[i], nrm[i + 1], f[..., 0])
+
+
+def _renormalised(n: np.ndarray, n0: np.ndarray, n1: np.ndarray, f) -> np.ndarray:
+    """Normals interpolated between two table rows, ``n``: their direction normalised, their
+    length the rows' lengths interpolated; rows of unit normals (within ``_UNIT_TOL``) give unit
+    normals, as the table of image-pixel profiles always did (the kernel,
+    ``vision.track_kernels.beam_fit``, does the same per station)."""
+    l0, l1 = np.sqrt((n0 * n0).sum(axis=-1)), np.sqrt((n1 * n1).sum(axis=-1))
+    ln = np.where((np.abs(l0 - 1.0) < _UNIT_TOL) & (np.abs(l1 - 1.0) < _UNIT_TOL), 1.0, l0 * (1.0 - f) + l1 * f)
+    n /= (np.sqrt((n * n).sum(axis=-1)) / ln)[..., None]
+    return n
+
+
+#: a table row's normal this close to unit length is a unit normal (:func:`_renormalised`)
+_UNIT_TOL = 1e-9
 
 
 #: rows of the geometry table computed at once when a tracked angle needs a row not yet computed

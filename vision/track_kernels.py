@@ -963,7 +963,18 @@ def beam_fit(img, pts_tab, nrm_tab, grid0, grid_step, angle, t, tm, ex_x, ex_y, 
         for a in range(2):
             pts[q, a] = pts_tab[i1, q, a] + f1 * (pts_tab[i1 + 1, q, a] - pts_tab[i1, q, a])
             nrm[q, a] = nrm_tab[i1, q, a] + f1 * (nrm_tab[i1 + 1, q, a] - nrm_tab[i1, q, a])
-        nlen[q] = math.sqrt(nrm[q, 0] * nrm[q, 0] + nrm[q, 1] * nrm[q, 1])
+        # (beam_angle._geometry_at: the direction normalised, the length interpolated)
+        l0 = math.sqrt(nrm_tab[i1, q, 0] * nrm_tab[i1, q, 0] + nrm_tab[i1, q, 1] * nrm_tab[i1, q, 1])
+        l1 = math.sqrt(nrm_tab[i1 + 1, q, 0] * nrm_tab[i1 + 1, q, 0] + nrm_tab[i1 + 1, q, 1] * nrm_tab[i1 + 1, q, 1])
+        ln = math.sqrt(nrm[q, 0] * nrm[q, 0] + nrm[q, 1] * nrm[q, 1])
+        if abs(l0 - 1.0) < 1e-9 and abs(l1 - 1.0) < 1e-9:       # unit normals (beam_angle._UNIT_TOL)
+            nlen[q] = 1.0
+            nrm[q, 0] /= ln
+            nrm[q, 1] /= ln
+        else:
+            nlen[q] = l0 * (1.0 - f1) + l1 * f1
+            nrm[q, 0] /= ln / nlen[q]
+            nrm[q, 1] /= ln / nlen[q]
     # the profiles (beam_angle._profiles): float32 maps, constant 0 outside, rows leaving the image
     # are NaN (a row is inside when both its ends are: rows are straight, the image convex)
     # (a row near the ball, not used, is not sampled: nothing downstream reads an unused row)
