@@ -764,9 +764,10 @@ def _seen_radius_m(res: TeachInResult, camera: CameraModel, beam: BeamGeometry, 
 #: the radius from the pose replaces the outline's width through the plane where the two differ
 #: by more than this (:func:`_seen_radius_m`): within it the width's bias from the view's
 #: obliquity (1 / cos of the angle to the plane's normal: 1.5 % at 10 degrees) is below the
-#: images' own scatter, and a third of the POV-Ray rigs' calibrations with the board moved by
-#: the change to the other (green_clutter 0.26 -> 0.62 mm, steel_rods taking its pivot block
-#: once: bench_pov.py --mode plane, a scratch run, fourteenth session)
+#: images' own scatter, and taken everywhere it moved two of the POV-Ray rigs' calibrations
+#: with the board (green_clutter 0.26 -> 0.62 mm, steel_rods taking its pivot block once;
+#: green_clutter_colour 1.10 -> 0.62 the other way: bench_pov.py --mode plane, a scratch run
+#: with the threshold at 0, fourteenth session)
 POSE_RADIUS_MIN_CHANGE = 0.05
 
 

@@ -12,8 +12,9 @@ its README). No ground truth exists, so each calibration is judged by what it pr
   detector that moves corners consistently does not flatter its own calibration);
 * ``leave-one-out`` without the view ``*02.jpg`` of either camera, the view OpenCV's own file
   (``left_intrinsics.yml``) fits worst (1.18 px against 0.16-0.38 for the others): no intrinsics
-  predict it better than ~0.9 px (a scratch run: 0.92 ours, 0.92 OpenCV's), the view itself is
-  inconsistent (a bent board or motion), and our calibration refuses it.
+  predict it better than ~0.9 px (the max columns: 0.92-1.25 px whichever method and corners,
+  0.91 for OpenCV's file fitted to it), the view itself is inconsistent (a bent board or
+  motion), and our calibration refuses it.
 
 Methods: ``ours``: ``calibration.intrinsics.calibrate_views`` as ``ballbeam calibrate camera``
 runs it (``cv2.findChessboardCornersSB``, ``cornerSubPix``, views whose RMS is far above the
