@@ -315,27 +315,51 @@ def beam_edge_offset(greys: list[np.ndarray], rig: Rig, dets: list, level: list[
     specular highlight along a rod, which does not turn with the beam); an edge only some images
     show (a shadow, clutter behind) loses to one they all show. The beam's top and bottom edges
     both turn with it: either serves."""
-    per_image = []
-    for i, d in zip(level, dets):
-        edges = beam_edges(greys[i], rig, 0.0, exclude_xy=(d.x_px, d.y_px), exclude_radius_px=2.0 * d.radius_px + 4)
-        below = [(o, abs(s)) for o, s in edges if -4.0 * d.radius_px <= o < -0.3 * d.radius_px]
-        if below:
-            per_image.append(below)
-    if not per_image:
-        return math.nan
-    candidates = []
-    for o0 in sorted({o for below in per_image for o, _ in below}):
-        members = [max((e for e in below if abs(e[0] - o0) <= 1.5), key=lambda e: e[1], default=None)
-                   for below in per_image]
-        members = [m for m in members if m is not None]
-        if 2 * len(members) >= len(per_image):
-            candidates.append((sum(s for _, s in members), float(np.median([o for o, _ in members]))))
+    candidates = _edge_candidates(greys, rig, dets, level, -1)
     if not candidates:
         return math.nan
     top = max(score for score, _ in candidates)
     # edges within EDGE_TIE of the strongest are a tie: the one nearest the ball (the face it
     # rests on; the bottom edge meets the stand, the table or a shadow at steep angles)
     return max(o for score, o in candidates if score >= EDGE_TIE * top)
+
+
+def _edge_candidates(greys: list[np.ndarray], rig: Rig, dets: list, level: list[int], side: int
+                     ) -> list[tuple[float, float]]:
+    """The straight edges on one side of the level ball-centre line (``side`` -1: below, 1: above,
+    between 0.3 and 4 of the ball's radii from it) that at least half the level images show at one
+    offset (within 1.5 px): (summed strength, median offset px) per offset."""
+    per_image = []
+    for i, d in zip(level, dets):
+        edges = beam_edges(greys[i], rig, 0.0, exclude_xy=(d.x_px, d.y_px), exclude_radius_px=2.0 * d.radius_px + 4)
+        near = [(o, abs(s)) for o, s in edges if 0.3 * d.radius_px < side * o <= 4.0 * d.radius_px]
+        if near:
+            per_image.append(near)
+    candidates = []
+    for o0 in sorted({o for near in per_image for o, _ in near}):
+        members = [max((e for e in near if abs(e[0] - o0) <= 1.5), key=lambda e: e[1], default=None)
+                   for near in per_image]
+        members = [m for m in members if m is not None]
+        if members and 2 * len(members) >= len(per_image):
+            candidates.append((sum(s for _, s in members), float(np.median([o for o, _ in members]))))
+    return candidates
+
+
+def beam_is_above(greys: list[np.ndarray], rig: Rig, dets: list, level: list[int]) -> tuple[bool, float, float]:
+    """Whether the beam's edges lie on the up side of the ball-centre line as ``rig`` takes it
+    (a camera upside down, whose image's up is the rig's down: the teach-in's first map takes
+    the image's up, :func:`calibration.teach_in.image_up_sign`), and the two sides' strongest
+    summed edge strengths (below, above). Above only when its edges are ``BEAM_SIDE_RATIO``
+    times as strong as below's: the ball rests on the beam, whose face or rods run along the
+    ball's line just below it in every level image; above it only the wall and what hangs there."""
+    below, above = (max((sc for sc, _ in _edge_candidates(greys, rig, dets, level, side)), default=0.0)
+                    for side in (-1, 1))
+    return above > BEAM_SIDE_RATIO * below and above > 0, below, above
+
+
+#: the beam is taken to be on the image's up side of the ball (the camera upside down) when the
+#: edges there are this many times as strong as those on the other (:func:`beam_is_above`)
+BEAM_SIDE_RATIO = 3.0
 
 
 #: summed strengths of two beam edges closer than this ratio are a tie (:func:`beam_edge_offset`).
@@ -463,6 +487,18 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
     rig_l = build_rig(res, camera, beam, detection=settings)
     greys = ([_along_beam(to_grey(im), rig_l, noise) for _, im in raw] if noise >= DENOISE_MIN_NOISE
              else [to_grey(im) for _, im in images])
+    flip, below, above = beam_is_above(greys, rig_l, [dets[i] for i in level], level)
+    if flip:
+        res = fit_teach_in([points[i] for i in level] + axis, camera, beam, ball_plane, face_plane, plane_rms_px,
+                           projective, up_sign=-res.up_sign)
+        rig_l = build_rig(res, camera, beam, detection=settings)
+        notes.append(f"the beam's edges lie above the ball as the image shows it ({above:.0f} against {below:.0f} "
+                     "below): the camera is upside down; the beam's side taken as down")
+    if res.up_sign == -1:
+        notes.append("the view is mirrored (the beam's left end, position 0, to the right of its right end with the "
+                     "ball above the beam): the rig seen from behind, or a mirrored image (a webcam's mirror "
+                     "setting); positions and angles are the beam's own, from its left end, its right end down "
+                     "positive")
     edge = beam_edge_offset(greys, rig_l, [dets[i] for i in level], level)
     if math.isfinite(edge):
         settings = replace(settings, beam_edge_offset_px=round(edge, 2))
@@ -515,7 +551,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
     dets = refit([im for _, im in images], settings, dets, _teach_in_radius_at(rig0, dets))
     points = [replace(q, x_px=d.x_px, y_px=d.y_px) for q, d in zip(points, dets)]
     res = fit_teach_in([points[i] for i in level] + axis, camera, beam, ball_plane, face_plane, plane_rms_px,
-                       projective)
+                       projective, up_sign=res.up_sign)
     rig0 = build_rig(res, camera, beam, detection=settings)
     angles = _angles(greys, rig0, dets)
     # a ball at a known position tells roughly how far the beam is tilted: an edge that says
@@ -558,7 +594,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
         level = [i for i in level if i not in unmeasured]
         _enough_level(level, points, f"the beam's angle could not be measured in {names}")
         res = fit_teach_in([points[i] for i in level] + axis, camera, beam, ball_plane, face_plane, plane_rms_px,
-                           projective)
+                           projective, up_sign=res.up_sign)
         rig0 = build_rig(res, camera, beam, detection=settings)
     tilted = [i for i, (a, _) in enumerate(angles) if math.isfinite(a) and abs(a) >= MIN_TILT_RAD]
     if any(i in tilted for i in level):     # (a tilted image that happened to fit the line)
@@ -566,7 +602,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
         _enough_level(level, points, "the others are tilted (" + ", ".join(
             Path(points[i].label).name for i in tilted) + ")")
         res = fit_teach_in([points[i] for i in level] + axis, camera, beam, ball_plane, face_plane, plane_rms_px,
-                           projective)
+                           projective, up_sign=res.up_sign)
     dropped = [i for i in range(len(points)) if i not in level and i not in tilted and i not in unmeasured]
     if dropped:
         # a level image whose ball is off the level line: something else was taken for the ball
@@ -584,7 +620,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
         dropped = [i for i in dropped if i not in level]
         if len(level) >= 2:
             res = fit_teach_in([points[i] for i in level] + axis, camera, beam, ball_plane, face_plane,
-                               plane_rms_px, projective)
+                               plane_rms_px, projective, up_sign=res.up_sign)
             rig0 = build_rig(res, camera, beam, detection=settings)
     if dropped and len(level) >= 3:
         # the others agree on the line: this image's ball was not found where it must be (the
@@ -694,7 +730,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
         notes.append(f"{len(tilted)} tilted teach-in image(s) not used for the pivot and the ball centre's "
                      f"height: {why}; the level images alone were fitted")
         res = fit_teach_in([points[i] for i in level] + axis, camera, beam, ball_plane, face_plane, plane_rms_px,
-                           projective)
+                           projective, up_sign=res.up_sign)
     if not geometry:
         geometry = _level_geometry(res, camera, beam, dets, level, typed)
         beam = replace(beam, **{g.key: g.value for g in geometry if g.how == "measured" and g.key == "ball_radius_m"})
@@ -851,7 +887,7 @@ def _fit_on_plane(points, dets, greys, angles, level, tilted, axis, camera, beam
     b = replace(beam, **{g.key: g.value for g in geometry})
     if (b.pivot_from_left_m, b.ball_centre_height_m) != (p, h):
         res = fit_teach_in([points[i] for i in level] + axis, camera, b, ball_plane, face_plane, plane_rms_px,
-                           projective)
+                           projective, up_sign=res0.up_sign)
     rms = float(np.sqrt(np.mean(r ** 2))) if r.size else math.nan
     notes.append(f"the pivot and the ball centre's height from {len(tilted)} tilted image(s) with the pattern's "
                  f"plane held: RMS {rms * 1e3:.3f} mm off the rigid beam")
@@ -896,7 +932,7 @@ def _pivot_height_on_plane(points, dets, greys, angles, level, tilted, axis, cam
                                                     angle_sigma_rad=sig_a)
         b = replace(b, pivot_from_left_m=p, ball_centre_height_m=h)
         res = fit_teach_in([points[i] for i in level] + axis, camera, b, ball_plane, face_plane, plane_rms_px,
-                           projective)
+                           projective, up_sign=res0.up_sign)
         rig = build_rig(res, camera, b, detection=settings)
         for i, (a, _) in zip(tilted, _angles([greys[i] for i in tilted], rig, [dets[i] for i in tilted],
                                              [ang[i] for i in tilted])):
@@ -913,8 +949,9 @@ def _tilt_note(fit, camera, beam) -> str:
     +/-0.1 rad)."""
     R = cv2.Rodrigues(np.asarray(fit.rvec_cam_rig, float))[0]
     C = -R.T @ np.asarray(fit.t_cam_rig_m, float)          # the camera centre in the rig frame
-    elev = math.degrees(math.atan2(C[1], C[2]))
-    side = math.degrees(math.atan2(C[0], C[2]))
+    # (behind the plane, Z < 0: the rig seen from behind, teach_in.image_up_sign)
+    elev = math.degrees(math.atan2(C[1], abs(C[2])))
+    side = math.degrees(math.atan2(C[0], abs(C[2])))
     s = math.degrees(fit.sigma_tilt_rad)
     how = ("measured" if fit.sigma_tilt_rad < 0.5 * PITCH_PRIOR_SIGMA_RAD
            else "hardly measured: the prior's sigma; tilted images with the ball at the beam's ends (against "
@@ -922,9 +959,11 @@ def _tilt_note(fit, camera, beam) -> str:
     e = tilt_position_error_m(camera, fit.rvec_cam_rig, fit.t_cam_rig_m, beam, fit.sigma_tilt_rad)
     effect = (f"; a tilt of that sigma moves positions at the beam's ends by up to {e * 1e3:.2f} mm at "
               "+/-0.1 rad" if math.isfinite(e) else "")
-    return (f"camera {float(np.linalg.norm(C)):.2f} m from the pivot axis, {abs(elev):.1f} deg "
+    return (f"camera {float(np.linalg.norm(C)):.2f} m from the pivot axis{', behind the beam' if C[2] < 0 else ''}, "
+            f"{abs(elev):.1f} deg "
             f"{'above' if elev >= 0 else 'below'} the beam's level (+/- {s:.1f} deg, {how}), "
-            f"{abs(side):.1f} deg to its {'right' if side >= 0 else 'left'}{effect}")
+            f"{abs(side):.1f} deg to its {'right' if side >= 0 else 'left'}"
+            f"{' (as the beam sees it: towards its right end)' if C[2] < 0 and abs(side) >= 0.05 else ''}{effect}")
 
 
 def _fit_pose(points, dets, greys, angles, level, tilted, camera, beam, settings, res0, typed):

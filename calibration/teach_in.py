@@ -65,7 +65,8 @@ class TeachInResult:
     ``residual_m``: mapped position minus known position, along the beam (metres);
     ``off_line_m``: mapped height minus expected height (ball: ball_centre_height_m, axis: 0);
     ``leave_one_out_m``: along-beam error of each point predicted by a fit without it (NaN when
-    the others do not determine the model).
+    the others do not determine the model); ``up_sign``: which side of the beam's line was taken
+    as up (:func:`image_up_sign`).
     """
 
     plane: PlaneMap
@@ -83,6 +84,7 @@ class TeachInResult:
     scale_error: float = float("nan")
     notes: tuple[str, ...] = ()
     geometry: tuple = ()     # calibration.rig_pose.MeasuredValue: what was measured, typed, assumed
+    up_sign: int = 1
 
     @property
     def rms_residual_m(self) -> float:
@@ -132,12 +134,12 @@ def _fit_in_plane(q: np.ndarray, pos: np.ndarray, hgt: np.ndarray, pivot: float)
     return O, u, scale
 
 
-def _plane_map_from_line(camera: CameraModel, plane: ScenePlane, O: np.ndarray, u: np.ndarray
-                         ) -> PlaneMap:
+def _plane_map_from_line(camera: CameraModel, plane: ScenePlane, O: np.ndarray, u: np.ndarray,
+                         up_sign: int = 1) -> PlaneMap:
     X = u[0] * np.asarray(plane.e1_cam) + u[1] * np.asarray(plane.e2_cam)
-    Z = np.asarray(plane.normal_cam)
-    Y = np.cross(Z, X)
-    R = np.column_stack([X, Y, Z])
+    Y = up_sign * np.cross(np.asarray(plane.normal_cam), X)
+    # right-handed: Z towards the camera, or away from it for a rig seen from behind (up_sign -1)
+    R = np.column_stack([X, Y, np.cross(X, Y)])
     t = plane.from_plane_coords(O[None, :])[0]
     rvec, _ = cv2.Rodrigues(R)
     return PlaneMap.from_pose(camera, rvec.ravel(), t, source="plane-pose+teach-in")
@@ -222,7 +224,8 @@ def _fit_plane_and_line(camera, points, pos, hgt, beam, ball_plane, face_plane, 
 def fit_with_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGeometry,
                    ball_plane: ScenePlane, face_plane: ScenePlane | None = None,
                    plane_rms_px: float = float("nan"), fit_distance: bool = True,
-                   refine_yaw: bool | None = None, max_distance_change: float = 0.02) -> TeachInResult:
+                   refine_yaw: bool | None = None, max_distance_change: float = 0.02,
+                   up_sign: int | None = None) -> TeachInResult:
     """Teach-in within a known ball-centre plane: rigid beam line, exact plane map.
 
     Parameters
@@ -249,6 +252,10 @@ def fit_with_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: Beam
     max_distance_change : float
         Larger relative distance corrections are refused (warning, no correction): something
         else is wrong (offset, spacing, camera file).
+    up_sign : {1, -1}, optional
+        Which side of the beam's line is up (:func:`image_up_sign`): 1, the plane's normal
+        (towards the camera) times the beam's direction; -1 the other (a rig seen from behind).
+        Default: the side that is up in the image.
     """
     pos = _check_positions(points, beam)
     hgt = _heights(points, beam)
@@ -259,16 +266,22 @@ def fit_with_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: Beam
     def fit(idx):
         sub = [points[i] for i in idx]
         ok_yaw = refine_yaw and len(np.unique(np.round(pos[idx], 6))) >= 3
-        return _fit_plane_and_line(camera, sub, pos[idx], hgt[idx], beam, ball_plane, face_plane,
+        # (the heights along the plane's rotated normal, J u: against it when up is -J u)
+        return _fit_plane_and_line(camera, sub, pos[idx], up_sign * hgt[idx], beam, ball_plane, face_plane,
                                    fit_distance, ok_yaw, max_distance_change)
 
     everything = list(range(len(points)))
+    if up_sign is None:
+        up_sign = 1
+        _, _, u, _, _ = fit(everything)
+        X = u[0] * np.asarray(ball_plane.e1_cam) + u[1] * np.asarray(ball_plane.e2_cam)
+        up_sign = image_up_sign(np.cross(np.asarray(ball_plane.normal_cam), X)[1])
     bp, O, u, scale, notes = fit(everything)
     warnings = []
     if bp is ball_plane and abs(scale - 1) > 0.005:
         warnings.append(f"the teach-in points are {scale:.4f} times as far apart in the plane as their "
                         "positions say: check --plane-offset, the pattern --spacing and the camera file")
-    pm = _plane_map_from_line(camera, bp, O, u)
+    pm = _plane_map_from_line(camera, bp, O, u, up_sign)
     loo = []
     for i in everything:
         rest = [k for k in everything if k != i]
@@ -276,7 +289,7 @@ def fit_with_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: Beam
             loo.append(float("nan"))
             continue
         bpi, Oi, ui, _, _ = fit(rest)
-        r, _ = _residuals(camera, _plane_map_from_line(camera, bpi, Oi, ui), beam, [points[i]], hgt[[i]])
+        r, _ = _residuals(camera, _plane_map_from_line(camera, bpi, Oi, ui, up_sign), beam, [points[i]], hgt[[i]])
         loo.append(float(r[0]))
     assumptions = ["beam level in the teach-in images",
                    "pattern flat on the beam's front face, the ball-centre plane parallel to it at --plane-offset"]
@@ -286,7 +299,7 @@ def fit_with_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: Beam
         assumptions.append("the plane's rotation across the beam is refined from the teach-in points")
     res = _result(camera, pm, beam, points, hgt, "plane pose + rigid beam line", assumptions,
                   warnings, loo, plane_rms_px, scale)
-    return replace(res, notes=tuple(notes))
+    return replace(res, notes=tuple(notes), up_sign=up_sign)
 
 
 # --- no pose: a map along the image line -----------------------------------------------------
@@ -311,12 +324,19 @@ def _fit_1d(u: np.ndarray, pos: np.ndarray, projective: bool):
     return float(a), float(b), float(c)
 
 
-def _line_map(und: np.ndarray, pos: np.ndarray, hgt: np.ndarray, beam: BeamGeometry, projective: bool):
-    """Fit the image line and the 1-D map; returns the homography (undistorted px -> rig XY)."""
+def _line_map(und: np.ndarray, pos: np.ndarray, hgt: np.ndarray, beam: BeamGeometry, projective: bool,
+              up_sign: int | None = None):
+    """Fit the image line and the 1-D map; returns the homography (undistorted px -> rig XY), the
+    line's direction (towards increasing positions) and the up side taken (``up_sign``: 1, the
+    direction turned by -90 deg in the image, up for a beam running left to right; -1 the
+    other; None: :func:`image_up_sign`)."""
     shifted = und.copy()
+    if up_sign is None:
+        _, e = _tls_line(und, pos)
+        up_sign = image_up_sign(-e[0])
     for _ in range(4):    # axis points are moved up onto the ball's line with the current scale
         c0, e = _tls_line(shifted, pos)
-        n_up = np.array([e[1], -e[0]])   # 'up' in the image for a beam running left to right
+        n_up = up_sign * np.array([e[1], -e[0]])
         u = (shifted - c0) @ e
         a, b, c = _fit_1d(u, pos, projective)
         if not a - b * c > 0:       # positions not increasing along the line: refused below
@@ -335,11 +355,11 @@ def _line_map(und: np.ndarray, pos: np.ndarray, hgt: np.ndarray, beam: BeamGeome
     H_uv = np.array([[a - pv * c, 0.0, b - pv], [h * c, k, h], [c, 0.0, 1.0]])
     T = np.array([[e[0], e[1], -c0 @ e], [n_up[0], n_up[1], -c0 @ n_up], [0.0, 0.0, 1.0]])
     H = H_uv @ T
-    return H / H[2, 2], e
+    return H / H[2, 2], e, up_sign
 
 
 def fit_without_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGeometry,
-                      projective: bool | None = None) -> TeachInResult:
+                      projective: bool | None = None, up_sign: int | None = None) -> TeachInResult:
     """Teach-in without a plane pose: similarity (2 points) or 1-D projective map (>= 3).
 
     Parameters
@@ -349,6 +369,8 @@ def fit_without_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: B
         Used to undistort; a nominal camera without distortion when the lens is not calibrated.
     projective : bool, optional
         Default: True with 3 or more distinct positions.
+    up_sign : {1, -1}, optional
+        Which side of the ball's line is up (:func:`_line_map`); default the side up in the image.
     """
     pos = _check_positions(points, beam)
     hgt = _heights(points, beam)
@@ -359,7 +381,7 @@ def fit_without_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: B
         raise CalibrationError("a projective map along the beam needs 3 distinct positions")
     und = camera.undistort_px(np.array([[p.x_px, p.y_px] for p in points], np.float64))
 
-    H, e = _line_map(und, pos, hgt, beam, projective)
+    H, e, up_sign = _line_map(und, pos, hgt, beam, projective, up_sign)
     pm = PlaneMap(tuple(tuple(float(v) for v in row) for row in H),
                   source="teach-in projective" if projective else "teach-in similarity")
     need = 4 if projective else 3
@@ -369,7 +391,7 @@ def fit_without_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: B
         if len(points) < need or len(np.unique(np.round(pos[rest], 6))) < need - 1:
             loo.append(float("nan"))
             continue
-        Hi, _ = _line_map(und[rest], pos[rest], hgt[rest], beam, projective)
+        Hi, _, _ = _line_map(und[rest], pos[rest], hgt[rest], beam, projective, up_sign)
         pmi = PlaneMap(tuple(tuple(float(v) for v in row) for row in Hi))
         r, _ = _residuals(camera, pmi, beam, [points[i]], hgt[[i]])
         loo.append(float(r[0]))
@@ -387,10 +409,10 @@ def fit_without_plane(points: Sequence[TeachPoint], camera: CameraModel, beam: B
     if len(points) == (3 if projective else 2):
         warnings.append("no redundant teach-in points: the residuals are zero by construction; "
                         "add a point to check the fit")
-    if e[0] < 0:
-        warnings.append("positions increase towards the left of the image: is the camera upside down, "
-                        "or are --left and --right swapped?")
-    return _result(camera, pm, beam, points, hgt, model, assumptions, warnings, loo)
+    if e[0] < 0 and up_sign == 1:
+        warnings.append("positions increase towards the left of the image and the ball's side of the beam "
+                        "is down there: is the camera upside down, or are --left and --right swapped?")
+    return replace(_result(camera, pm, beam, points, hgt, model, assumptions, warnings, loo), up_sign=up_sign)
 
 
 # --- common ----------------------------------------------------------------------------------
@@ -422,11 +444,28 @@ def _result(camera, pm, beam, points, hgt, model, assumptions, warnings, loo,
 
 def fit_teach_in(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGeometry,
                  ball_plane: ScenePlane | None = None, face_plane: ScenePlane | None = None,
-                 plane_rms_px: float = float("nan"), projective: bool | None = None) -> TeachInResult:
-    """Teach-in with whichever model the inputs support (see the module docstring)."""
+                 plane_rms_px: float = float("nan"), projective: bool | None = None,
+                 up_sign: int | None = None) -> TeachInResult:
+    """Teach-in with whichever model the inputs support (see the module docstring); ``up_sign``:
+    which side of the beam's line is up (:func:`image_up_sign`, the default)."""
     if ball_plane is not None:
-        return fit_with_plane(points, camera, beam, ball_plane, face_plane, plane_rms_px)
-    return fit_without_plane(points, camera, beam, projective)
+        return fit_with_plane(points, camera, beam, ball_plane, face_plane, plane_rms_px, up_sign=up_sign)
+    return fit_without_plane(points, camera, beam, projective, up_sign)
+
+
+#: a beam's up side is taken as the side up in the image when the normal that would be up by
+#: the right-hand rule (the beam's direction turned -90 deg in the image) points down by more
+#: than this (its image y component, of a unit vector; the beam within ~75 deg of level in the
+#: image): then the rig is seen from behind, or mirrored, not upside down
+UP_FROM_IMAGE_MIN = 0.25
+
+
+def image_up_sign(normal_y: float) -> int:
+    """1, or -1 when the right-hand normal's image y component ``normal_y`` (y down) says it points
+    down (``UP_FROM_IMAGE_MIN``): the up side of the beam's line as the image shows it, for a
+    camera the right way up. A camera upside down is told by the beam's edges below the ball
+    (``ballbeam.calibrate_rig``), which then gives the side explicitly."""
+    return -1 if normal_y > UP_FROM_IMAGE_MIN else 1
 
 
 def nominal_camera(width_px: int, height_px: int) -> CameraModel:

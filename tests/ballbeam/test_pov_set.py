@@ -383,6 +383,37 @@ def test_a_rig_photographed_at_twice_the_resolution_calibrates_and_tracks(tmp_pa
     assert math.sqrt(np.mean(np.square(err))) <= 0.6 and np.max(np.abs(err)) <= 1.2
 
 
+@pytest.mark.parametrize("flip, says", [(1, "the view is mirrored"), (-1, "the camera is upside down"),
+                                         (0, "the camera is upside down")])
+def test_a_rig_seen_from_behind_or_upside_down_measures_positions_from_its_left_end(flip, says, tmp_path, capsys):
+    """ivory_groove's images flipped left to right (``flip`` 1: the rig seen from behind, or a
+    webcam's mirror setting: the beam's left end on the image's right), turned upside down (-1)
+    or both (0, flipped top to bottom): the positions from the left end and the angles, right end
+    down positive, as the beam's own. Before the beam's up side was chosen (the first map takes
+    the image's up, calibration.teach_in.image_up_sign; the beam's edges above the ball say
+    upside down, calibrate_rig.beam_is_above) the mirrored rig measured 4.11 / 10.50 mm, its
+    angles of the wrong sign (178 mrad rms), its height assumed. Measured (bench_pov.py on the
+    flipped copies): 16/16 0.185 / 0.339, 0.185 / 0.330, 0.193 / 0.346 mm; 0.82, 0.81, 0.65 mrad;
+    h 36.7, 36.7, 37.0 mm (36.7 true). The bounds as ivory_groove's own."""
+    d = tmp_path / "ivory_flipped"
+    _copy_rig(DATA / "ivory_groove", d, lambda im: cv2.flip(im, flip))
+    out = tmp_path / "cal"
+    out.mkdir()
+    rig = load_rig(_calibrate(d, out, capsys))
+    assert any(says in n for n in rig.provenance["report"]["notes"])
+    truth = yaml.safe_load(open(d / "rig_truth.yaml"))["beam"]
+    assert abs(rig.beam.ball_centre_height_m - truth["ball_centre_height_m"]) <= 1.0e-3
+    err, ang = [], []
+    for r in csv.DictReader(open(d / "truth.csv")):
+        if r["kind"] == "track":
+            _, m = BallSensor(rig).measure(Frame(cv2.imread(str(d / r["file"]), cv2.IMREAD_UNCHANGED), 0.0, 0))
+            assert m.status is Status.OK
+            err.append(1e3 * (m.position_m - float(r["position_m"])))
+            ang.append(1e3 * (m.beam_angle_rad - float(r["beam_angle_rad"])))
+    assert math.sqrt(np.mean(np.square(err))) <= 0.3 and np.max(np.abs(err)) <= 0.6
+    assert math.sqrt(np.mean(np.square(ang))) <= 1.1
+
+
 def test_frames_far_apart_tracked_in_order_by_one_sensor(tmp_path, capsys):
     """orange_rods' 16 frames (random states: the beam jumps up to 0.25 rad between them, as
     after dropped frames or a restart) through one sensor in order. The angle followed from the
