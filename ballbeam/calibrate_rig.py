@@ -46,7 +46,7 @@ from vision.appearance import to_grey
 from vision.beam_angle import beam_edges, measure_beam_angle
 from vision.denoise import along_line_sigma_px, noise_sigma, smoothed, smoothed_along
 from vision.detector import find_ball_on_line
-from vision.types import Status
+from vision.types import Detection, Status
 from vision.measure import measurement_from_detection
 from vision.sensor import SensorParams
 from vision.sources import to_colour
@@ -301,6 +301,31 @@ def _find_on_tilted(images, greys, dets, points, rig: Rig, strict: bool = True) 
         notes.append(f"{Path(points[i].label).name}: ball found where the level teach-in puts it at "
                      f"{m.angle_rad:+.3f} rad")
     return out, notes
+
+
+def _refound(image: np.ndarray, rig: Rig, dets: list, point: TeachPoint, angle_rad: float, sigma_rad: float,
+             typed) -> Detection | None:
+    """The ball where ``rig`` puts it at ``point``'s position and the beam's measured angle, when
+    that angle is a good edge's (``sigma_rad`` within ``REFIND_MAX_SIGMA_RAD``) and the ball found
+    there implies it (the test :func:`teach_in_from_images` applies to every teach-in ball); else
+    None."""
+    if not sigma_rad <= REFIND_MAX_SIGMA_RAD:
+        return None
+    r = float(np.median([d.radius_px for d in dets if d is not None]))
+    xy = plane_to_image(rig, position_to_plane(rig, np.array([point.position_m]), angle_rad))[0]
+    found = find_near(image, rig.detection, float(xy[0]), float(xy[1]), r)
+    if found is None:
+        return None
+    implied, _ = _implied_angle(rig, found, point.position_m, typed)
+    return found if math.isfinite(implied) and abs(angle_rad - implied) <= max(0.03, 0.5 * abs(implied)) else None
+
+
+#: a beam angle this certain tells where to look again for a ball that contradicts it
+#: (:func:`_refound`): 10 mrad moves a ball 0.5 m from the pivot by 5 mm, a few pixels, which the
+#: search near the spot (``find_near``) covers; the pose fit takes only angles within
+#: MAX_TILT_SIGMA_RAD. (POV-Ray green_clutter's images as JPEG quality 50: a tilted teach-in
+#: image's angle, measured around a poster's hexagon taken for the ball, had 3.1 mrad.)
+REFIND_MAX_SIGMA_RAD = 0.01
 
 
 def beam_edge_offset(greys: list[np.ndarray], rig: Rig, dets: list, level: list[int]) -> float:
@@ -570,6 +595,20 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
                 angles[i] = (m.angle_rad, m.sigma_rad)
             elif math.isfinite(a) and abs(a - implied) <= max(near, 3.0 * s_implied):
                 pass        # the implied angle too uncertain to overrule the edge measured
+            elif math.isfinite(a) and i not in level and (again := _refound(images[i][1], rig0, dets, points[i],
+                                                                            a, sa, typed)) is not None:
+                # the edge a good one, and the ball where the line puts it at that angle: what
+                # was taken for the ball first was something else (a poster's round shape, in
+                # the same place in two images)
+                notes.append(f"{Path(points[i].label).name}: the ball first taken there, ({dets[i].x_px:.0f}, "
+                             f"{dets[i].y_px:.0f}) px, contradicted the beam's edge ({a:+.3f} rad); found again "
+                             "where the level teach-in puts it at that angle")
+                dets[i] = again
+                points[i] = replace(points[i], x_px=again.x_px, y_px=again.y_px)
+                m = measure_beam_angle(greys[i], rig0, a, exclude_xy=(again.x_px, again.y_px),
+                                       exclude_radius_px=2.0 * again.radius_px + 4)
+                if m.ok:     # (measured again without the rows the wrong ball hid)
+                    angles[i] = (m.angle_rad, m.sigma_rad)
             elif math.isfinite(a) and i not in level:
                 # off the level line, and no edge agrees with where the ball is: the one
                 # measured is another straight edge, and an angle taken from it would bend the

@@ -414,6 +414,30 @@ def test_a_rig_seen_from_behind_or_upside_down_measures_positions_from_its_left_
     assert math.sqrt(np.mean(np.square(ang))) <= 1.1
 
 
+def test_a_round_shape_taken_for_the_ball_in_two_teach_in_images_is_found_again_on_the_beam(tmp_path, capsys):
+    """green_clutter's images through JPEG at quality 50 (a webcam's MJPEG at a low bit rate): in
+    teach_03 and teach_05 a hexagon of the poster above the beam, in the same place in both, was
+    taken for the ball (the two images with a finger near the ball); their beams' edges said
+    level and 0.124 rad, the hexagon 1.7 rad, and both images were left out: the pivot came out
+    587.5 +/- 3.7 mm (550 true) and 2 of 16 frames measured another thing, 779 mm off (208 mm rms).
+    Now the ball is looked for where the level line puts it at the edge's angle
+    (calibrate_rig._refound): found in both, 13 of 16 frames at 0.878 / 1.535 mm, none wrong, no
+    false; the pivot 594.8 +/- 10.0 mm and the height held at its assumed 18 mm (said so): the
+    steep tilts' edges at -0.12 rad and beyond are lost at the pivot's 45 mm error, not mended
+    here (bench_pov.py on the copy)."""
+    d = tmp_path / "green_clutter_q50"
+    _copy_rig(DATA / "green_clutter", d, lambda im: cv2.imdecode(
+        cv2.imencode(".jpg", im, [cv2.IMWRITE_JPEG_QUALITY, 50])[1], cv2.IMREAD_UNCHANGED))
+    out = tmp_path / "cal"
+    out.mkdir()
+    rig = load_rig(_calibrate(d, out, capsys))
+    notes = rig.provenance["report"]["notes"]
+    assert sum("contradicted the beam's edge" in n and "found again" in n for n in notes) == 2
+    err, wrong, false = _track_cold(rig, d)
+    assert wrong == 0 and false == 0 and len(err) >= 12
+    assert math.sqrt(np.mean(np.square(err))) <= 1.3 and np.max(np.abs(err)) <= 2.3
+
+
 def test_frames_far_apart_tracked_in_order_by_one_sensor(tmp_path, capsys):
     """orange_rods' 16 frames (random states: the beam jumps up to 0.25 rad between them, as
     after dropped frames or a restart) through one sensor in order. The angle followed from the
