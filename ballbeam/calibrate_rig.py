@@ -128,6 +128,49 @@ def level_subset(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGe
     return idx
 
 
+def consistent_balls(points: Sequence[TeachPoint], camera: CameraModel, beam: BeamGeometry,
+                     projective: bool | None) -> int:
+    """How many of the teach-in balls agree with one rig: the level ones on one line
+    (:func:`level_subset`), and the others where a beam tilted by up to ``TILTED_BAND_RAD`` about
+    a pivot on it can put a ball (off the line by at most that angle times the farther end's
+    distance from the middle, within the beam's length along it). The tilted images count: a
+    thing that moves along another line with the ball (its reflection in a polished table, its
+    shadow) can line up in as many level images as the ball does where a detection failed."""
+    # a thing in the same place (within SAME_PLACE_PX) in images whose balls are typed apart is
+    # a fixture, not the ball: none of them counts
+    xy = np.array([[q.x_px, q.y_px] for q in points])
+    pos = np.array([q.position_m for q in points])
+    fixed = {i for i in range(len(points)) for j in range(len(points))
+             if i != j and math.hypot(*(xy[i] - xy[j])) <= SAME_PLACE_PX
+             and abs(pos[i] - pos[j]) >= 0.02 * beam.length_m}
+    points = [q for i, q in enumerate(points) if i not in fixed]
+    if len(points) < 2:
+        return len(points)
+    idx = level_subset(points, camera, beam, projective)
+    rest = [i for i in range(len(points)) if i not in idx]
+    if len(idx) < 2 or not rest:
+        return len(idx)
+    try:
+        res = fit_teach_in([points[i] for i in idx], camera, beam,
+                           projective=projective if len(idx) >= 4 else False)
+    except CalibrationError:
+        return len(idx)
+    rig = Rig(camera=camera, plane=res.plane, beam=beam)
+    XY = image_to_plane(rig, np.array([[points[i].x_px, points[i].y_px] for i in rest]))
+    L = beam.length_m
+    band = TILTED_BAND_RAD * 0.5 * L
+    near = (np.abs(XY[:, 1] - beam.ball_centre_height_m) <= band) \
+        & (XY[:, 0] + beam.pivot_from_left_m >= -0.05 * L) & (XY[:, 0] + beam.pivot_from_left_m <= 1.05 * L)
+    return len(idx) + int(np.count_nonzero(near))
+
+
+#: the steepest tilt a teach-in image is counted at by :func:`consistent_balls`, rad
+TILTED_BAND_RAD = 0.2
+#: two teach-in balls this close in the image, typed 2 % of the length or more apart, are one
+#: fixture (:func:`consistent_balls`), px
+SAME_PLACE_PX = 2.0
+
+
 def _in_order(points: Sequence[TeachPoint], camera: CameraModel) -> list[int]:
     """Indices of the largest set of ``points`` whose image positions along their line
     (undistorted, the line's total least squares direction) increase with their typed positions
@@ -485,7 +528,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
             pts = [TeachPoint(float(pos), d.x_px, d.y_px, "ball", name) for (pos, _), (name, _), d
                    in zip(ball_at, images, chosen) if d is not None]
             try:
-                return len(level_subset(pts, camera, beam, projective)) if len(pts) >= 2 else len(pts)
+                return consistent_balls(pts, camera, beam, projective) if len(pts) >= 2 else len(pts)
             except CalibrationError:
                 return 0
 

@@ -160,9 +160,12 @@ def evaluate(d: Path, plane: bool = False, endstop: bool = False) -> dict:
     rig_true = true_rig(truth, rig)
     # the fitted pose against the rendered one: the rotation between them in the rig frame, its
     # part about the beam's axis (the tilt the images see only through perspective), degrees
-    dR = (cv2.Rodrigues(np.asarray(rig_true.plane.rvec_cam_rig, float))[0].T
-          @ cv2.Rodrigues(np.asarray(rig.plane.rvec_cam_rig, float))[0])
-    out["tilt_err_deg"] = math.degrees(float(cv2.Rodrigues(dR)[0].ravel()[0]))
+    # (NaN when the calibration fitted no pose: a line map of the level images only)
+    out["tilt_err_deg"] = math.nan
+    if rig.plane.has_pose:
+        dR = (cv2.Rodrigues(np.asarray(rig_true.plane.rvec_cam_rig, float))[0].T
+              @ cv2.Rodrigues(np.asarray(rig.plane.rvec_cam_rig, float))[0])
+        out["tilt_err_deg"] = math.degrees(float(cv2.Rodrigues(dR)[0].ravel()[0]))
     with_true = []          # ours again, through the true rig: the detector's share of the error
     methods = {"ours": [], "Hough": [], "SBD": []}
     found = {k: 0 for k in methods}

@@ -438,6 +438,30 @@ def test_a_round_shape_taken_for_the_ball_in_two_teach_in_images_is_found_again_
     assert math.sqrt(np.mean(np.square(err))) <= 1.3 and np.max(np.abs(err)) <= 2.3
 
 
+def test_teach_in_balls_that_a_tilted_beam_can_put_there_count_for_their_appearance(tmp_path, capsys):
+    """steel_rods' images through JPEG at quality 75: the dark appearance found the ball in six
+    of seven teach-in images but one level image's find was something 120 px below the beam, so
+    three balls lay on its level line; the bright one found a thing below the beam that moves with
+    the ball in four level images, on a line of its own, and won 4 to 3: the rig was a line map
+    of that thing, no pose, 0 of 16 frames found. The tilted images' balls now count where a
+    tilted beam can put them (calibrate_rig.consistent_balls: within 0.2 rad of the level line,
+    and a thing in the same place in images typed apart counts for nothing): the dark
+    appearance, the pose, the pivot 301.2 +/- 3.1 mm (300 true), 14 of 16 frames at 0.5 mm rms,
+    2 another thing (steel_rods' ball touching the pivot's block, as on its own images; bench_pov.py
+    on the copy)."""
+    d = tmp_path / "steel_rods_q75"
+    _copy_rig(DATA / "steel_rods", d, lambda im: cv2.imdecode(
+        cv2.imencode(".jpg", im, [cv2.IMWRITE_JPEG_QUALITY, 75])[1], cv2.IMREAD_UNCHANGED))
+    out = tmp_path / "cal"
+    out.mkdir()
+    rig = load_rig(_calibrate(d, out, capsys))
+    assert rig.plane.has_pose and rig.detection.polarity == "dark"
+    assert abs(rig.beam.pivot_from_left_m - 0.30) <= 0.006
+    err, wrong, false = _track_cold(rig, d)
+    assert false == 0 and wrong <= 2 and len(err) >= 13
+    assert math.sqrt(np.mean(np.square(err))) <= 0.9
+
+
 def test_frames_far_apart_tracked_in_order_by_one_sensor(tmp_path, capsys):
     """orange_rods' 16 frames (random states: the beam jumps up to 0.25 rad between them, as
     after dropped frames or a restart) through one sensor in order. The angle followed from the
