@@ -269,6 +269,17 @@ def _noisy_rig(name: str, sigma: float, tmp_path: Path, capsys):
     return d, load_rig(_calibrate(d, out, capsys))
 
 
+def _jpeg_rig(name: str, quality: int, tmp_path: Path, capsys):
+    """Rig folder ``name`` copied with every image through JPEG at ``quality`` (a webcam's MJPEG;
+    ``benchmarks/transformed_rigs.py``'s ``jpegQ``) and calibrated from it: (folder, rig)."""
+    d = tmp_path / f"{name}_q{quality}"
+    _copy_rig(DATA / name, d, lambda im: cv2.imdecode(
+        cv2.imencode(".jpg", im, [cv2.IMWRITE_JPEG_QUALITY, quality])[1], cv2.IMREAD_UNCHANGED))
+    out = tmp_path / "cal"
+    out.mkdir()
+    return d, load_rig(_calibrate(d, out, capsys))
+
+
 def _copy_rig(src: Path, d: Path, image) -> None:
     """Rig folder ``src`` copied to ``d`` with every image passed through ``image`` (uint8 in and
     out; JPEGs written at quality 95) and every other file as it is."""
@@ -425,12 +436,7 @@ def test_a_round_shape_taken_for_the_ball_in_two_teach_in_images_is_found_again_
     false; the pivot 594.8 +/- 10.0 mm and the height held at its assumed 18 mm (said so): the
     steep tilts' edges at -0.12 rad and beyond are lost at the pivot's 45 mm error, not mended
     here (bench_pov.py on the copy)."""
-    d = tmp_path / "green_clutter_q50"
-    _copy_rig(DATA / "green_clutter", d, lambda im: cv2.imdecode(
-        cv2.imencode(".jpg", im, [cv2.IMWRITE_JPEG_QUALITY, 50])[1], cv2.IMREAD_UNCHANGED))
-    out = tmp_path / "cal"
-    out.mkdir()
-    rig = load_rig(_calibrate(d, out, capsys))
+    d, rig = _jpeg_rig("green_clutter", 50, tmp_path, capsys)
     notes = rig.provenance["report"]["notes"]
     assert sum("contradicted the beam's edge" in n and "found again" in n for n in notes) == 2
     err, wrong, false = _track_cold(rig, d)
@@ -449,12 +455,7 @@ def test_teach_in_balls_that_a_tilted_beam_can_put_there_count_for_their_appeara
     appearance, the pose, the pivot 301.2 +/- 3.1 mm (300 true), 14 of 16 frames at 0.5 mm rms,
     2 another thing (steel_rods' ball touching the pivot's block, as on its own images; bench_pov.py
     on the copy)."""
-    d = tmp_path / "steel_rods_q75"
-    _copy_rig(DATA / "steel_rods", d, lambda im: cv2.imdecode(
-        cv2.imencode(".jpg", im, [cv2.IMWRITE_JPEG_QUALITY, 75])[1], cv2.IMREAD_UNCHANGED))
-    out = tmp_path / "cal"
-    out.mkdir()
-    rig = load_rig(_calibrate(d, out, capsys))
+    d, rig = _jpeg_rig("steel_rods", 75, tmp_path, capsys)
     assert rig.plane.has_pose and rig.detection.polarity == "dark"
     assert abs(rig.beam.pivot_from_left_m - 0.30) <= 0.006
     err, wrong, false = _track_cold(rig, d)
