@@ -563,8 +563,8 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
         notes.append(f"the beam's edges lie above the ball as the image shows it ({above:.0f} against {below:.0f} "
                      "below): the camera is upside down; the beam's side taken as down")
     if res.up_sign == -1:
-        notes.append("the view is mirrored (the beam's left end, position 0, to the right of its right end with the "
-                     "ball above the beam): the rig seen from behind, or a mirrored image (a webcam's mirror "
+        notes.append("the view is mirrored (seen with the ball above the beam, the beam's left end, position 0, is to "
+                     "the right of its right end): the rig seen from behind, or a mirrored image (a webcam's mirror "
                      "setting); positions and angles are the beam's own, from its left end, its right end down "
                      "positive")
     edge = beam_edge_offset(greys, rig_l, [dets[i] for i in level], level)
