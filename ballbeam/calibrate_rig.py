@@ -318,6 +318,13 @@ def _along_beam(grey: np.ndarray, rig: Rig, noise: float) -> np.ndarray:
     return smoothed_along(grey, (float(xb - xa), float(yb - ya)), along_line_sigma_px(noise))
 
 
+def _ball_at(image: np.ndarray, rig: Rig, position_m: float, angle_rad: float, radius_px: float):
+    """The ball searched where ``rig`` puts a ball at ``position_m`` with the beam at ``angle_rad``
+    (``find_near``): (its detection or None, that place in pixels)."""
+    xy = plane_to_image(rig, position_to_plane(rig, np.array([position_m]), angle_rad))[0]
+    return find_near(image, rig.detection, float(xy[0]), float(xy[1]), radius_px), xy
+
+
 def _find_on_tilted(images, greys, dets, points, rig: Rig, strict: bool = True) -> tuple[list, list[str]]:
     """The ball where ``rig`` puts it at the beam's measured angle, in the images where it was
     not found; a CalibrationError names an image where it is still not found (``strict``; else
@@ -333,8 +340,7 @@ def _find_on_tilted(images, greys, dets, points, rig: Rig, strict: bool = True) 
                 continue
             raise CalibrationError(f"teach-in image {points[i].label}: ball not found, and no beam edge to "
                                    "tell where it should be")
-        xy = plane_to_image(rig, position_to_plane(rig, np.array([points[i].position_m]), m.angle_rad))[0]
-        found = find_near(images[i][1], rig.detection, float(xy[0]), float(xy[1]), r)
+        found, xy = _ball_at(images[i][1], rig, points[i].position_m, m.angle_rad, r)
         if found is None:
             if not strict:
                 continue
@@ -355,8 +361,7 @@ def _refound(image: np.ndarray, rig: Rig, dets: list, point: TeachPoint, angle_r
     if not sigma_rad <= REFIND_MAX_SIGMA_RAD:
         return None
     r = float(np.median([d.radius_px for d in dets if d is not None]))
-    xy = plane_to_image(rig, position_to_plane(rig, np.array([point.position_m]), angle_rad))[0]
-    found = find_near(image, rig.detection, float(xy[0]), float(xy[1]), r)
+    found, _ = _ball_at(image, rig, point.position_m, angle_rad, r)
     if found is None:
         return None
     implied, _ = _implied_angle(rig, found, point.position_m, typed)
@@ -426,7 +431,12 @@ def beam_is_above(greys: list[np.ndarray], rig: Rig, dets: list, level: list[int
 
 
 #: the beam is taken to be on the image's up side of the ball (the camera upside down) when the
-#: edges there are this many times as strong as those on the other (:func:`beam_is_above`)
+#: edges there are this many times as strong as those on the other (:func:`beam_is_above`).
+#: POV-Ray's thirteen rigs as rendered (a scratch log of the two sides' strengths, fifteenth
+#: session): the up side 0 on eight, at most 0.9 of the down side's (green_clutter_colour's
+#: posters, 52 against 57; green_clutter 0.7, 53 against 76); four copies upside down
+#: (benchmarks/transformed_rigs.py: ivory_groove and red_large rot180, ivory_groove and
+#: orange_rods_colour vflip): the down side 0, the up side 128-215
 BEAM_SIDE_RATIO = 3.0
 
 
