@@ -43,7 +43,7 @@ from calibration.rig_pose import (
 from calibration.teach_in import TeachInResult, TeachPoint, build_rig, fit_teach_in, nominal_camera
 from calibration.validate import CalibrationError, CalibrationUsageError
 from vision.appearance import to_grey
-from vision.beam_angle import beam_edges, measure_beam_angle
+from vision.beam_angle import BeamAngleParams, beam_edges, measure_beam_angle
 from vision.denoise import along_line_sigma_px, noise_sigma, smoothed, smoothed_along
 from vision.detector import find_ball_on_line
 from vision.types import Detection, Status
@@ -200,6 +200,17 @@ def _enough_level(level: list[int], points, why: str) -> None:
                            "beam, check each other), besides the tilted ones")
 
 
+#: the first look at a teach-in image's beam angle, where none is found within the calibrated
+#: edge's usual window (``BeamAngleParams.calibrated_window_px``, 3 px), looks this far from its
+#: offset: the level images' line turns about the pivot the rig assumes until the tilted images
+#: have measured it, and a steep tilt then moves the edge's offset by more (POV-Ray's
+#: green_clutter_colour, its teach_05 at 0.141 rad: 5.3 px); what it finds is taken only as
+#: certain as a tilted image's angle must be (``MAX_TILT_SIGMA_RAD``): further from the offset
+#: lie other straight edges (yellow_far's teach_06 with the board: one at +0.189 rad, 7 mrad,
+#: for -0.086)
+FIRST_EDGE_WINDOW_PX = 9.0
+
+
 def _angles(greys: list[np.ndarray], rig: Rig, dets: list, priors: list[float] | None = None
             ) -> list[tuple[float, float]]:
     """The beam's angle (and sigma) in each teach-in image, measured with ``rig`` (the ball's own
@@ -210,6 +221,11 @@ def _angles(greys: list[np.ndarray], rig: Rig, dets: list, priors: list[float] |
     for k, (img, d) in enumerate(zip(greys, dets)):
         prior = None if priors is None else priors[k]
         m = measure_beam_angle(img, rig, prior, exclude_xy=(d.x_px, d.y_px), exclude_radius_px=2.0 * d.radius_px + 4)
+        if prior is None and not m.ok:
+            wide = measure_beam_angle(img, rig, None, exclude_xy=(d.x_px, d.y_px), exclude_radius_px=2.0 * d.radius_px + 4,
+                                      params=BeamAngleParams(calibrated_window_px=FIRST_EDGE_WINDOW_PX))
+            if wide.ok and wide.sigma_rad <= MAX_TILT_SIGMA_RAD:
+                m = wide    # (a wider window's edge only if it is a tilted image's good edge)
         if prior is not None and math.isfinite(prior) and not (m.ok and abs(m.angle_rad - prior) <= 0.02):
             out.append((prior, math.nan))
             continue
@@ -222,6 +238,7 @@ _LEVEL_SWEEP = "the beam is level there"
 #: the notes of a teach-in image whose angle is not used (matched when it is used after all)
 _CONTRADICTS = "the beam angle measured there"
 _UNMEASURED = ": the beam's angle could not be measured there: not used"
+_UNCERTAIN = "the beam angle there"
 
 
 def _sweep_ball(path, rig: Rig, noise: float = 0.0):
@@ -279,10 +296,11 @@ def _teach_in_radius_at(rig: Rig, dets: list):
 
 
 def _readmitted(notes: list[str], name: str) -> list[str]:
-    """The notes without those that said image ``name``'s angle was not used (it is now)."""
+    """The notes without those that said image ``name``'s angle was not used (it is now): measured
+    on an edge that contradicts the ball, too uncertain, or not measured."""
     out = []
     for n in notes:
-        if n.startswith(f"{name}: {_CONTRADICTS}"):
+        if n.startswith((f"{name}: {_CONTRADICTS}", f"{name}: {_UNCERTAIN}")):
             continue
         head, sep, tail = n.partition(_UNMEASURED)
         if sep and not tail:
@@ -675,7 +693,7 @@ def teach_in_from_images(ball_at: Sequence[tuple[float, str | Path]], camera: Ca
         if math.isfinite(a) and abs(a) >= MIN_TILT_RAD and not sa <= MAX_TILT_SIGMA_RAD:
             # the pose fit takes the angles as exact: an edge this uncertain (short, or mostly
             # behind the ball) would move the fitted height by more than the centres tell
-            notes.append(f"{Path(points[i].label).name}: the beam angle there ({a:+.3f} rad) is uncertain to "
+            notes.append(f"{Path(points[i].label).name}: {_UNCERTAIN} ({a:+.3f} rad) is uncertain to "
                          f"{sa * 1e3:.1f} mrad (more than {MAX_TILT_SIGMA_RAD * 1e3:.0f}): not used")
             angles[i] = (math.nan, math.nan)
     unmeasured = [i for i, (a, _) in enumerate(angles) if not math.isfinite(a)]

@@ -77,6 +77,16 @@ def grey_contrast(grey: np.ndarray, d: Detection) -> float:
 #: most this (:func:`moving_regions`: its per-pixel medians were half of a 4000 x 3000 teach-in's
 #: time; ``benchmarks/bench_large_images.py`` times the calibration with and without)
 MOVING_MAX_SIDE_PX = 1280
+#: the relative sigma of a difference blob's radius as the edge fit's prior at it, where the fit
+#: held to it as to a rig's predicted radius (``DetectorParams.radius_prior_sigma``, 2 %) fails:
+#: the blob holds the ball's shadow and blur too (POV-Ray's green_clutter: 6-9 % over the ball's
+#: radius), and on a ball larger than ~15 px that puts its edges outside the fit's last search
+#: range (green_clutter at twice its size: 45 of 96 rays, refused; 3 of 5 level balls taken
+#: elsewhere and the calibration refused, now 4 found, 12 of 16 frames at 0.53 mm). Only as the
+#: second try: as the first, in a scratch run over the set at its own size, the calibrations'
+#: centres moved by tenths of a pixel, and two rigs' frames flipped to a look-alike (steel_rods
+#: with its end stops, green_clutter with its board: one frame each, 132 and 304 mm off)
+HINT_RADIUS_SIGMA = 0.1
 
 
 def moving_regions(images: Sequence[np.ndarray], min_diff: float = 20.0, max_regions: int = 3
@@ -139,7 +149,12 @@ def _candidates(image: np.ndarray, s: DetectionSettings, hints, beam_segment, pa
                                 region=(int(x - m), int(y - m), int(x + m) + 1, int(y + m) + 1), params=params)
         # and the edge fit straight at the changed blob: it needs no blob of its own, so a ball
         # whose shading crosses the wall's level, or that touches a rod as dark as itself, is found
-        at = refine_at(FitImage(image, s), x, y, s.ball_radius_px or r, max_shift_px=max(3.0, r), params=params)
+        fit_image = FitImage(image, s)
+        at = refine_at(fit_image, x, y, s.ball_radius_px or r, max_shift_px=max(3.0, r), params=params)
+        if at is None and not s.ball_radius_px:
+            # the blob's radius as a looser prior (HINT_RADIUS_SIGMA: a large ball)
+            at = refine_at(fit_image, x, y, r, max_shift_px=max(3.0, r), params=params,
+                           radius_prior_sigma=HINT_RADIUS_SIGMA)
         for d in local + ([at] if at is not None else []):
             if not any(math.hypot(d.x_px - c.x_px, d.y_px - c.y_px) < 0.5 * d.radius_px for c in out):
                 out.append(d)

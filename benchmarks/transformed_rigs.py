@@ -5,9 +5,12 @@ see the change, as on a real rig set up that way).
 Changes: ``hflip`` (the rig seen from behind, or a webcam's mirror setting: the beam's left end on
 the image's right), ``vflip`` (that and upside down), ``rot180`` (the camera upside down),
 ``rot90cw`` (turned a quarter), ``rotDEG`` (rolled by DEG degrees about the image's centre, the
-corners filled with the image's mean), ``half`` (half the resolution, area-averaged), ``jpegQ``
-(decoded from JPEG at quality Q: a webcam's MJPEG at a low bit rate). The truth rows' pixel
-columns are moved with the images (``radius_px`` is not scaled by ``half``); positions and angles
+corners filled with the image's mean), ``half`` (half the resolution, area-averaged), ``double`` (twice
+the resolution, cubic: a sharper sensor behind a soft lens), ``jpegQ`` (decoded from JPEG at
+quality Q: a webcam's MJPEG at a low bit rate), ``grey`` (a monochrome camera), ``darkK`` /
+``brightK`` (K times less / more light, through a 2.2 gamma: another exposure or lamp),
+``noiseS`` (Gaussian noise of S grey levels, seeded), ``blurS`` (a Gaussian defocus of S px). The truth rows' pixel
+columns are moved with the images (``radius_px`` is not scaled by ``half`` or ``double``); positions and angles
 stay the beam's own. ``rig_truth.yaml`` is copied as it is: its camera and pose are the
 unchanged rig's, so ``bench_pov.py``'s true-rig and tilt columns mean nothing on a copy (every
 other column does). The fifteenth session's figures on these copies are in its closing note.
@@ -44,6 +47,19 @@ def changed(img: np.ndarray, change: str) -> np.ndarray:
         return cv2.rotate(img, cv2.ROTATE_90_CLOCKWISE)
     if change == "half":
         return cv2.resize(img, (W // 2, H // 2), interpolation=cv2.INTER_AREA)
+    if change == "double":
+        return cv2.resize(img, (2 * W, 2 * H), interpolation=cv2.INTER_CUBIC)
+    if change == "grey":
+        return cv2.cvtColor(img, cv2.COLOR_BGR2GRAY) if img.ndim == 3 else img
+    if change.startswith("dark") or change.startswith("bright"):
+        k = float(change[4:]) if change.startswith("dark") else 1.0 / float(change[6:])
+        lin = (img.astype(np.float32) / 255.0) ** 2.2 / k
+        return np.clip(255.0 * lin ** (1 / 2.2) + 0.5, 0, 255).astype(np.uint8)
+    if change.startswith("noise"):
+        rng = np.random.default_rng(0)
+        return np.clip(img + rng.normal(0.0, float(change[5:]), img.shape) + 0.5, 0, 255).astype(np.uint8)
+    if change.startswith("blur"):
+        return cv2.GaussianBlur(img, (0, 0), float(change[4:]))
     if change.startswith("jpeg"):
         ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(change[4:])])
         return cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
@@ -51,7 +67,8 @@ def changed(img: np.ndarray, change: str) -> np.ndarray:
         fill = tuple(float(v) for v in np.atleast_1d(img.reshape(-1, img.shape[2] if img.ndim == 3 else 1).mean(0)))
         return cv2.warpAffine(img, _roll(W, H, float(change[3:])), (W, H), flags=cv2.INTER_CUBIC,
                               borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
-    raise ValueError(f"unknown change {change!r}: hflip, vflip, rot180, rot90cw, rotDEG, half, jpegQ")
+    raise ValueError(f"unknown change {change!r}: hflip, vflip, rot180, rot90cw, rotDEG, half, double, "
+                     "jpegQ, grey, darkK, brightK, noiseS, blurS")
 
 
 def _roll(W: int, H: int, deg: float) -> np.ndarray:
@@ -70,7 +87,9 @@ def moved(x: float, y: float, W: int, H: int, change: str) -> tuple[float, float
         return H - 1 - y, x
     if change == "half":
         return (x + 0.5) / 2 - 0.5, (y + 0.5) / 2 - 0.5
-    if change.startswith("jpeg"):
+    if change == "double":
+        return (x + 0.5) * 2 - 0.5, (y + 0.5) * 2 - 0.5
+    if change.startswith(("jpeg", "grey", "dark", "bright", "noise", "blur")):
         return x, y
     v = _roll(W, H, float(change[3:])) @ np.array([x, y, 1.0])
     return float(v[0]), float(v[1])

@@ -105,6 +105,12 @@ class BeamAngleParams:
         is no beam edge to measure.
     min_row_snr : float
         The median row's step must reach this many times the derivative noise.
+    calibrated_window_px : float
+        How far from the rig's calibrated edge offset (``DetectionSettings.beam_edge_offset_px``)
+        the edge is looked for (the edge turns with the ball-centre line: within a pixel or two
+        of it on a calibrated rig). The calibration's first look at a tilted teach-in image,
+        before the pivot is measured, widens it where nothing is found within it
+        (``ballbeam.calibrate_rig.FIRST_EDGE_WINDOW_PX``).
     faint_min_step : float
         ``min_step`` of the tracker's second try on a frame whose beam angle the first did not
         measure (:meth:`vision.sensor.BallSensor._angle`; the calibration keeps ``min_step``).
@@ -130,6 +136,7 @@ class BeamAngleParams:
     min_snr: float = 5.0
     min_row_snr: float = 3.0
     faint_min_step: float = 1.5
+    calibrated_window_px: float = _CALIBRATED_EDGE_WINDOW_PX
 
 
 def _geometry(rig: Rig, angles: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -487,7 +494,7 @@ def _measure(image, rig, prior_rad, exclude_xy, exclude_radius_px, edge_offset_p
     if edge_offset_px is None and math.isfinite(rig.detection.beam_edge_offset_px):
         # the beam's own edge, found by the calibration: it turns with the ball-centre line, so
         # its offset keeps within a pixel or two of the calibrated one
-        edge_offset_px, window = rig.detection.beam_edge_offset_px, _CALIBRATED_EDGE_WINDOW_PX
+        edge_offset_px, window = rig.detection.beam_edge_offset_px, params.calibrated_window_px
     positions, t, tm = _stations(rig.beam.length_m, params.stations, params.span,
                              float(params.band_px or rig.detection.search_margin_px))
     if len(t) < _MIN_PROFILE_SAMPLES:

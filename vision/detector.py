@@ -326,7 +326,8 @@ def _refine_all(up, fit_image, region, r_exp, settings, params, predicted_xy, ga
             continue  # (the blob of a shaded ball is its cap: smaller, within the tolerance)
         q = None
         if round_enough:
-            q, fit = _refine_candidate(fit_image, x, y, r, r_here, score, params, shape_at, relaxed)
+            q, fit = _refine_candidate(fit_image, x, y, r, r_here, score, params, shape_at, relaxed,
+                                       b.axis_ratio >= params.streak_axis_ratio)
             if q is not None and b.axis_ratio >= params.round_axis_ratio \
                     and fit.rays_used < params.round_min_rays * fit.rays_total:
                 q = None
@@ -380,15 +381,16 @@ def _colour_match(likelihood: np.ndarray, fit: "DiscFit | Detection") -> float:
 
 
 def _quality(up: np.ndarray, fit: DiscFit, x: float, y: float, r: float, r_here: float, score: float,
-             params: DetectorParams, relaxed: bool) -> float | None:
+             params: DetectorParams, relaxed: bool, by_fit: bool = False) -> float | None:
     """A candidate's quality after its sub-pixel fit (None: the fit is not the ball); ``up`` is
     the fit image and every coordinate in its pixels."""
     if not fit.ok:
         return None
     if r_here > 0 and abs(fit.radius_px / r_here - 1.0) > params.radius_tolerance:
         return None
-    # the blob of a shaded ball is its bright cap: its centroid can sit half a radius off
-    if math.hypot(fit.x_px - x, fit.y_px - y) > max(3.0, 0.6 * max(r, r_here)):
+    # the blob of a shaded ball is its bright cap: its centroid can sit half a radius off (with
+    # ``by_fit``, the fitted disc's radius: a large ball's cap is half of it)
+    if math.hypot(fit.x_px - x, fit.y_px - y) > max(3.0, 0.6 * max(r, r_here, fit.radius_px if by_fit else 0.0)):
         return None
     # a disc the frame's edge cuts is not round as a blob either (its roundness was measured
     # on the part inside): the relaxed pass's floor on the outline it shows
@@ -455,7 +457,8 @@ def _refine_streak(fit_image: FitImage, blob: Blob, x: float, y: float, r: float
 
 
 def _refine_candidate(fit_image: FitImage, x: float, y: float, r: float, r_here: float, score: float,
-                      params: DetectorParams, shape_at, relaxed: bool) -> tuple[float | None, DiscFit]:
+                      params: DetectorParams, shape_at, relaxed: bool, round_blob: bool = False
+                      ) -> tuple[float | None, DiscFit]:
     """Sub-pixel fit of a blob and its quality (:func:`_quality`; None: not the ball).
 
     The blob of a shaded ball is its bright cap, its centroid up to half a radius from the
@@ -464,7 +467,11 @@ def _refine_candidate(fit_image: FitImage, x: float, y: float, r: float, r_here:
     then, and when the fit moved more than ``refit_shift_px`` (so it is a new start), it is
     started again from its own result, within a pixel or two of the centre, where it converges;
     the better of the two is kept. A candidate that passes at once is never refitted, so a
-    look-alike that does (a round glint) gains nothing; the gates apply to every try.
+    look-alike that does (a round glint) gains nothing; the gates apply to every try. A round
+    blob (``round_blob``: not a motion streak's) without an expected radius is also started
+    again when its first fit has not settled (:func:`_unsettled`), and the second try's centre
+    may then be as far from the blob's as the fitted disc's radius allows (the cap of a large
+    shaded ball is half of it).
 
     Returns
     -------
@@ -472,19 +479,40 @@ def _refine_candidate(fit_image: FitImage, x: float, y: float, r: float, r_here:
         The best try (the first fit when none passed the gates).
     """
     q, fit = _attempt(fit_image, x, y, r, r_here, score, params, shape_at, relaxed, x, y, r)
-    if q is not None and q >= params.min_score:
+    again = round_blob and _unsettled(r_here, r, fit.radius_px)
+    if q is not None and q >= params.min_score and not again:
         return q, fit
     if not fit.ok or math.hypot(fit.x_px - x, fit.y_px - y) <= params.refit_shift_px:
         return q, fit
     q2, fit2 = _attempt(fit_image, x, y, r, r_here, score, params, shape_at, relaxed, fit.x_px, fit.y_px,
-                        fit.radius_px)
+                        fit.radius_px, by_fit=again)
     if q2 is not None and (q is None or q2 > q):
         return q2, fit2
     return q, fit
 
 
-def _attempt(fit_image: FitImage, x, y, r, r_here, score, params, shape_at, relaxed, x0, y0, r0
-             ) -> tuple[float | None, DiscFit]:
+#: a fit without an expected radius that ended this far (relative) from the blob's radius has not
+#: settled: its last passes search the edge within ``refine_half_width_px`` of a circle that was
+#: still moving. The cap blob of a shaded ball is half its radius on a large ball (POV-Ray's
+#: yellow_far at twice its resolution: a 7.2 px cap, the fit from it 10.1 px with 18 of 45 rays,
+#: from there 13.5 with 47 of 64; the ball 14.3), and the first fit passes the gates: it is
+#: started again from its own result too, and the better kept (a tie keeps the first). Round
+#: blobs only: a motion streak's goes on to the streak fit (restarted, the disc fit on a 20 px
+#: streak passed and took its place: ``tests/vision/test_fast_search.py``). Tried and dropped:
+#: the restart kept at a tie too, which brought yellow_far's teach-in radii at its own size from
+#: 6.1-6.5 to 7.0-7.2 px (7.1 true) but moved its calibration onto the beam's bottom edge, whose
+#: steep images it then lost (height assumed, ``bench_pov.py``)
+UNSETTLED_RADIUS_CHANGE = 0.2
+
+
+def _unsettled(r_here: float, r_blob: float, r_fit: float) -> bool:
+    """Whether a fit (radius ``r_fit``) from a blob of radius ``r_blob`` is to be started again
+    from its own result even though it passed (:data:`UNSETTLED_RADIUS_CHANGE`)."""
+    return not r_here > 0 and math.isfinite(r_fit) and abs(r_fit / r_blob - 1.0) > UNSETTLED_RADIUS_CHANGE
+
+
+def _attempt(fit_image: FitImage, x, y, r, r_here, score, params, shape_at, relaxed, x0, y0, r0,
+             by_fit: bool = False) -> tuple[float | None, DiscFit]:
     """One sub-pixel fit from (x0, y0, r0) of the blob (x, y, r) and its :func:`_quality`, in the
     fit image around the start (frame coordinates in and out)."""
     img, ox, oy = fit_image.around(x0, y0, max(r0, r_here))
@@ -492,7 +520,7 @@ def _attempt(fit_image: FitImage, x, y, r, r_here, score, params, shape_at, rela
                     first_extra_px=max(3.0, 0.45 * max(r, r_here)), radius_prior_px=r_here or None,
                     radius_prior_sigma=params.radius_prior_sigma,
                     shape_px2=shape_at(x0, y0) if shape_at is not None else None)
-    q = _quality(img, f, x - ox, y - oy, r, r_here, score, params, relaxed)
+    q = _quality(img, f, x - ox, y - oy, r, r_here, score, params, relaxed, by_fit)
     if ox or oy:
         f = replace(f, x_px=f.x_px + ox, y_px=f.y_px + oy)
     return q, f
@@ -712,7 +740,8 @@ def refine_at(fit_image: FitImage, x_px: float, y_px: float, radius_px: float, *
               min_contrast: float = 0.0, max_shift_px: float = 2.5,
               params: DetectorParams = DetectorParams(),
               max_rms: tuple[float, float] | None = None,
-              few_rays: tuple[float, float] | None = None) -> Detection | None:
+              few_rays: tuple[float, float] | None = None,
+              radius_prior_sigma: float | None = None) -> Detection | None:
     """The tracker's fast path: a sub-pixel fit straight at a predicted centre, accepted only when
     it is the ball there (radius and profile radius within the tolerances, at least half the
     rays, moved less than ``max_shift_px``, contrast at least ``min_contrast``); else None.
@@ -731,11 +760,17 @@ def refine_at(fit_image: FitImage, x_px: float, y_px: float, radius_px: float, *
         ``max(floor_px, edge_widths * edge width)`` (see ``DetectorParams.line_max_rms_px``).
     few_rays : (share, rms_px), optional
         And a fit with less than ``share`` of its rays: the RMS at most ``rms_px``.
+    radius_prior_sigma : float, optional
+        Relative sigma of ``radius_px`` as the fit's prior (default ``params.radius_prior_sigma``,
+        for a radius the rig predicts); a rough one (a difference blob's) needs a looser prior,
+        or a ball larger than ~15 px whose radius is a tenth off has its edges outside the
+        fit's last search range (``params.refine_half_width_px``) and loses its rays.
     """
     img, ox, oy = fit_image.around(x_px, y_px, radius_px)
     x, y = x_px - ox, y_px - oy
     fit = refine_disc(img, x, y, radius_px, half_width_px=params.refine_half_width_px, first_extra_px=2.0,
-                      radius_prior_px=radius_px, radius_prior_sigma=params.radius_prior_sigma,
+                      radius_prior_px=radius_px,
+                      radius_prior_sigma=params.radius_prior_sigma if radius_prior_sigma is None else radius_prior_sigma,
                       shape_px2=shape_px2, iterations=2, edge_sigma_px=edge_sigma_px)
     if not (fit.ok and abs(fit.radius_px / radius_px - 1) < params.radius_tolerance
             and fit.rays_used >= 0.5 * fit.rays_total

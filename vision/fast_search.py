@@ -127,7 +127,8 @@ def _refine_all(ctx, relaxed: bool) -> tuple[list, list]:
             continue
         q = None
         if round_enough:
-            q, fit = _refine_candidate(calls, ok, up, x, y, r, r_here, score, params, shape_at, relaxed)
+            q, fit = _refine_candidate(calls, ok, up, x, y, r, r_here, score, params, shape_at, relaxed,
+                                       b[8] >= params.streak_axis_ratio)
             if q is not None and b[8] >= params.round_axis_ratio and fit[6] < params.round_min_rays * fit[7]:
                 q = None
         if q is None and b[8] < params.streak_axis_ratio:
@@ -238,26 +239,28 @@ def _candidates(calls, up: np.ndarray, region, r_exp: float, settings, params, m
     return out
 
 
-def _refine_candidate(calls, ok, up, x, y, r, r_here, score, params, shape_at, relaxed) -> tuple:
+def _refine_candidate(calls, ok, up, x, y, r, r_here, score, params, shape_at, relaxed, round_blob=False) -> tuple:
     """detector._refine_candidate (grey: the fit image is ``up`` itself, at the origin)."""
     q, fit = _attempt(calls, ok, up, x, y, r, r_here, score, params, shape_at, relaxed, x, y, r)
-    if q is not None and q >= params.min_score:
+    again = round_blob and _general()._unsettled(r_here, r, fit[2])
+    if q is not None and q >= params.min_score and not again:
         return q, fit
     if not math.isfinite(fit[0]) or math.hypot(fit[0] - x, fit[1] - y) <= params.refit_shift_px:
         return q, fit
-    q2, fit2 = _attempt(calls, ok, up, x, y, r, r_here, score, params, shape_at, relaxed, fit[0], fit[1], fit[2])
+    q2, fit2 = _attempt(calls, ok, up, x, y, r, r_here, score, params, shape_at, relaxed, fit[0], fit[1], fit[2],
+                        by_fit=again)
     if q2 is not None and (q is None or q2 > q):
         return q2, fit2
     return q, fit
 
 
-def _attempt(calls, ok, up, x, y, r, r_here, score, params, shape_at, relaxed, x0, y0, r0) -> tuple:
+def _attempt(calls, ok, up, x, y, r, r_here, score, params, shape_at, relaxed, x0, y0, r0, by_fit=False) -> tuple:
     """detector._attempt: subpixel.refine_disc's compiled path with _attempt's arguments (3
     iterations, 0.5 px steps, its default contrast and ray floors, the width chosen), then
     _quality."""
     fit = _refine_disc(calls, ok, up, x0, y0, r0, params.refine_half_width_px, max(3.0, 0.45 * max(r, r_here)),
                        r_here or None, params.radius_prior_sigma, shape_at(x0, y0) if shape_at is not None else None)
-    return _quality(calls, up, fit, x, y, r, r_here, score, params, relaxed), fit
+    return _quality(calls, up, fit, x, y, r, r_here, score, params, relaxed, by_fit), fit
 
 
 def _refine_disc(calls, ok, up, x_px, y_px, radius_px, half_width_px, first_extra_px, radius_prior_px,
@@ -286,7 +289,7 @@ def _refine_disc(calls, ok, up, x_px, y_px, radius_px, half_width_px, first_extr
     return (x, y, r, cxx, cxy, cyy, used, n, con, rms, sig_e, r_free)
 
 
-def _quality(calls, up, fit, x, y, r, r_here, score, params, relaxed) -> float | None:
+def _quality(calls, up, fit, x, y, r, r_here, score, params, relaxed, by_fit=False) -> float | None:
     """detector._quality of a fit tuple (``subpixel.profile_radius``'s compiled path inline)."""
     fx, fy, rf = fit[0], fit[1], fit[2]
     if not math.isfinite(fx):
@@ -294,7 +297,7 @@ def _quality(calls, up, fit, x, y, r, r_here, score, params, relaxed) -> float |
     tol = params.radius_tolerance
     if r_here > 0 and abs(rf / r_here - 1.0) > tol:
         return None
-    if math.hypot(fx - x, fy - y) > max(3.0, 0.6 * max(r, r_here)):
+    if math.hypot(fx - x, fy - y) > max(3.0, 0.6 * max(r, r_here, rf if by_fit else 0.0)):
         return None
     H, W = up.shape
     used, n = fit[6], fit[7]
