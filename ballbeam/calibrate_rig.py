@@ -205,9 +205,12 @@ def _enough_level(level: list[int], points, why: str) -> None:
 #: offset: the level images' line turns about the pivot the rig assumes until the tilted images
 #: have measured it, and a steep tilt then moves the edge's offset by more (POV-Ray's
 #: green_clutter_colour, its teach_05 at 0.141 rad: 5.3 px); what it finds is taken only as
-#: certain as a tilted image's angle must be (``MAX_TILT_SIGMA_RAD``): further from the offset
-#: lie other straight edges (yellow_far's teach_06 with the board: one at +0.189 rad, 7 mrad,
-#: for -0.086)
+#: certain as a tilted image's angle must be (``MAX_TILT_SIGMA_RAD``: further from the offset
+#: other straight edges may lie, a shadow's, the beam's other face). Measured together with the
+#: teach-in fits' restart (``vision.detector.UNSETTLED_RADIUS_CHANGE``; ``bench_pov.py``, the
+#: sixteenth session's closing note): from the images green_clutter_colour 0.844 -> 0.749 mm
+#: (its height measured again: with the restart alone it was lost, 1.35 mm), yellow_far 0.735 ->
+#: 0.544, oblique_wide_colour 0.789 -> 0.399
 FIRST_EDGE_WINDOW_PX = 9.0
 
 
