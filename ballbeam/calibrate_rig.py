@@ -209,7 +209,7 @@ def _enough_level(level: list[int], points, why: str) -> None:
 #: other straight edges may lie, a shadow's, the beam's other face). Measured together with the
 #: teach-in fits' restart (``vision.detector.UNSETTLED_RADIUS_CHANGE``; ``bench_pov.py``, the
 #: sixteenth session's closing note): from the images green_clutter_colour 0.844 -> 0.749 mm
-#: (its height measured again: with the restart alone it was lost, 1.35 mm), yellow_far 0.735 ->
+#: (its height measured again: with the teach-in changes alone it was lost, 1.35 mm), yellow_far 0.735 ->
 #: 0.544, oblique_wide_colour 0.789 -> 0.399
 FIRST_EDGE_WINDOW_PX = 9.0
 
