@@ -81,8 +81,9 @@ MOVING_MAX_SIDE_PX = 1280
 #: held to it as to a rig's predicted radius (``DetectorParams.radius_prior_sigma``, 2 %) fails:
 #: the blob holds the ball's shadow and blur too (POV-Ray's green_clutter: 6-9 % over the ball's
 #: radius), and on a ball larger than ~15 px that puts its edges outside the fit's last search
-#: range (green_clutter at twice its size: 45 of 96 rays, refused; 3 of 5 level balls taken
-#: elsewhere and the calibration refused, now 4 found, 12 of 16 frames at 0.53 mm). Only as the
+#: range (green_clutter at twice its size, a scratch trace: 45 of 96 rays, refused; 3 of 5 level
+#: balls taken elsewhere and the calibration refused; now 4 found, 12 of 16 frames at 0.53 mm,
+#: ``bench_pov.py --data`` on ``benchmarks/transformed_rigs.py``'s ``double``). Only as the
 #: second try: as the first, in a scratch run over the set at its own size, the calibrations'
 #: centres moved by tenths of a pixel, and two rigs' frames flipped to a look-alike (steel_rods
 #: with its end stops, green_clutter with its board: one frame each, 132 and 304 mm off)

@@ -494,8 +494,9 @@ def _refine_candidate(fit_image: FitImage, x: float, y: float, r: float, r_here:
 #: a fit without an expected radius that ended this far (relative) from the blob's radius has not
 #: settled: its last passes search the edge within ``refine_half_width_px`` of a circle that was
 #: still moving. The cap blob of a shaded ball is half its radius on a large ball (POV-Ray's
-#: yellow_far at twice its resolution: a 7.2 px cap, the fit from it 10.1 px with 18 of 45 rays,
-#: from there 13.5 with 47 of 64; the ball 14.3), and the first fit passes the gates: it is
+#: yellow_far at twice its resolution, a scratch trace of the fits: a 7.2 px cap, the fit from it
+#: 10.1 px with 18 of 45 rays, from there 13.5 with 47 of 64; the ball 14.3; the teach-in radii
+#: are ``tests/ballbeam/test_pov_set.py``'s check), and the first fit passes the gates: it is
 #: started again from its own result too, and the better kept (a tie keeps the first). Round
 #: blobs only: a motion streak's goes on to the streak fit (restarted, the disc fit on a 20 px
 #: streak passed and took its place: ``tests/vision/test_fast_search.py``). Tried and dropped:
