@@ -13,7 +13,8 @@ quality Q: a webcam's MJPEG at a low bit rate), ``grey`` (a monochrome camera), 
 columns are moved with the images (``radius_px`` is not scaled by ``half`` or ``double``); positions and angles
 stay the beam's own. ``rig_truth.yaml`` is copied as it is: its camera and pose are the
 unchanged rig's, so ``bench_pov.py``'s true-rig and tilt columns mean nothing on a copy (every
-other column does). The fifteenth session's figures on these copies are in its closing note.
+other column does). The fifteenth and sixteenth sessions' figures on these copies are in
+their closing notes.
 
 Usage: ``python benchmarks/transformed_rigs.py OUT RIG:CHANGE [RIG:CHANGE ...]``, then
 ``python benchmarks/bench_pov.py --data OUT --mode images`` (e.g. ``ivory_groove:hflip``;

@@ -292,6 +292,11 @@ def _jpeg_rig(name: str, quality: int, tmp_path: Path, capsys):
     return d, load_rig(_calibrate(d, out, capsys))
 
 
+def _twice(im: np.ndarray) -> np.ndarray:
+    """An image at twice its size, cubic (``benchmarks/transformed_rigs.py``'s ``double``)."""
+    return cv2.resize(im, (2 * im.shape[1], 2 * im.shape[0]), interpolation=cv2.INTER_CUBIC)
+
+
 def _copy_rig(src: Path, d: Path, image) -> None:
     """Rig folder ``src`` copied to ``d`` with every image passed through ``image`` (uint8 in and
     out; JPEGs written at quality 95) and every other file as it is."""
@@ -396,7 +401,7 @@ def test_a_rig_photographed_at_twice_the_resolution_calibrates_and_tracks(tmp_pa
     beam's edge outside every profile). Bounds: about 1.5x, as the others."""
     src = DATA / "red_large"
     d = tmp_path / "red_large_2x"
-    _copy_rig(src, d, lambda im: cv2.resize(im, (2 * im.shape[1], 2 * im.shape[0]), interpolation=cv2.INTER_CUBIC))
+    _copy_rig(src, d, _twice)
     out = tmp_path / "cal"
     out.mkdir()
     rig = load_rig(_calibrate(d, out, capsys))
@@ -417,7 +422,7 @@ def test_a_small_shaded_ball_at_twice_the_resolution_calibrates_and_tracks(tmp_p
     about 1.5x, at least 0.1 mm; the height within 3 of its reported sigmas."""
     src = DATA / "yellow_far"
     d = tmp_path / "yellow_far_2x"
-    _copy_rig(src, d, lambda im: cv2.resize(im, (2 * im.shape[1], 2 * im.shape[0]), interpolation=cv2.INTER_CUBIC))
+    _copy_rig(src, d, _twice)
     out = tmp_path / "cal"
     out.mkdir()
     path = _calibrate(d, out, capsys)
@@ -447,7 +452,7 @@ def test_teach_in_balls_at_twice_the_resolution_are_the_balls(name, at_least):
     images = []
     for r in rows:
         im = cv2.imread(str(DATA / name / r["file"]), cv2.IMREAD_UNCHANGED)
-        images.append((r["file"], cv2.resize(im, (2 * im.shape[1], 2 * im.shape[0]), interpolation=cv2.INTER_CUBIC)))
+        images.append((r["file"], _twice(im)))
     found = find_teach_in_balls(images).detections
     right = 0
     for r, d in zip(rows, found):
